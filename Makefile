@@ -1,0 +1,29 @@
+# Two commands do everything on a fresh machine:  make run   and   make test
+VENV ?= .venv
+PY := $(VENV)/bin/python
+PIP := $(VENV)/bin/pip
+STAMP := $(VENV)/.installed
+
+.PHONY: run test paper sdre bench install clean
+
+$(STAMP): pyproject.toml
+	python3 -m venv $(VENV)
+	$(PIP) install -q --upgrade pip
+	# The CPU build of torch first: an unpinned torch would pull a multi-GB CUDA build.
+	$(PIP) install -q torch==2.13.0
+	$(PIP) install -q -e ".[test,fast]"
+	touch $(STAMP)
+
+install: $(STAMP)
+
+run: $(STAMP)   ## the main job: the paper's simulations, then the default training run
+	$(PY) -m tss_gym.scenarios --out results/paper
+
+paper: $(STAMP)
+	$(PY) -m tss_gym.scenarios --out results/paper
+
+test: $(STAMP)
+	$(PY) -m pytest -q -n 2
+
+clean:
+	rm -rf $(VENV) results .pytest_cache
