@@ -27,7 +27,8 @@ import sympy as sp
 
 OUT = pathlib.Path(__file__).resolve().parents[1] / "tss_gym" / "dynamics" / "_generated.py"
 
-r, nu, th1, th2, l1 = sp.symbols("r nu theta1 theta2 l1", real=True)
+r, l1 = sp.symbols("r l1", positive=True)  # r > 0: |R_A| = r
+nu, th1, th2 = sp.symbols("nu theta1 theta2", real=True)
 rd, nud, th1d, th2d, l1d = sp.symbols("r_dot nu_dot theta1_dot theta2_dot l1_dot", real=True)
 mA, mB, mD, L, mu = sp.symbols("m_A m_B m_D L mu", positive=True)
 r0, w0 = sp.symbols("r0 omega0", positive=True)

@@ -1,0 +1,131 @@
+"""Integrators: a batched fixed-step RK4 (the environments) and an adaptive DOP853 reference.
+
+``simulate`` runs either on any model with ``derivative(t, x, Q)`` (``FullModel``,
+``CircularModel``) and stops at the climber limits ``[l_min, L - l_min]``.
+"""
+from __future__ import annotations
+
+import dataclasses
+from typing import Callable
+
+import numpy as np
+from scipy.integrate import solve_ivp
+
+from .equations import SingularConfigurationError
+
+
+def rk4_step(model, t: float, x, Q, dt: float, substeps: int = 1):
+    """Advance states ``x`` (..., n) by ``dt`` seconds under forces ``Q`` held constant,
+    in ``substeps`` classical Runge-Kutta steps."""
+    h = dt / substeps
+    f = model.derivative
+    for _ in range(substeps):
+        k1 = f(t, x, Q)
+        k2 = f(t + h / 2, x + h / 2 * k1, Q)
+        k3 = f(t + h / 2, x + h / 2 * k2, Q)
+        k4 = f(t + h, x + h * k3, Q)
+        x = x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+        t = t + h
+    return x
+
+
+def state_scale(model) -> np.ndarray:
+    """Typical magnitude of each state component (for tolerances and scaling)."""
+    p = model.params
+    w = p.orbit_rate
+    if getattr(model, "full_state", False):
+        pos = np.array([p.orbit_radius, 1.0, 1.0, 1.0, p.tether_length])
+        return np.concatenate([pos, w * pos])
+    scale = [1.0, 1.0, w, w]
+    if model.state_dim == 6:
+        scale += [p.tether_length, w * p.tether_length]
+    return np.array(scale)
+
+
+@dataclasses.dataclass
+class SimResult:
+    """A simulated trajectory: times (n,), s; states (n, dim); forces applied over each
+    interval (n-1, force_dim); ``status`` 'ok', or 'l1_limit' when the climber came within
+    ``l_min`` of a tether end (the last sample is then at that event)."""
+
+    t: np.ndarray
+    x: np.ndarray
+    forces: np.ndarray
+    status: str = "ok"
+
+
+ForceLaw = Callable[[float, np.ndarray], np.ndarray]
+
+
+def _limit_margin(model, t, x):
+    """Distance, m, of the climber inside [l_min, L - l_min] (negative outside)."""
+    p = model.params
+    l1 = model.l1(t, x)
+    return np.minimum(l1 - p.l_min, p.tether_length - p.l_min - l1)
+
+
+def simulate(model, x0, t_end: float, dt: float, forces: ForceLaw | np.ndarray | None = None,
+             method: str = "DOP853", rtol: float = 1e-12, substeps: int = 1,
+             stop_at_limit: bool = True) -> SimResult:
+    """Simulate from ``x0`` for ``t_end`` seconds, sampling (and updating the forces) every
+    ``dt`` seconds.
+
+    Args:
+        forces: ``None`` (zero), a constant array (force_dim,), or a law ``Q(t, x)`` evaluated
+            at each sample and held until the next (zero-order hold, as a digital controller).
+        method: 'DOP853' (adaptive, relative tolerance ``rtol`` on every component's scale)
+            or 'rk4' (``substeps`` fixed RK4 steps per sample).
+        stop_at_limit: end at the event where the climber reaches ``l_min`` from an end.
+    """
+    if not (np.isfinite(t_end) and t_end > 0):
+        raise ValueError(f"t_end = {t_end!r} must be a positive number of seconds")
+    if not (np.isfinite(dt) and 0 < dt <= t_end):
+        raise ValueError(f"dt = {dt!r} must lie in (0, t_end = {t_end}] seconds")
+    if method not in ("DOP853", "rk4"):
+        raise ValueError(f"method = {method!r} is not one of 'DOP853', 'rk4'")
+    x = np.asarray(x0, dtype=float).copy()
+    if x.shape != (model.state_dim,):
+        raise ValueError(f"x0 has shape {x.shape}, expected ({model.state_dim},)")
+    n = int(round(t_end / dt))
+    zero = np.zeros(model.force_dim)
+
+    def law(t, x):
+        if forces is None:
+            return zero
+        if callable(forces):
+            return np.asarray(forces(t, x), dtype=float)
+        return np.asarray(forces, dtype=float)
+
+    atol = rtol * state_scale(model)
+    ts, xs, qs = [0.0], [x], []
+    status = "ok"
+    check = stop_at_limit and (getattr(model, "full_state", False) or model.state_dim == 6)
+    for k in range(n):
+        t0 = k * dt
+        Q = law(t0, x)
+        if method == "rk4":
+            x_new, t_new = rk4_step(model, t0, x, Q, dt, substeps), t0 + dt
+            if check and _limit_margin(model, t_new, x_new) < 0:
+                status = "l1_limit"
+        else:
+            def event(t, y, _Q):
+                return _limit_margin(model, t, y)
+            event.terminal = True
+            try:
+                sol = solve_ivp(model.derivative, (t0, t0 + dt), x, method="DOP853", args=(Q,),
+                                rtol=rtol, atol=atol, events=event if check else None)
+            except SingularConfigurationError:
+                status = "l1_limit"
+                break
+            x_new, t_new = sol.y[:, -1], sol.t[-1]
+            if check and sol.status == 1:
+                status = "l1_limit"
+        if not np.all(np.isfinite(x_new)):
+            raise FloatingPointError(f"integration produced a non-finite state at t = {t_new} s")
+        ts.append(t_new)
+        xs.append(x_new)
+        qs.append(Q)
+        x = x_new
+        if status != "ok":
+            break
+    return SimResult(np.array(ts), np.array(xs), np.array(qs).reshape(-1, model.force_dim), status)

@@ -1,0 +1,110 @@
+"""Circular-orbit reduced models (paper sections 4.3 and 5).
+
+The reference point (A or C) is held on the circle ``r = r0``, ``nu = omega0 t``
+(``params.orbit_radius``, ``params.orbit_rate``); the remaining coordinates obey the full
+model's Lagrange equations with ``r, nu`` and their rates substituted (generated from the
+same Lagrangian). The climber is
+
+- ``"fixed"``: at ``l1_fixed`` (default mid-tether); state ``(theta1, theta2, theta1_dot,
+  theta2_dot)``, forces ``(Q_theta1, Q_theta2)``;
+- ``"prescribed"``: moved by a :class:`ClimberProfile`; same state and forces;
+- ``"free"``: a state, driven by ``Q_l1``; state ``(theta1, theta2, theta1_dot, theta2_dot,
+  l1, l1_dot)``, forces ``(Q_theta1, Q_theta2, Q_l1)``.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from ..params import TSSParams, check_formulation
+from .climber import ClimberProfile
+from .equations import check_configuration, reduced_terms, solve_accelerations
+
+CLIMBER_MODES = ("fixed", "prescribed", "free")
+
+
+class CircularModel:
+    """Reduced model on a prescribed circular reference orbit."""
+
+    full_state = False
+
+    def __init__(self, params: TSSParams | None = None, formulation: str = "A",
+                 climber: str = "fixed", l1_fixed: float | None = None,
+                 profile: ClimberProfile | None = None):
+        self.formulation = check_formulation(formulation)
+        self.params = params if params is not None else TSSParams.for_formulation(self.formulation)
+        if climber not in CLIMBER_MODES:
+            raise ValueError(f"climber = {climber!r} is not one of {CLIMBER_MODES}")
+        self.climber = climber
+        p = self.params
+        self.l1_fixed = p.tether_length / 2 if l1_fixed is None else p.check_l1(l1_fixed, "l1_fixed")
+        if climber == "prescribed":
+            self.profile = profile if profile is not None else ClimberProfile()
+            p.check_l1(self.profile.l_start, "profile.l_start")
+            p.check_l1(self.profile.l_end, "profile.l_end")
+        else:
+            self.profile = None
+        self.state_dim = 6 if climber == "free" else 4
+        self.force_dim = 3 if climber == "free" else 2
+
+    def climber_state(self, t, x):
+        """(l1 m, l1_dot m/s, l1_ddot m/s^2 or None if free) at time ``t`` and states ``x``."""
+        x = np.asarray(x)
+        if self.climber == "free":
+            return x[..., 4], x[..., 5], None
+        if self.climber == "prescribed":
+            return self.profile(t)
+        return self.l1_fixed, 0.0, 0.0
+
+    def l1(self, t, x):
+        l1 = self.climber_state(t, x)[0]
+        return np.broadcast_to(l1, np.shape(x)[:-1])
+
+    def derivative(self, t, x, Q=None):
+        """State derivative at time ``t``, s, under forces ``Q`` (..., force_dim)."""
+        x = np.asarray(x, dtype=float)
+        l1, l1_dot, l1_ddot = self.climber_state(t, x)
+        if self.climber == "free":
+            check_configuration(l1, self.params)
+        theta, theta_dot = x[..., 0:2], x[..., 2:4]
+        M, h = reduced_terms(self.formulation, theta, theta_dot, l1, l1_dot, self.params)
+        rhs = -h
+        if Q is not None:
+            Q = np.asarray(Q, dtype=float)
+            rhs = rhs.copy()
+            rhs[..., :Q.shape[-1]] += Q
+        xdot = np.empty(np.broadcast_shapes(x.shape, rhs.shape[:-1] + (self.state_dim,)))
+        if self.climber == "free":
+            acc = solve_accelerations(M, rhs, [0, 1, 2])
+            xdot[..., 0:2] = theta_dot
+            xdot[..., 2:4] = acc[..., 0:2]
+            xdot[..., 4] = l1_dot
+            xdot[..., 5] = acc[..., 2]
+        else:
+            pa = np.broadcast_to(np.asarray(l1_ddot, dtype=float), M.shape[:-2])[..., None]
+            xdot[..., 0:2] = theta_dot
+            xdot[..., 2:4] = solve_accelerations(M, rhs, [0, 1], [2], pa)
+        return xdot
+
+    def to_full_state(self, t, x):
+        """The physical state in the full 10-coordinate form of the same formulation."""
+        x = np.asarray(x, dtype=float)
+        l1, l1_dot, _ = self.climber_state(t, x)
+        p = self.params
+        out = np.zeros(x.shape[:-1] + (10,))
+        out[..., 0] = p.orbit_radius
+        out[..., 1] = p.orbit_rate * np.asarray(t, dtype=float)
+        out[..., 2:4] = x[..., 0:2]
+        out[..., 4] = l1
+        out[..., 6] = p.orbit_rate
+        out[..., 7:9] = x[..., 2:4]
+        out[..., 9] = l1_dot
+        return out
+
+    def initial_state(self, theta1: float = 0.0, theta2: float = 0.0,
+                      theta1_dot: float = 0.0, theta2_dot: float = 0.0) -> np.ndarray:
+        """A state with the given angles (rad) and rates (rad/s); a free climber at l1_fixed, at rest."""
+        x = np.zeros(self.state_dim)
+        x[:4] = theta1, theta2, theta1_dot, theta2_dot
+        if self.climber == "free":
+            x[4] = self.l1_fixed
+        return x
