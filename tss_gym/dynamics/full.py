@@ -9,6 +9,8 @@ from __future__ import annotations
 import numpy as np
 
 from ..params import TSSParams, check_formulation
+from . import _fast
+from ._kernel_glue import climber_samples, run_kernel
 from .climber import ClimberProfile
 from .equations import check_configuration, full_terms, solve_accelerations
 
@@ -66,6 +68,18 @@ class FullModel:
             xdot[..., 5:9] = solve_accelerations(M, rhs, self._free, [4], acc)
             xdot[..., 9] = acc[..., 0]
         return xdot
+
+    def compiled_rk4(self, t, x, Q, dt, substeps=1):
+        """RK4 step by the numba kernel of the same equations (see ``_fast``)."""
+        if self.climber is not None:
+            prof = climber_samples(self.climber, t, dt, substeps)
+        else:
+            prof = np.zeros((substeps, 3, 3))
+        check_configuration(np.asarray(x)[..., 4], self.params)
+        out = run_kernel(_fast.full_rk4, _fast.FULL_TERMS[self.formulation] if _fast.ENABLED else None,
+                         x, Q, 5, prof, dt, substeps, self.climber is not None,
+                         self.params.symbolic_args(), 4, self.params)
+        return self.constrain(t + dt, out) if self.climber is not None else out
 
     def climber_drive_force(self, t, x, Q=None):
         """Q_l1, N, that the prescribed profile takes (the l1 row of Lagrange's equations)."""

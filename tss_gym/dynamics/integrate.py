@@ -11,12 +11,21 @@ from typing import Callable
 import numpy as np
 from scipy.integrate import solve_ivp
 
+from . import _fast
 from .equations import SingularConfigurationError
 
 
-def rk4_step(model, t: float, x, Q, dt: float, substeps: int = 1):
+def rk4_step(model, t: float, x, Q, dt: float, substeps: int = 1, compiled: bool | None = None):
     """Advance states ``x`` (..., n) by ``dt`` seconds under forces ``Q`` held constant,
-    in ``substeps`` classical Runge-Kutta steps."""
+    in ``substeps`` classical Runge-Kutta steps.
+
+    ``compiled``: use the numba kernel of the same equations (default: when numba is
+    available and ``TSS_GYM_NUMBA`` is not ``0``); ``False`` forces the pure-numpy path.
+    """
+    if compiled is None:
+        compiled = _fast.ENABLED
+    if compiled:
+        return model.compiled_rk4(t, x, Q, dt, substeps)
     h = dt / substeps
     f = model.derivative
     for _ in range(substeps):
@@ -26,7 +35,7 @@ def rk4_step(model, t: float, x, Q, dt: float, substeps: int = 1):
         k4 = f(t + h, x + h * k3, Q)
         x = x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
         t = t + h
-    return x
+    return model.constrain(t, x)
 
 
 def state_scale(model) -> np.ndarray:

@@ -16,6 +16,8 @@ from __future__ import annotations
 import numpy as np
 
 from ..params import TSSParams, check_formulation
+from . import _fast
+from ._kernel_glue import climber_samples, run_kernel
 from .climber import ClimberProfile
 from .equations import check_configuration, reduced_terms, solve_accelerations
 
@@ -55,6 +57,10 @@ class CircularModel:
             return self.profile(t)
         return self.l1_fixed, 0.0, 0.0
 
+    def constrain(self, t, x):
+        """Identity: the reduced state holds no prescribed coordinate."""
+        return x
+
     def l1(self, t, x):
         l1 = self.climber_state(t, x)[0]
         return np.broadcast_to(l1, np.shape(x)[:-1])
@@ -84,6 +90,19 @@ class CircularModel:
             xdot[..., 0:2] = theta_dot
             xdot[..., 2:4] = solve_accelerations(M, rhs, [0, 1], [2], pa)
         return xdot
+
+    def compiled_rk4(self, t, x, Q, dt, substeps=1):
+        """RK4 step by the numba kernel of the same equations (see ``_fast``)."""
+        p = self.params
+        if self.climber == "prescribed":
+            prof = climber_samples(self.profile, t, dt, substeps)
+        else:
+            prof = np.zeros((substeps, 3, 3))
+            prof[..., 0] = self.l1_fixed
+        pars = (p.orbit_radius, p.orbit_rate) + p.symbolic_args()
+        return run_kernel(_fast.reduced_rk4, _fast.REDUCED_TERMS[self.formulation] if _fast.ENABLED
+                          else None, x, Q, self.force_dim, prof, dt, substeps,
+                          self.climber == "free", pars, 4 if self.climber == "free" else None, p)
 
     def to_full_state(self, t, x):
         """The physical state in the full 10-coordinate form of the same formulation."""
