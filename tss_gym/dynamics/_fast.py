@@ -22,8 +22,12 @@ if ENABLED:
     from . import _generated as _gen
 
     _jit = numba.njit(cache=True)
-    FULL_TERMS = {"A": _jit(_gen.full_terms_a), "C": _jit(_gen.full_terms_c)}
-    REDUCED_TERMS = {"A": _jit(_gen.reduced_terms_a), "C": _jit(_gen.reduced_terms_c)}
+    _full_a, _full_c = _jit(_gen.full_terms_a), _jit(_gen.full_terms_c)
+    _reduced_a, _reduced_c = _jit(_gen.reduced_terms_a), _jit(_gen.reduced_terms_c)
+    # Kernels pick the formulation by an integer (0: A, 1: C) rather than taking a function
+    # argument: dispatcher arguments cost tens of microseconds per call from Python.
+    FULL_TERMS = {"A": 0, "C": 1}
+    REDUCED_TERMS = {"A": 0, "C": 1}
 
     @_jit
     def _spd_solve(M, b, n):
@@ -57,7 +61,10 @@ if ENABLED:
         r0, w0, mA, mB, mD, L, mu, rB, rD = pars
         if free:
             l1, l1d = x[4], x[5]
-        v = terms(x[0], x[1], l1, x[2], x[3], l1d, r0, w0, mA, mB, mD, L, mu, rB, rD)
+        if terms == 0:
+            v = _reduced_a(x[0], x[1], l1, x[2], x[3], l1d, r0, w0, mA, mB, mD, L, mu, rB, rD)
+        else:
+            v = _reduced_c(x[0], x[1], l1, x[2], x[3], l1d, r0, w0, mA, mB, mD, L, mu, rB, rD)
         out[0], out[1] = x[2], x[3]
         if free:
             M = np.empty((3, 3))
@@ -109,7 +116,10 @@ if ENABLED:
         mA, mB, mD, L, mu, rB, rD = pars
         if prescribed:
             x[4], x[9] = l1, l1d
-        v = terms(x[0], x[2], x[3], x[4], x[5], x[6], x[7], x[8], x[9], mA, mB, mD, L, mu, rB, rD)
+        if terms == 0:
+            v = _full_a(x[0], x[2], x[3], x[4], x[5], x[6], x[7], x[8], x[9], mA, mB, mD, L, mu, rB, rD)
+        else:
+            v = _full_c(x[0], x[2], x[3], x[4], x[5], x[6], x[7], x[8], x[9], mA, mB, mD, L, mu, rB, rD)
         M = np.empty((5, 5))
         k = 0
         for i in range(5):

@@ -21,11 +21,16 @@ def run_kernel(kernel, terms, x, Q, force_dim, prof, dt, substeps, flag, pars, l
         raise RuntimeError("compiled kernels need numba (pip install numba) and TSS_GYM_NUMBA != 0")
     x = np.asarray(x, dtype=float)
     shape = x.shape
-    X = np.ascontiguousarray(x.reshape(-1, shape[-1]))
-    Qb = np.zeros((X.shape[0], force_dim)) if Q is None else np.ascontiguousarray(
-        np.broadcast_to(np.asarray(Q, dtype=float), shape[:-1] + (force_dim,)).reshape(-1, force_dim))
+    X = x.reshape(-1, shape[-1])
+    if Q is None:
+        Qb = np.zeros((X.shape[0], force_dim))
+    else:
+        Qb = np.asarray(Q, dtype=float)
+        if Qb.shape != shape[:-1] + (force_dim,):
+            Qb = np.broadcast_to(Qb, shape[:-1] + (force_dim,))
+        Qb = Qb.reshape(-1, force_dim)
     out = kernel(terms, X, Qb, prof, dt / substeps, substeps, flag, pars)
-    if not np.all(np.isfinite(out)):
+    if not np.isfinite(out).all():
         raise SingularConfigurationError(
             "the RK4 step left the valid configurations (non-finite state): the climber reached "
             "a tether end or the step is too large")

@@ -45,6 +45,8 @@ class CircularModel:
             p.check_l1(self.profile.l_end, "profile.l_end")
         else:
             self.profile = None
+        self._constant_prof = {}
+        self._kernel_pars = (p.orbit_radius, p.orbit_rate) + p.symbolic_args()
         self.state_dim = 6 if climber == "free" else 4
         self.force_dim = 3 if climber == "free" else 2
 
@@ -96,13 +98,16 @@ class CircularModel:
         p = self.params
         if self.climber == "prescribed":
             prof = climber_samples(self.profile, t, dt, substeps)
-        else:
-            prof = np.zeros((substeps, 3, 3))
-            prof[..., 0] = self.l1_fixed
-        pars = (p.orbit_radius, p.orbit_rate) + p.symbolic_args()
+        else:  # constant: cached per number of substeps
+            prof = self._constant_prof.get(substeps)
+            if prof is None:
+                prof = np.zeros((substeps, 3, 3))
+                prof[..., 0] = self.l1_fixed
+                self._constant_prof[substeps] = prof
         return run_kernel(_fast.reduced_rk4, _fast.REDUCED_TERMS[self.formulation] if _fast.ENABLED
                           else None, x, Q, self.force_dim, prof, dt, substeps,
-                          self.climber == "free", pars, 4 if self.climber == "free" else None, p)
+                          self.climber == "free", self._kernel_pars,
+                          4 if self.climber == "free" else None, p)
 
     def to_full_state(self, t, x):
         """The physical state in the full 10-coordinate form of the same formulation."""
