@@ -1,0 +1,477 @@
+"""What every tss-gym task shares: the :class:`TaskSpec` contract and the :class:`TSSEnv` base.
+
+The env <-> controller contract (``docs/CONTRIBUTING.md``): every environment's ``unwrapped``
+has ``params`` (:class:`~tss_gym.params.TSSParams`), ``dt`` (control interval, s) and ``task``, a
+:class:`TaskSpec` that the SDRE baseline, the evaluation and the vector env all use. The env itself
+only adds episode bookkeeping (start state, termination, penalty, info, rendering) on top of it.
+
+Scaled units (MODEL.md, "A cost that means something"): time ``tau = omega0 t``; the scaled error is
+``e = (x - reference(t)) / scale`` with
+
+==========================  ===================================  =======================
+component                   scale                                constant here
+==========================  ===================================  =======================
+libration angle             0.1 rad                              ``ANGLE_SCALE``
+libration rate              0.1 omega0 rad/s                     ``RATE_SCALE * omega0``
+climber position ``l1``     1,000 km                             ``CLIMBER_SCALE``
+climber speed               omega0 * 1,000 km (72.9 m/s)         ``omega0 * CLIMBER_SCALE``
+orbit radius ``r``          r0 (weight 0)                        ``params.orbit_radius``
+orbit angle ``nu``          1 rad (weight 0)
+radial speed, orbit rate    r0 omega0, omega0 (weight 0)
+==========================  ===================================  =======================
+
+and the action ``a`` in [-1, 1] (``Q[force_index] = force_limits * a``). The running cost rate per
+unit of ``tau`` is ``c(t, x, a) = e'Qe + a'Ra`` and a step's reward is
+``-(omega0 dt) * (c(t0, x0, a) + c(t1, x1, a)) / 2`` (trapezoid, action held over the step).
+"""
+from __future__ import annotations
+
+import math
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+
+from ..dynamics import SingularConfigurationError, inertial_kinematics, rk4_step
+from ..params import TSSParams, check_formulation, check_range
+
+ANGLE_SCALE = 0.1  #: rad, scale of the libration angles in the cost and the observation
+RATE_SCALE = 0.1  #: times omega0, rad/s: scale of the libration rates
+CLIMBER_SCALE = 1.0e6  #: m, scale of the climber position error (speed: omega0 * this)
+OBS_LIMIT = 1.0e3  #: bound of the unbounded observation features (values are clipped to it)
+DEFAULT_DT = 240.0  #: s, control interval
+DEFAULT_SUBSTEPS = 2  #: RK4 steps per control interval (h = 120 s)
+DEFAULT_TORQUE_LIMIT = 1.0e6  #: N*m per libration angle
+DEFAULT_CLIMBER_FORCE_LIMIT = 50.0  #: N on the climber along the tether
+DEFAULT_ANGLE_BOUND = math.radians(60.0)  #: rad, |theta| beyond it ends a circular-task episode
+DEFAULT_INIT_ANGLE = math.radians(5.0)  #: rad, start angles uniform in +-this
+DEFAULT_INIT_RATE = 0.1  #: times omega0: start rates uniform in +-this * omega0
+DEFAULT_ORBITS = 2.0  #: episode length in orbits 2 pi / omega0
+
+TERMINATION_REASONS = ("climber_limit", "angle_bound", "integration_failure")
+
+
+def _as_weight_matrix(name: str, value, n: int, default, positive: bool) -> np.ndarray:
+    """A (n, n) symmetric weight matrix from None (default), a scalar, a diagonal or a matrix."""
+    if value is None:
+        value = default
+    w = np.array(value, dtype=float)
+    if w.ndim == 0:
+        w = w * np.eye(n)
+    elif w.ndim == 1:
+        if w.shape != (n,):
+            raise ValueError(f"{name} has shape {w.shape}; expected a scalar, ({n},) or ({n}, {n})")
+        w = np.diag(w)
+    if w.shape != (n, n):
+        raise ValueError(f"{name} has shape {w.shape}; expected a scalar, ({n},) or ({n}, {n})")
+    if not np.all(np.isfinite(w)) or not np.allclose(w, w.T):
+        raise ValueError(f"{name} must be a finite symmetric matrix")
+    eig = np.linalg.eigvalsh(w)
+    if positive and not eig.min() > 0:
+        raise ValueError(f"{name} must be positive definite (eigenvalues in (0, inf)); got min {eig.min():g}")
+    if not positive and not eig.min() >= -1e-12 * max(1.0, eig.max()):
+        raise ValueError(f"{name} must be positive semi-definite (eigenvalues in [0, inf)); "
+                         f"got min {eig.min():g}")
+    return w
+
+
+def check_int(name: str, value, low: int) -> int:
+    """An integer >= low, else ValueError naming ``name``."""
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < low:
+        raise ValueError(f"{name} = {value!r} must be an integer in [{low}, inf)")
+    return int(value)
+
+
+class TaskSpec:
+    """The task as a controller sees it (docs/CONTRIBUTING.md, "The env <-> controller contract").
+
+    Attributes:
+        model: the exact :class:`~tss_gym.dynamics.FullModel` / ``CircularModel`` the env integrates.
+        params: ``model.params``.
+        dt, substeps: control interval, s; RK4 steps per interval.
+        force_index: (n_act,) int, indices in the model's generalized-force vector (length
+            ``model.force_dim``) that the actions drive.
+        force_limits: (n_act,) physical limit per action, N*m or N: ``Q[force_index] = force_limits * a``.
+        scale: (state_dim,) scaled error ``e = (x - reference(t)) / scale``.
+        Q: (state_dim, state_dim), R: (n_act, n_act) weights of the cost rate ``e'Qe + a'Ra``.
+        target: climber target position l1*, m, of the current episode (None for tasks without).
+            ``reference`` uses it unless a ``target`` argument is given (batched targets).
+        target_index: index of ``l1`` in the state (None if the climber is not a state).
+        obs_index, obs_offset, obs_scale: the state features of the observation,
+            ``(x[obs_index] - obs_offset) / obs_scale``; followed by the task's extra features
+            (``obs_names`` lists them all).
+        time_horizon: s, for tasks whose dynamics depend on t (the climber profile): the episode
+            length; the observation then carries the profile phase and ``t / time_horizon``.
+    """
+
+    def __init__(self, model, dt: float, substeps: int, force_index, force_limits, scale, Q, R,
+                 reference_state, *, obs_index, obs_offset, obs_scale, obs_low, obs_high, obs_names,
+                 target: float | None = None, target_index: int | None = None,
+                 time_horizon: float | None = None, nu_index: int | None = None):
+        self.model = model
+        self.params: TSSParams = model.params
+        self.omega0 = self.params.orbit_rate
+        self.dt = float(dt)
+        self.substeps = int(substeps)
+        self.force_index = np.asarray(force_index, dtype=int)
+        self.force_limits = np.asarray(force_limits, dtype=float)
+        self.n_act = len(self.force_index)
+        self.state_dim = model.state_dim
+        self.force_dim = model.force_dim
+        self.scale = np.asarray(scale, dtype=float)
+        self.Q = np.asarray(Q, dtype=float)
+        self.R = np.asarray(R, dtype=float)
+        self._ref0 = np.asarray(reference_state, dtype=float)
+        self.target = None if target is None else float(target)
+        self.target_index = target_index
+        self.nu_index = nu_index  # the orbit angle's reference is omega0 t (full model)
+        self.time_horizon = None if time_horizon is None else float(time_horizon)
+        self.obs_index = np.asarray(obs_index, dtype=int)
+        self.obs_offset = np.asarray(obs_offset, dtype=float)
+        self.obs_scale = np.asarray(obs_scale, dtype=float)
+        self.obs_low = np.asarray(obs_low, dtype=np.float32)
+        self.obs_high = np.asarray(obs_high, dtype=np.float32)
+        self.obs_names = tuple(obs_names)
+        self.obs_dim = len(self.obs_names)
+        assert len(self.obs_low) == len(self.obs_high) == self.obs_dim
+        assert self.scale.shape == (self.state_dim,) and self.Q.shape == (self.state_dim,) * 2
+        assert self.R.shape == (self.n_act, self.n_act)
+
+    # ---- forces -------------------------------------------------------------------------
+    def forces(self, a) -> np.ndarray:
+        """The model's generalized-force vector (..., force_dim), N*m / N, of actions (..., n_act)."""
+        a = np.asarray(a, dtype=float)
+        Qf = np.zeros(a.shape[:-1] + (self.force_dim,))
+        Qf[..., self.force_index] = self.force_limits * a
+        return Qf
+
+    # ---- cost ---------------------------------------------------------------------------
+    def reference(self, t, target=None) -> np.ndarray:
+        """Regulation target (..., state_dim) at time(s) ``t``, s (shape of ``t`` and ``target``
+        broadcast). Angles and their rates: 0; climber: ``target`` (default ``self.target``) at
+        rest; full model: ``r0, omega0 t, r_dot = 0, nu_dot = omega0`` (weight 0, see ``Q``)."""
+        target = self.target if target is None else target
+        shape = np.broadcast_shapes(np.shape(t), np.shape(target) if target is not None else ())
+        ref = np.broadcast_to(self._ref0, shape + (self.state_dim,)).copy()
+        if self.target_index is not None and target is not None:
+            ref[..., self.target_index] = target
+        if self.nu_index is not None:
+            ref[..., self.nu_index] = self.omega0 * np.asarray(t, dtype=float)
+        return ref
+
+    def error(self, t, x, target=None) -> np.ndarray:
+        """Scaled error ``(x - reference(t)) / scale`` (..., state_dim)."""
+        return (np.asarray(x, dtype=float) - self.reference(t, target)) / self.scale
+
+    def state_cost(self, t, x, target=None) -> np.ndarray:
+        """``e'Qe`` (...)."""
+        e = self.error(t, x, target)
+        return np.einsum("...i,ij,...j->...", e, self.Q, e)
+
+    def action_cost(self, a) -> np.ndarray:
+        """``a'Ra`` (...)."""
+        a = np.asarray(a, dtype=float)
+        return np.einsum("...i,ij,...j->...", a, self.R, a)
+
+    def running_cost(self, t, x, a, target=None) -> np.ndarray:
+        """Cost rate per unit of scaled time ``tau = omega0 t``: ``e'Qe + a'Ra`` (batched)."""
+        return self.state_cost(t, x, target) + self.action_cost(a)
+
+    def step_cost(self, t0, x0, a, x1, target=None) -> np.ndarray:
+        """Cost of one control interval from (t0, x0) to (t0 + dt, x1) with action ``a`` held:
+        ``(omega0 dt) (c(t0, x0, a) + c(t1, x1, a)) / 2``; the reward is its negative."""
+        t1 = np.asarray(t0, dtype=float) + self.dt
+        return (self.omega0 * self.dt) * 0.5 * (self.running_cost(t0, x0, a, target)
+                                                + self.running_cost(t1, x1, a, target))
+
+    # ---- observation --------------------------------------------------------------------
+    def _profile_phase(self, t):
+        prof = self.model.profile
+        return np.clip(np.asarray(t, dtype=float) / prof.duration, 0.0, 1.0)
+
+    def encode(self, t, x, target=None) -> np.ndarray:
+        """Observation (..., obs_dim), float32, of states ``x`` (..., state_dim) at time(s) ``t``.
+
+        Features beyond ``obs_low``/``obs_high`` are clipped to them (``OBS_LIMIT`` for the
+        unbounded ones), so the observation is always finite and inside the observation space."""
+        x = np.asarray(x, dtype=float)
+        parts = [(x[..., self.obs_index] - self.obs_offset) / self.obs_scale]
+        batch = x.shape[:-1]
+        L = self.params.tether_length
+        if self.time_horizon is not None:  # prescribed climber: l1, l1_dot, phase, clock
+            l1, l1d, _ = self.model.climber_state(t, x)
+            tt = np.broadcast_to(np.asarray(t, dtype=float), batch)
+            parts += [np.broadcast_to(2.0 * l1 / L - 1.0, batch)[..., None],
+                      np.broadcast_to(l1d / (self.omega0 * CLIMBER_SCALE), batch)[..., None],
+                      np.broadcast_to(self._profile_phase(tt), batch)[..., None],
+                      (tt / self.time_horizon)[..., None]]
+        if self.target_index is not None:
+            target = self.target if target is None else target
+            parts.append(np.broadcast_to(2.0 * np.asarray(target, dtype=float) / L - 1.0,
+                                         batch)[..., None])
+        obs = np.concatenate(parts, axis=-1)
+        obs = np.nan_to_num(obs, nan=0.0, posinf=OBS_LIMIT, neginf=-OBS_LIMIT)
+        return np.clip(obs, self.obs_low, self.obs_high).astype(np.float32)
+
+    def decode(self, obs):
+        """(t, x) from observations (..., obs_dim): the inverse of :meth:`encode` up to float32
+        rounding (and the clipping). ``t`` is recovered where the dynamics depend on it (the
+        climber profile); elsewhere the task is time-invariant and ``t = 0`` is returned. The full
+        model's orbit angle ``nu`` is cyclic (the dynamics do not depend on it) and not observed:
+        ``x[nu] = 0``."""
+        obs = np.asarray(obs, dtype=float)
+        batch = obs.shape[:-1]
+        x = np.zeros(batch + (self.state_dim,))
+        k = len(self.obs_index)
+        x[..., self.obs_index] = obs[..., :k] * self.obs_scale + self.obs_offset
+        if self.time_horizon is not None:
+            t = obs[..., k + 3] * self.time_horizon
+        else:
+            t = np.zeros(batch)
+        if batch == ():
+            t = float(t)
+        return t, x
+
+    def decode_target(self, obs):
+        """The climber target, m, from observations (None for tasks without a target)."""
+        if self.target_index is None:
+            return None
+        return (np.asarray(obs, dtype=float)[..., -1] + 1.0) * self.params.tether_length / 2.0
+
+
+# ---------------------------------------------------------------------------------------------
+class TSSEnv(gym.Env):
+    """Shared plumbing of the tss-gym environments (a task file only builds its model and
+    :class:`TaskSpec` and samples its start state).
+
+    Step: the action (clipped to [-1, 1]) sets ``Q[force_index] = force_limits * a``, held over the
+    control interval; the model is advanced by ``substeps`` RK4 steps of ``dt / substeps``.
+    Termination (``info['termination']``): ``'climber_limit'`` (a climber that is a state leaves
+    ``[l_min, L - l_min]``), ``'angle_bound'`` (``|theta1|`` or ``|theta2|`` > ``angle_bound``),
+    ``'integration_failure'`` (singular configuration or a non-finite state: the env keeps the last
+    finite state). Truncation after ``episode_steps`` steps.
+
+    Early-end penalty: on termination the reward also loses ``n_left * omega0 dt * c_end``, with
+    ``n_left`` the steps left to the episode length and ``c_end`` the larger of the final state's
+    cost rate and ``c_bound`` = the cost rate of both angles at the bound (``angle_bound``, or
+    ``DEFAULT_ANGLE_BOUND`` when there is none) with the rest on the reference and the largest
+    action cost ``max a'Ra`` over the box: ending early costs at least as much as surviving at the
+    bound with full action.
+    """
+
+    metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 15}
+    angle_index = (0, 1)  # positions of theta1, theta2 in the state
+
+    def __init__(self, task: TaskSpec, *, episode_steps: int, angle_bound: float | None,
+                 init_angle: float, init_rate: float, render_mode: str | None = None):
+        self.task = task
+        self.model = task.model
+        self.params = task.params
+        self.dt = task.dt
+        self.episode_steps = episode_steps
+        self.angle_bound = angle_bound
+        self.init_angle = init_angle
+        self.init_rate = init_rate
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ValueError(f"render_mode = {render_mode!r} is not one of None, "
+                             f"{self.metadata['render_modes']}")
+        self.render_mode = render_mode
+        self.action_space = spaces.Box(-1.0, 1.0, (task.n_act,), np.float32)
+        self.observation_space = spaces.Box(task.obs_low, task.obs_high, (task.obs_dim,), np.float32)
+        self._climber_is_state = (task.target_index is not None)
+        # Cost rate at the bound, for the early-end penalty.
+        nominal = DEFAULT_ANGLE_BOUND if angle_bound is None else angle_bound
+        e = np.zeros(task.state_dim)
+        e[list(self.angle_index)] = nominal / task.scale[list(self.angle_index)]
+        corners = np.array(np.meshgrid(*[[-1.0, 1.0]] * task.n_act)).reshape(task.n_act, -1).T
+        self._c_bound = float(e @ task.Q @ e + task.action_cost(corners).max())
+        self._renderer = None
+        self._t = 0.0
+        self._x = None
+        self._steps = 0
+        self._last_info = None
+
+    # ---- hooks ---------------------------------------------------------------------------
+    def _sample_state(self) -> np.ndarray:
+        """Random start state (reduced-model or full state, SI)."""
+        raise NotImplementedError
+
+    def _sample_target(self):
+        return None
+
+    def _angle_rate_noise(self, x: np.ndarray, rate_index) -> np.ndarray:
+        rng = self.np_random
+        w = self.params.orbit_rate
+        x[list(self.angle_index)] += rng.uniform(-self.init_angle, self.init_angle, 2)
+        x[list(rate_index)] += rng.uniform(-self.init_rate * w, self.init_rate * w, 2)
+        return x
+
+    # ---- helpers -------------------------------------------------------------------------
+    def _l1_ok(self, t, x) -> bool:
+        p = self.params
+        l1 = float(self.model.l1(t, x))
+        return p.l_min <= l1 <= p.tether_length - p.l_min
+
+    def _angles_ok(self, x) -> bool:
+        if self.angle_bound is None:
+            return True
+        return bool(np.all(np.abs(x[list(self.angle_index)]) <= self.angle_bound))
+
+    def _check_state_option(self, x) -> np.ndarray:
+        x = np.array(x, dtype=float)
+        n = self.task.state_dim
+        if x.shape != (n,):
+            raise ValueError(f"options['state'] has shape {x.shape}; expected ({n},) "
+                             f"(the {type(self.model).__name__} state, SI, MODEL.md order)")
+        if not np.all(np.isfinite(x)):
+            raise ValueError("options['state'] must be finite")
+        if self._climber_is_state and not self._l1_ok(0.0, x):
+            p = self.params
+            raise ValueError(f"options['state'] l1 = {x[self.task.target_index]!r} m is outside "
+                             f"[l_min, L - l_min] = [{p.l_min:g}, {p.tether_length - p.l_min:g}] m")
+        if not self._angles_ok(x):
+            raise ValueError(f"options['state'] angles must lie in [-angle_bound, angle_bound] = "
+                             f"[-{self.angle_bound:g}, {self.angle_bound:g}] rad")
+        return x
+
+    def _check_target_option(self, target) -> float:
+        if self.task.target_index is None:
+            raise ValueError(f"options['target'] is not used by {type(self).__name__} (no climber target)")
+        p = self.params
+        return check_range("options['target']", target, p.l_min, p.tether_length - p.l_min,
+                           low_open=False, high_open=False)
+
+    def _check_action(self, action) -> np.ndarray:
+        a = np.asarray(action, dtype=float)
+        if a.shape != (self.task.n_act,):
+            raise ValueError(f"action has shape {a.shape}; expected ({self.task.n_act},) "
+                             "in [-1, 1] (values outside are clipped)")
+        if not np.all(np.isfinite(a)):
+            raise ValueError(f"action = {a!r} must be finite (no NaN or inf)")
+        return np.clip(a, -1.0, 1.0)
+
+    def _info(self, forces, cost_state=0.0, cost_action=0.0, termination=None, penalty=0.0):
+        task = self.task
+        full = self.model.to_full_state(self._t, self._x)
+        R, V = inertial_kinematics(self.model.formulation, full, self.params)
+        info = {"state": self._x.copy(), "time": self._t, "positions": R, "velocities": V,
+                "forces": forces, "cost_state": float(cost_state), "cost_action": float(cost_action),
+                "penalty": float(penalty), "termination": termination, "step": self._steps}
+        if task.target is not None:
+            info["target"] = task.target
+        return info
+
+    def _obs(self) -> np.ndarray:
+        return self.task.encode(self._t, self._x)
+
+    # ---- Gymnasium API --------------------------------------------------------------------
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        super().reset(seed=seed)
+        options = {} if options is None else dict(options)
+        unknown = set(options) - {"state", "target"}
+        if unknown:
+            raise ValueError(f"options keys {sorted(unknown)} are not among 'state', 'target'")
+        target = self._sample_target()
+        if "target" in options:
+            target = self._check_target_option(options["target"])
+        self.task.target = target
+        if "state" in options:
+            x = self._check_state_option(options["state"])
+        else:
+            x = self._sample_state()
+        self._t = 0.0
+        self._x = self.model.constrain(0.0, x) if hasattr(self.model, "constrain") else x
+        self._steps = 0
+        self._last_info = self._info(np.zeros(self.task.force_dim))
+        if self.render_mode == "human":
+            self.render()
+        return self._obs(), self._last_info
+
+    def step(self, action):
+        if self._x is None:
+            raise RuntimeError("call reset() before step()")
+        task = self.task
+        a = self._check_action(action)
+        Qf = task.forces(a)
+        t0, x0 = self._t, self._x
+        t1 = t0 + self.dt
+        termination = None
+        try:
+            with np.errstate(over="raise", invalid="raise", divide="raise", under="ignore"):
+                x1 = rk4_step(self.model, t0, x0, Qf, self.dt, task.substeps)
+            if not np.all(np.isfinite(x1)):
+                raise FloatingPointError("non-finite state")
+        except (SingularConfigurationError, FloatingPointError):
+            termination = "integration_failure"
+            x1 = None
+        if termination is None:
+            if self._climber_is_state and not self._l1_ok(t1, x1):
+                termination = "climber_limit"
+            elif not self._angles_ok(x1):
+                termination = "angle_bound"
+        k = self.params.orbit_rate * self.dt / 2.0
+        ca = float(task.action_cost(a))
+        cs0 = float(task.state_cost(t0, x0))
+        if x1 is not None:
+            cs1 = float(task.state_cost(t1, x1))
+            if not math.isfinite(cs1):
+                cs1 = self._c_bound
+        else:
+            cs1 = self._c_bound
+        cost_state, cost_action = k * (cs0 + cs1), 2.0 * k * ca
+        self._steps += 1
+        penalty = 0.0
+        if termination is not None:
+            n_left = max(self.episode_steps - self._steps, 0)
+            penalty = n_left * 2.0 * k * max(cs1 + ca, self._c_bound)
+        if x1 is not None:
+            self._x = x1
+            self._t = t1
+        else:  # keep the last finite state; time stands at the failed step's start
+            pass
+        truncated = termination is None and self._steps >= self.episode_steps
+        reward = -(cost_state + cost_action + penalty)
+        info = self._info(Qf, cost_state, cost_action, termination, penalty)
+        self._last_info = info
+        if self.render_mode == "human":
+            self.render()
+        return self._obs(), float(reward), termination is not None, truncated, info
+
+    def render(self):
+        if self.render_mode is None:
+            gym.logger.warn("render() called without a render_mode; pass render_mode='rgb_array' "
+                            "or 'human' to gym.make")
+            return None
+        if self._renderer is None:
+            from .render import Renderer
+            self._renderer = Renderer(self, self.render_mode)
+        return self._renderer.draw(self._last_info)
+
+    def close(self):
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
+
+
+# ---------------------------------------------------------------------------------------------
+def validate_common(*, dt, substeps, torque_limit, episode_steps, angle_bound, init_angle,
+                    init_rate, params, formulation):
+    """Validate the kwargs all tasks share; returns (formulation, params, dt, substeps,
+    torque_limit, episode_steps, angle_bound, init_angle, init_rate)."""
+    formulation = check_formulation(formulation)
+    if params is None:
+        params = TSSParams.for_formulation(formulation)
+    elif not isinstance(params, TSSParams):
+        raise ValueError(f"params = {params!r} must be a TSSParams instance")
+    dt = check_range("dt", dt, 0.0)
+    substeps = check_int("substeps", substeps, 1)
+    torque_limit = check_range("torque_limit", torque_limit, 0.0)
+    if episode_steps is None:
+        episode_steps = max(1, int(round(DEFAULT_ORBITS * 2 * math.pi / params.orbit_rate / dt)))
+    episode_steps = check_int("episode_steps", episode_steps, 1)
+    if angle_bound is not None:
+        angle_bound = check_range("angle_bound", angle_bound, 0.0)
+    init_angle = check_range("init_angle", init_angle, 0.0, angle_bound, low_open=False)
+    init_rate = check_range("init_rate", init_rate, 0.0, low_open=False)
+    return formulation, params, dt, substeps, torque_limit, episode_steps, angle_bound, init_angle, init_rate
+
