@@ -1,5 +1,37 @@
-"""tss-gym: libration control of a tethered satellite system (two-piece dumbbell)."""
+"""tss-gym: libration control of a tethered satellite system (two-piece dumbbell).
+
+``import tss_gym`` registers the eight environment IDs with Gymnasium (see :data:`ENV_IDS`);
+``gym.make("tss_gym:tss_gym/Libration-A-v0")`` imports this module first and so works without it.
+"""
 from .params import TSSParams
 
 __version__ = "0.1.0"
-__all__ = ["TSSParams"]
+
+#: Registered ID -> (entry point, formulation).
+ENV_IDS = {
+    f"tss_gym/{task}-{f}-v0": (f"tss_gym.envs.{module}:{cls}", f)
+    for task, module, cls in (("Libration", "libration", "LibrationEnv"),
+                              ("ClimberTransit", "climber_transit", "ClimberTransitEnv"),
+                              ("ClimberTransfer", "climber_transfer", "ClimberTransferEnv"),
+                              ("FullOrbit", "full_orbit", "FullOrbitEnv"))
+    for f in ("A", "C")
+}
+
+
+def register_envs() -> None:
+    """Register the eight IDs (idempotent; also the ``gymnasium.envs`` entry point).
+
+    The formulation is passed as the ``formulation`` kwarg. No ``max_episode_steps`` is registered:
+    each env truncates itself after its ``episode_steps`` kwarg (default two orbits), so that kwarg
+    and the truncation cannot disagree.
+    """
+    import gymnasium as gym
+
+    for env_id, (entry_point, formulation) in ENV_IDS.items():
+        if env_id not in gym.registry:
+            gym.register(id=env_id, entry_point=entry_point, kwargs={"formulation": formulation})
+
+
+register_envs()
+
+__all__ = ["TSSParams", "ENV_IDS", "register_envs"]

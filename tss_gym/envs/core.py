@@ -249,14 +249,20 @@ class TSSEnv(gym.Env):
     Termination (``info['termination']``): ``'climber_limit'`` (a climber that is a state leaves
     ``[l_min, L - l_min]``), ``'angle_bound'`` (``|theta1|`` or ``|theta2|`` > ``angle_bound``),
     ``'integration_failure'`` (singular configuration or a non-finite state: the env keeps the last
-    finite state). Truncation after ``episode_steps`` steps.
+    finite state). A step that fails because it carried the climber past a tether end (at the
+    default ``dt`` a fast climber can cross the last ``l_min`` = 50 km and the end within one step)
+    ends with ``'climber_limit'`` instead, also keeping the last finite state: the failure is
+    classed so when ``l1 + dt * l1_dot`` lies outside ``[l_min, L - l_min]``. Truncation after
+    ``episode_steps`` steps.
 
-    Early-end penalty: on termination the reward also loses ``n_left * omega0 dt * c_end``, with
-    ``n_left`` the steps left to the episode length and ``c_end`` the larger of the final state's
-    cost rate and ``c_bound`` = the cost rate of both angles at the bound (``angle_bound``, or
-    ``DEFAULT_ANGLE_BOUND`` when there is none) with the rest on the reference and the largest
-    action cost ``max a'Ra`` over the box: ending early costs at least as much as surviving at the
-    bound with full action.
+    Early-end penalty: on termination the end state (possibly near-singular) is not charged;
+    instead ``c_end = max(c_bound, c(t0, x0, a))`` stands for the cost rate at ``t1`` in the step's
+    trapezoid, and the reward also loses ``penalty = n_left * omega0 dt * c_end`` (``n_left``: the
+    steps left to ``episode_steps``). ``c_bound`` is the cost rate of both angles at the bound
+    (``angle_bound``, or ``DEFAULT_ANGLE_BOUND`` = 60 deg when there is none) with the rest on the
+    reference and the largest action cost over the box (``max a'Ra``). So ending early costs as
+    much as staying at the bound (or at the last in-bound state, if that is worse) with full action
+    for the rest of the episode.
     """
 
     metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 15}
@@ -311,6 +317,15 @@ class TSSEnv(gym.Env):
         p = self.params
         l1 = float(self.model.l1(t, x))
         return p.l_min <= l1 <= p.tether_length - p.l_min
+
+    def _climber_leaves(self, t, x) -> bool:
+        """Whether the climber, moving on at its current speed, would leave ``[l_min, L - l_min]``
+        within the step (a step that fails there has carried it past a tether end)."""
+        if not self._climber_is_state:
+            return False
+        i = self.task.target_index
+        n = self.task.state_dim // 2
+        return not self._l1_ok(t, x + self.dt * np.eye(self.task.state_dim)[i] * x[i + n])
 
     def _angles_ok(self, x) -> bool:
         if self.angle_bound is None:
@@ -382,6 +397,7 @@ class TSSEnv(gym.Env):
         self._t = 0.0
         self._x = self.model.constrain(0.0, x) if hasattr(self.model, "constrain") else x
         self._steps = 0
+        self._cs = float(self.task.state_cost(0.0, self._x))
         self._last_info = self._info(np.zeros(self.task.force_dim))
         if self.render_mode == "human":
             self.render()
@@ -402,7 +418,7 @@ class TSSEnv(gym.Env):
             if not np.all(np.isfinite(x1)):
                 raise FloatingPointError("non-finite state")
         except (SingularConfigurationError, FloatingPointError):
-            termination = "integration_failure"
+            termination = "climber_limit" if self._climber_leaves(t0, x0) else "integration_failure"
             x1 = None
         if termination is None:
             if self._climber_is_state and not self._l1_ok(t1, x1):
@@ -411,24 +427,23 @@ class TSSEnv(gym.Env):
                 termination = "angle_bound"
         k = self.params.orbit_rate * self.dt / 2.0
         ca = float(task.action_cost(a))
-        cs0 = float(task.state_cost(t0, x0))
-        if x1 is not None:
-            cs1 = float(task.state_cost(t1, x1))
-            if not math.isfinite(cs1):
-                cs1 = self._c_bound
-        else:
-            cs1 = self._c_bound
-        cost_state, cost_action = k * (cs0 + cs1), 2.0 * k * ca
-        self._steps += 1
+        cs0 = self._cs  # e'Qe of the current state, kept from the last step/reset
         penalty = 0.0
-        if termination is not None:
-            n_left = max(self.episode_steps - self._steps, 0)
-            penalty = n_left * 2.0 * k * max(cs1 + ca, self._c_bound)
-        if x1 is not None:
+        self._steps += 1
+        if termination is None:
+            cs1 = float(task.state_cost(t1, x1))
+            self._cs = cs1
+            cost_state, cost_action = k * (cs0 + cs1), 2.0 * k * ca
+        else:
+            # The end state may be near-singular (huge rates): charge the bound instead.
+            c_end = max(self._c_bound, cs0 + ca)
+            cost_state, cost_action = k * (cs0 + c_end - ca), 2.0 * k * ca
+            penalty = max(self.episode_steps - self._steps, 0) * 2.0 * k * c_end
+            if x1 is not None:
+                self._cs = float(task.state_cost(t1, x1))
+        if x1 is not None:  # else keep the last finite state (time stays at the step's start)
             self._x = x1
             self._t = t1
-        else:  # keep the last finite state; time stands at the failed step's start
-            pass
         truncated = termination is None and self._steps >= self.episode_steps
         reward = -(cost_state + cost_action + penalty)
         info = self._info(Qf, cost_state, cost_action, termination, penalty)

@@ -1,0 +1,126 @@
+"""The full 5-DOF model on a free orbit with an actuated climber (paper sections 4.1, 4.2)."""
+from __future__ import annotations
+
+import numpy as np
+
+from ..dynamics import FullModel
+from ..params import check_range
+from .climber_transfer import CLIMBER_OBS_NAMES, check_target_range, climber_parts
+from .core import (ANGLE_SCALE, DEFAULT_CLIMBER_FORCE_LIMIT, DEFAULT_DT, DEFAULT_INIT_ANGLE,
+                   DEFAULT_INIT_RATE, DEFAULT_SUBSTEPS, DEFAULT_TORQUE_LIMIT, OBS_LIMIT, RATE_SCALE,
+                   TaskSpec, TSSEnv, _as_weight_matrix, validate_common)
+
+
+class FullOrbitEnv(TSSEnv):
+    r"""Libration and climber control on the free (Keplerian) orbit of the 5-DOF model.
+
+    ## Description
+    :class:`~tss_gym.dynamics.FullModel` (climber free, driven by ``Q_l1``): state
+    ``(r, nu, theta1, theta2, l1, r_dot, nu_dot, theta1_dot, theta2_dot, l1_dot)`` (``rc, nuc`` in
+    formulation C; MODEL.md), generalized forces ``(Q_r, Q_nu, Q_theta1, Q_theta2, Q_l1)``. The
+    actions drive ``Q_theta1``, ``Q_theta2`` and ``Q_l1``; ``Q_r = Q_nu = 0``: the torques and the
+    climber force are internal to the system, so they cannot change its orbit (which is why ``r`` and
+    ``nu`` carry no cost). The section 4.1 start (all masses on the local radial, rigid rotation at
+    omega0) is not an equilibrium of the free orbit: uncontrolled, the system librates and the
+    climber slides towards a tether end within hours (paper 4.1/4.2). With no angle bound, a zero
+    action from ``options={'state': FullModel.initial_state()}`` replays the free flight exactly
+    (``simulate(model, x0, ..., method='rk4')`` with the same ``dt``/``substeps``) until the climber
+    comes within ``l_min`` of an end.
+
+    ## Action Space
+    ``Box(-1, 1, (3,), float32)``, clipped: ``Q_theta1 = torque_limit * a0``,
+    ``Q_theta2 = torque_limit * a1`` (N*m, default 1.0e6), ``Q_l1 = climber_force_limit * a2``
+    (N, default 50).
+
+    ## Observation Space
+    ``Box(low, high, (10,), float32)`` (features clipped to the box; ``nu`` is cyclic, the dynamics
+    do not depend on it, so it is left out and ``task.decode`` returns ``nu = 0``, ``t = 0``):
+
+    | Num | Observation | Bounds |
+    |-----|-------------|--------|
+    | 0 | ``r / r0 - 1`` | [-1, 1000] |
+    | 1-2 | ``theta_k / 0.1`` (rad; not wrapped) | +-1000 |
+    | 3 | ``2 l1 / L - 1`` | [-1, 1] |
+    | 4 | ``r_dot / (r0 omega0)`` | +-1000 |
+    | 5 | ``nu_dot / omega0 - 1`` | +-1000 |
+    | 6-7 | ``theta_k_dot / (0.1 omega0)`` | +-1000 |
+    | 8 | ``l1_dot / (omega0 * 1,000 km)`` | +-1000 |
+    | 9 | target ``2 l1* / L - 1`` | [-1, 1] |
+
+    ## Rewards
+    ``e = (x - reference(t)) / scale`` with the reference ``(r0, omega0 t, 0, 0, l1*, 0, omega0, 0, 0,
+    0)`` and scales ``(r0, 1, 0.1, 0.1, 1,000 km, r0 omega0, omega0, 0.1 omega0, 0.1 omega0,
+    omega0 * 1,000 km)``; ``Q = diag(0, 0, 1, 1, 1, 0, 0, 1, 1, 1)`` (orbit terms weight 0: internal
+    forces cannot regulate the orbit), ``R = I3``. Reward ``-(omega0 dt)`` times the trapezoid of
+    ``e'Qe + a'Ra`` over the step, minus the early-end penalty (:class:`~tss_gym.envs.core.TSSEnv`;
+    with no angle bound its ``c_bound`` uses 60 deg).
+
+    ## Starting State
+    The paper's section 4.1 state (``r = r0`` = 42,522 km (A) / 47,522 km (C), ``nu = 0``,
+    ``l1 = L/2`` at rest, ``nu_dot = omega0``) with ``theta1, theta2`` uniform in ``+-init_angle``
+    (5 deg) and their rates uniform in ``+-init_rate * omega0`` (0.1 omega0). Target ``l1*``
+    uniform in ``target_range * L`` (default (0.5, 0.5): mid-tether). ``options={'state': x}``
+    (the full 10-state, SI) and ``options={'target': l1*}`` set them exactly.
+
+    ## Episode End
+    Terminated when ``l1`` leaves ``[l_min, L - l_min]``, an angle leaves ``+-angle_bound`` (default
+    None: no bound), or the integration fails; truncated after ``episode_steps`` (718: two orbits
+    2 pi / omega0 at 240 s; the free orbit's period is close to it).
+
+    ## Arguments
+    As :class:`~tss_gym.envs.climber_transfer.ClimberTransferEnv` (``formulation``, ``params``,
+    ``torque_limit``, ``climber_force_limit``, ``dt``, ``substeps``, ``episode_steps``,
+    ``init_angle``, ``init_rate``, ``angle_bound`` (default None), ``Q`` (10x10), ``R``,
+    ``target_range`` (default (0.5, 0.5)), ``render_mode``).
+
+    ``info``: as LibrationEnv plus ``target``; ``forces`` is the full 5-vector
+    ``(Q_r, Q_nu, Q_theta1, Q_theta2, Q_l1)`` (N, N*m, N*m, N*m, N) with ``Q_r = Q_nu = 0``.
+    """
+
+    angle_index = (2, 3)
+
+    def __init__(self, formulation: str = "A", params=None, torque_limit: float = DEFAULT_TORQUE_LIMIT,
+                 climber_force_limit: float = DEFAULT_CLIMBER_FORCE_LIMIT, dt: float = DEFAULT_DT,
+                 substeps: int = DEFAULT_SUBSTEPS, episode_steps: int | None = None,
+                 init_angle: float = DEFAULT_INIT_ANGLE, init_rate: float = DEFAULT_INIT_RATE,
+                 angle_bound: float | None = None, Q=None, R=None, target_range=(0.5, 0.5),
+                 render_mode: str | None = None):
+        (formulation, params, dt, substeps, torque_limit, episode_steps, angle_bound, init_angle,
+         init_rate) = validate_common(dt=dt, substeps=substeps, torque_limit=torque_limit,
+                                      episode_steps=episode_steps, angle_bound=angle_bound,
+                                      init_angle=init_angle, init_rate=init_rate, params=params,
+                                      formulation=formulation)
+        climber_force_limit = check_range("climber_force_limit", climber_force_limit, 0.0)
+        self.target_range = check_target_range(target_range, params)
+        model = FullModel(params, formulation)
+        w, r0, L = params.orbit_rate, params.orbit_radius, params.tether_length
+        cs, coff, cosc, clo, chi = climber_parts(params)
+        a, rt = ANGLE_SCALE, RATE_SCALE * w
+        scale = np.array([r0, 1.0, a, a, cs[0], r0 * w, w, rt, rt, cs[1]])
+        q_default = np.array([0, 0, 1, 1, 1, 0, 0, 1, 1, 1], dtype=float)
+        ref = np.array([r0, 0.0, 0.0, 0.0, L / 2, 0.0, w, 0.0, 0.0, 0.0])
+        obs_index = [0, 2, 3, 4, 5, 6, 7, 8, 9]
+        obs_offset = np.array([r0, 0.0, 0.0, coff[0], 0.0, w, 0.0, 0.0, 0.0])
+        obs_scale = np.array([r0, a, a, cosc[0], r0 * w, w, rt, rt, cosc[1]])
+        big = OBS_LIMIT
+        obs_low = np.array([-1.0, -big, -big, -1.0, -big, -big, -big, -big, -big, -1.0])
+        obs_high = np.array([big, big, big, 1.0, big, big, big, big, big, 1.0])
+        names = ("r/r0 - 1", "theta1/0.1", "theta2/0.1", CLIMBER_OBS_NAMES[0], "r_dot/(r0 omega0)",
+                 "nu_dot/omega0 - 1", "theta1_dot/(0.1 omega0)", "theta2_dot/(0.1 omega0)",
+                 CLIMBER_OBS_NAMES[1], "2 target/L - 1")
+        task = TaskSpec(model, dt, substeps, [2, 3, 4],
+                        [torque_limit, torque_limit, climber_force_limit], scale,
+                        _as_weight_matrix("Q", Q, 10, q_default, positive=False),
+                        _as_weight_matrix("R", R, 3, 1.0, positive=True), ref,
+                        obs_index=obs_index, obs_offset=obs_offset, obs_scale=obs_scale,
+                        obs_low=obs_low, obs_high=obs_high, obs_names=names,
+                        target=L * sum(self.target_range) / 2, target_index=4, nu_index=1)
+        super().__init__(task, episode_steps=episode_steps, angle_bound=angle_bound,
+                         init_angle=init_angle, init_rate=init_rate, render_mode=render_mode)
+
+    def _sample_target(self):
+        lo, hi = self.target_range
+        return float(self.np_random.uniform(lo, hi) * self.params.tether_length)
+
+    def _sample_state(self):
+        return self._angle_rate_noise(self.model.initial_state(), (7, 8))
