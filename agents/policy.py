@@ -1,0 +1,61 @@
+"""Policies with stable-baselines3's ``predict`` signature, so one evaluation loop scores the
+SDRE baseline, zero torque and the learned agents alike."""
+from __future__ import annotations
+
+import numpy as np
+
+from .sdre import SDREController
+
+
+def _task_of(env):
+    """The ``TaskSpec`` of an env (wrapped or not) or a TaskSpec itself."""
+    if hasattr(env, "decode") and hasattr(env, "model"):
+        return env
+    base = getattr(env, "unwrapped", env)
+    task = getattr(base, "task", None)
+    if task is None:
+        raise ValueError(f"{env!r} has no task (TaskSpec): not a tss-gym environment")
+    return task
+
+
+class SDREPolicy:
+    """SDRE with a prescribed degree of stability, acting on observations.
+
+    ``SDREPolicy(env, alpha=0.0, Q=None, R=None, **controller_kwargs)``: ``alpha`` in 1/s;
+    ``Q``, ``R`` in the task's scaled units (default: the env's own cost weights, ``task.Q``,
+    ``task.R``). ``predict`` decodes each observation into (t, x) (``task.decode``, and
+    ``task.decode_target`` for the climber target), so it uses nothing but the observation; the
+    previous decision's Riccati solution is kept only as the solver's warm start (the answer does
+    not depend on it beyond the solver tolerance).
+    """
+
+    def __init__(self, env, alpha: float = 0.0, Q=None, R=None, **kwargs):
+        self.task = _task_of(env)
+        self.controller = SDREController(self.task, alpha=alpha, Q=Q, R=R, **kwargs)
+        self.observation_dim = self.task.obs_dim
+        self.last_info = None
+
+    @property
+    def alpha(self) -> float:
+        return self.controller.alpha
+
+    def predict(self, observation, state=None, episode_start=None, deterministic=True,
+                return_info: bool = False):
+        """Action(s) for observation(s) ``(obs_dim,)`` or ``(n, obs_dim)``; returns
+        ``(action, state)`` with ``state`` passed through (the policy is feedback only)."""
+        obs = np.asarray(observation, dtype=float)
+        if obs.shape[-1:] != (self.observation_dim,) or obs.ndim > 2:
+            raise ValueError(f"observation has shape {obs.shape}; expected ({self.observation_dim},) "
+                             f"or (n, {self.observation_dim})")
+        single = obs.ndim == 1
+        obs2 = obs[None] if single else obs
+        if episode_start is not None:
+            self.controller.reset(np.atleast_1d(np.asarray(episode_start, dtype=bool)))
+        t, x = self.task.decode(obs2)
+        target = self.task.decode_target(obs2) if hasattr(self.task, "decode_target") else None
+        out = self.controller.decide(np.atleast_1d(t), x, target, return_info=return_info)
+        a = out[0] if return_info else out
+        if return_info:
+            self.last_info = out[1]
+        a = a.astype(np.float32)
+        return (a[0] if single else a), state

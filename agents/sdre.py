@@ -1,0 +1,316 @@
+"""SDRE control with a prescribed degree of stability (paper section 3) for every tss-gym task.
+
+Units. Everything is solved in the task's scaled units (``TaskSpec``, ``tss_gym/envs/core.py``):
+error ``e = (x - x_ref) / scale``, scaled time ``tau = omega0 t``, action ``a = Q_phys / force_limits``
+in [-1, 1]; the cost is the env's own ``int (e'Qe + a'Ra) dtau``. With ``D = diag(scale)``:
+
+    A_s = D^-1 A_SI D / omega0,   B_s = D^-1 B_SI diag(force_limits) / omega0,   alpha_s = alpha / omega0,
+
+so a degree of stability ``alpha`` in 1/s is ``alpha / omega0`` per unit of ``tau``. In SI the
+Riccati data are ~1e-16 (``B``) against ~1e-9 (``A``); scaled, the entries are O(1e-2..1e3).
+
+Factorization (state-dependent coefficients). The paper factors its hand-derived equations as
+``f(x) = A(x) x`` by grouping terms (e.g. ``sin(theta)/theta``). Here ``f`` is *the same function
+the environment integrates* (``task.model.derivative``, generated from the Lagrangian; never
+retyped), and the SDC is built numerically about the reference ``x_ref``:
+
+    f(x) - f(x_ref) = A(x) (x - x_ref),
+    A(x) = J_bar + (Delta f - J_bar e) e' / (e'e),   J_bar = sum_k w_k J(x_ref + s_k (x - x_ref)),
+
+with ``J`` the Jacobian by central differences (in scaled coordinates) and ``(s_k, w_k)`` Gauss-
+Legendre points on [0, 1]. ``J_bar e`` is the exact integral ``int_0^1 J ds e = Delta f`` up to
+quadrature and difference errors; the rank-one term removes that remainder, so ``A(x) e`` equals
+``Delta f`` to rounding (test ``test_sdc_exact``). Like every SDC it is one of infinitely many
+(the paper's grouping is another); it tends to the Jacobian at the reference (so near the target
+the controller is the LQR of the linearization) and is smooth in ``x`` away from it. ``B(x)`` is the
+exact ``df/dQ`` (the equations are affine in the generalized forces), from one extra evaluation
+per actuator with ``Q = force_limit``. All probes of a decision (and of a whole batch of
+decisions) go through ONE batched ``derivative`` call.
+
+Regulated states, drift and orbit states. The regulated states are those with a positive diagonal
+weight in ``Q`` (libration: all 4; climber transfer: all 6; full orbit: theta, l1 and their rates).
+The others (the full model's ``r, nu, r_dot, nu_dot``, weight 0) are *not* regulated and removed
+from the Riccati problem: the factorization point takes their current values (``x_ref[O] = x[O]``),
+so they enter only as parameters of ``A(x), B(x)`` and of the drift. (They cannot be stabilized
+anyway: ``nu`` is cyclic and the orbit is moved only through the weak internal coupling.)
+The error then obeys ``de/dtau = A(x) e + B(x) a + d`` with the known drift
+``d = (f(x_ref) - dx_ref/dt) / (omega0 scale)``: zero for the fixed-climber libration tasks (the
+radial configuration is an equilibrium), nonzero where the climber moves (the prescribed
+profile's Coriolis and inertial terms), where a climber held at a target needs a holding force,
+and for the non-circular orbit. It is handled as a feedforward ``a_ff = -B^+ d`` (least squares;
+exact where ``d`` lies in the range of ``B``), added to the SDRE feedback ``-R^-1 B' P e``:
+``a = clip(a_ff - K e, -1, 1)``. ``feedforward=False`` gives the plain SDRE.
+
+Stabilizability / detectability and fallback. The Riccati equation of ``(A + alpha I, B, Q, R)``
+has a stabilizing solution iff the pair is stabilizable (``Q > 0`` on the regulated states makes
+it detectable). Every solution the solver returns is verified (small residual *and* Hurwitz
+``A + alpha I - BK``): that is a certificate of stabilizability at that state. Where no verified
+solution exists, the PBH test (``pbh_stabilizable``; rank of ``[A + alpha I - lambda I, B]`` at the
+eigenvalues with ``Re lambda >= 0``) is run to report why, and the gain falls back to: the previous
+decision's gain of that batch slot, else the LQR gain at the reference (computed at construction),
+else zero feedback. ``check="pbh"`` runs the PBH tests at every decision.
+"""
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+from .riccati import solve_care
+
+
+def gauss_legendre_01(n: int):
+    """Gauss-Legendre nodes and weights on [0, 1]."""
+    s, w = np.polynomial.legendre.leggauss(n)
+    return 0.5 * (s + 1.0), 0.5 * w
+
+
+def pbh_stabilizable(A, B, rtol=1e-9):
+    """PBH test, batched: (N,) bool, ``rank [A - lambda I, B] = n`` at every eigenvalue of ``A``
+    with ``Re lambda >= 0``; ``rtol`` on the smallest singular value relative to ``||[A, B]||``."""
+    A = np.asarray(A, dtype=float)
+    B = np.asarray(B, dtype=float)
+    N, n, _ = A.shape
+    lam = np.linalg.eigvals(A)  # (N, n)
+    eye = np.eye(n)
+    M = np.concatenate([A[:, None] - lam[..., None, None] * eye,
+                        np.broadcast_to(B[:, None], (N, n) + B.shape[1:]).astype(complex)], axis=-1)
+    smin = np.linalg.svd(M, compute_uv=False)[..., -1]  # (N, n)
+    ref = np.linalg.norm(np.concatenate([A, B], axis=-1), axis=(-2, -1))[:, None]
+    ok = (smin > rtol * ref) | (lam.real < 0)
+    return np.all(ok, axis=-1)
+
+
+def pbh_detectable(A, C, rtol=1e-9):
+    """Detectability of ``(C, A)`` by duality: ``(A', C')`` stabilizable."""
+    return pbh_stabilizable(np.swapaxes(A, -1, -2), np.swapaxes(C, -1, -2), rtol)
+
+
+@dataclasses.dataclass
+class Factorization:
+    """A batch of scaled SDC factorizations (regulated states only; N decisions, m states).
+
+    A: (N, m, m), B: (N, m, n_act), d: (N, m) drift, e: (N, m) scaled error,
+    df: (N, m) scaled ``f(x) - f(x_ref)``."""
+
+    A: np.ndarray
+    B: np.ndarray
+    d: np.ndarray
+    e: np.ndarray
+    df: np.ndarray
+
+
+@dataclasses.dataclass
+class DecisionInfo:
+    """Diagnostics of the last batch of decisions."""
+
+    gains: np.ndarray  # (N, n_act, m)
+    P: np.ndarray  # (N, m, m)
+    solved: np.ndarray  # (N,) bool: a verified Riccati solution at this state
+    fallback: np.ndarray  # (N,) str: '' | 'previous' | 'reference' | 'zero'
+    residual: np.ndarray  # (N,) Riccati residual relative to ||Q||
+    n_scipy: int
+    stabilizable: np.ndarray | None = None  # (N,) PBH result where it was run (else None)
+
+
+class SDREController:
+    """SDRE with a prescribed degree of stability on a :class:`~tss_gym.envs.core.TaskSpec`.
+
+    Args:
+        task: the env's ``TaskSpec`` (``env.unwrapped.task``); only its documented members are used.
+        alpha: prescribed degree of stability, 1/s (>= 0).
+        Q, R: weights in the task's scaled units; default the task's own (the env's cost).
+        n_gauss: Gauss points of the averaged Jacobian.
+        fd_step: central-difference step in scaled units.
+        feedforward: cancel the known drift (see module docstring).
+        check: 'certificate' (PBH only where the solve fails) or 'pbh' (at every decision).
+        compiled: numba Riccati kernel (default when available).
+    """
+
+    def __init__(self, task, alpha: float = 0.0, Q=None, R=None, n_gauss: int = 2,
+                 fd_step: float = 1e-5, feedforward: bool = True, check: str = "certificate",
+                 compiled: bool | None = None):
+        alpha = float(alpha)
+        if not (np.isfinite(alpha) and alpha >= 0):
+            raise ValueError(f"alpha = {alpha!r} must lie in [0, inf) 1/s")
+        if int(n_gauss) < 1:
+            raise ValueError(f"n_gauss = {n_gauss!r} must be an integer in [1, inf)")
+        if not (np.isfinite(fd_step) and 0 < fd_step < 1):
+            raise ValueError(f"fd_step = {fd_step!r} must lie in (0, 1)")
+        if check not in ("certificate", "pbh"):
+            raise ValueError(f"check = {check!r} is not one of 'certificate', 'pbh'")
+        self.task = task
+        self.model = task.model
+        self.omega0 = float(task.omega0)
+        self.alpha = alpha
+        self.alpha_s = alpha / self.omega0
+        n = task.state_dim
+        Qf = np.array(task.Q if Q is None else _weight("Q", Q, n), dtype=float)
+        Rf = np.array(task.R if R is None else _weight("R", R, task.n_act), dtype=float)
+        if np.linalg.eigvalsh(Rf).min() <= 0:
+            raise ValueError("R must be positive definite")
+        if np.linalg.eigvalsh(Qf).min() < -1e-12 * max(1.0, np.abs(Qf).max()):
+            raise ValueError("Q must be positive semi-definite")
+        self.Q_full, self.R = Qf, Rf
+        self.S = np.nonzero(np.diag(Qf) > 0)[0]  # regulated states
+        if len(self.S) == 0:
+            raise ValueError("Q has no positive diagonal weight: nothing to regulate")
+        self.O = np.setdiff1d(np.arange(n), self.S)
+        self.Q = Qf[np.ix_(self.S, self.S)]
+        self.scale = np.asarray(task.scale, dtype=float)
+        self.scale_S = self.scale[self.S]
+        self.force_index = np.asarray(task.force_index)
+        self.force_limits = np.asarray(task.force_limits, dtype=float)
+        self.n_act = len(self.force_index)
+        self.m = len(self.S)
+        self.n_gauss = int(n_gauss)
+        self.gs, self.gw = gauss_legendre_01(self.n_gauss)
+        self.h = float(fd_step)
+        self.feedforward = bool(feedforward)
+        self.check = check
+        self.compiled = compiled
+        self._P_prev = None
+        self._K_prev = None
+        # LQR at the reference (t = 0, the task's current target): warm start and fallback.
+        t0 = np.zeros(1)
+        x0 = self._reference(t0, None)
+        fac = self.factorize(t0, x0)
+        P, info = solve_care(fac.A + self.alpha_s * np.eye(self.m), fac.B, self.Q, self.R)
+        if not info.ok[0]:
+            raise ValueError("the Riccati equation has no stabilizing solution at the reference "
+                             f"(alpha = {alpha} 1/s; PBH stabilizable: "
+                             f"{bool(pbh_stabilizable(fac.A + self.alpha_s * np.eye(self.m), fac.B)[0])})")
+        self.P_ref = P[0]
+        self.K_ref = np.linalg.solve(self.R, fac.B[0].T @ self.P_ref)
+
+    # ------------------------------------------------------------------------------------
+    def _reference(self, t, target):
+        t = np.asarray(t, dtype=float)
+        if target is None:
+            return np.broadcast_to(self.task.reference(t), t.shape + (self.task.state_dim,)).copy()
+        return np.broadcast_to(self.task.reference(t, target),
+                               t.shape + (self.task.state_dim,)).copy()
+
+    def factorize(self, t, x, target=None) -> Factorization:
+        """Scaled SDC of the regulated error dynamics at times ``t`` (N,) and states ``x`` (N, n)."""
+        x = np.atleast_2d(np.asarray(x, dtype=float))
+        N, n = x.shape
+        t = np.broadcast_to(np.asarray(t, dtype=float), (N,))
+        S, m, na = self.S, self.m, self.n_act
+        xr = self._reference(t, target)
+        xr[:, self.O] = x[:, self.O]
+        # reference rate (regulated components), by central differences in t
+        ht = 1.0
+        rdot = (self._reference(t + ht, target) - self._reference(t - ht, target))[:, S] / (2 * ht)
+        dx = x - xr
+        # ---- probe batch: [x, x_ref, x + B probes (na), gauss points +- h (2 m ng)] ----
+        K = 2 + na + 2 * m * self.n_gauss
+        X = np.empty((N, K, n))
+        X[:, 0], X[:, 1] = x, xr
+        X[:, 2:2 + na] = x[:, None]
+        Qf = np.zeros((N, K, self.model.force_dim))
+        Qf[:, 2 + np.arange(na), self.force_index] = self.force_limits
+        pert = np.zeros((m, n))
+        pert[np.arange(m), S] = self.h * self.scale_S
+        k = 2 + na
+        for s in self.gs:
+            g = xr + s * dx  # (N, n)
+            X[:, k:k + m] = g[:, None] + pert
+            X[:, k + m:k + 2 * m] = g[:, None] - pert
+            k += 2 * m
+        F = self.model.derivative(np.repeat(t, K), X.reshape(N * K, n),
+                                  Qf.reshape(N * K, -1)).reshape(N, K, n)
+        rs = 1.0 / (self.scale_S * self.omega0)  # row scaling: SI rate -> d e / d tau
+        fx, fr = F[:, 0, S], F[:, 1, S]
+        B = np.swapaxes(F[:, 2:2 + na, S] - fx[:, None], 1, 2) * rs[None, :, None]
+        J = np.zeros((N, m, m))
+        k = 2 + na
+        for w in self.gw:
+            Jk = (F[:, k:k + m, S] - F[:, k + m:k + 2 * m, S]) / (2 * self.h)  # (N, col, row)
+            J += w * np.swapaxes(Jk, 1, 2)
+            k += 2 * m
+        J *= rs[None, :, None]
+        e = dx[:, S] / self.scale_S
+        df = (fx - fr) * rs
+        ee = np.einsum("ni,ni->n", e, e)
+        corr = df - np.einsum("nij,nj->ni", J, e)
+        safe = ee > 1e-24
+        A = J + np.where(safe[:, None, None],
+                         corr[:, :, None] * e[:, None, :] / np.where(safe, ee, 1.0)[:, None, None],
+                         0.0)
+        d = (fr - rdot) * rs
+        return Factorization(A=A, B=B, d=d, e=e, df=df)
+
+    # ------------------------------------------------------------------------------------
+    def reset(self, mask=None):
+        """Forget the warm starts (all, or the batch slots where ``mask`` is true)."""
+        if mask is None or self._P_prev is None:
+            self._P_prev, self._K_prev = None, None
+            return
+        mask = np.asarray(mask, dtype=bool)
+        if mask.shape == (self._P_prev.shape[0],):
+            self._P_prev[mask] = self.P_ref
+            self._K_prev[mask] = self.K_ref
+
+    def decide(self, t, x, target=None, return_info: bool = False):
+        """Actions (N, n_act) in [-1, 1] at times ``t`` and physical states ``x`` (N, n)."""
+        x = np.atleast_2d(np.asarray(x, dtype=float))
+        N = x.shape[0]
+        fac = self.factorize(t, x, target)
+        Aa = fac.A + self.alpha_s * np.eye(self.m)
+        if self._P_prev is None or self._P_prev.shape[0] != N:
+            self._P_prev = np.broadcast_to(self.P_ref, (N, self.m, self.m)).copy()
+            self._K_prev = np.broadcast_to(self.K_ref, (N, self.n_act, self.m)).copy()
+        P, rinfo = solve_care(Aa, fac.B, self.Q, self.R, self._P_prev, compiled=self.compiled)
+        ok = rinfo.ok
+        Kg = np.zeros((N, self.n_act, self.m))
+        if np.any(ok):
+            Kg[ok] = np.linalg.solve(self.R, np.swapaxes(fac.B[ok], 1, 2) @ P[ok])
+        fallback = np.full(N, "", dtype=object)
+        stab = None
+        if self.check == "pbh":
+            stab = pbh_stabilizable(Aa, fac.B)
+        if not np.all(ok):
+            bad = np.nonzero(~ok)[0]
+            if stab is None:
+                stab = np.ones(N, bool)
+                stab[bad] = pbh_stabilizable(Aa[bad], fac.B[bad])
+            for i in bad:
+                Kp = self._K_prev[i]
+                if np.all(np.isfinite(Kp)) and np.all(np.linalg.eigvals(Aa[i] - fac.B[i] @ Kp).real < 0):
+                    Kg[i], fallback[i] = Kp, "previous"
+                elif np.all(np.linalg.eigvals(Aa[i] - fac.B[i] @ self.K_ref).real < 0):
+                    Kg[i], fallback[i] = self.K_ref, "reference"
+                else:
+                    fallback[i] = "zero"
+            P = np.where(ok[:, None, None], P, self._P_prev)
+        self._P_prev = P.copy()
+        self._K_prev = Kg.copy()
+        a = -np.einsum("nij,nj->ni", Kg, fac.e)
+        if self.feedforward and np.any(fac.d != 0):
+            a = a - np.einsum("nij,nj->ni", np.linalg.pinv(fac.B), fac.d)
+        a = np.clip(a, -1.0, 1.0)
+        if return_info:
+            return a, DecisionInfo(gains=Kg, P=P, solved=ok, fallback=fallback,
+                                   residual=rinfo.residual, n_scipy=rinfo.n_scipy,
+                                   stabilizable=stab), fac
+        return a
+
+    def physical_forces(self, a):
+        """Generalized-force vectors (N, force_dim) of actions (N, n_act)."""
+        a = np.asarray(a, dtype=float)
+        Qf = np.zeros(a.shape[:-1] + (self.model.force_dim,))
+        Qf[..., self.force_index] = self.force_limits * a
+        return Qf
+
+
+def _weight(name, value, n):
+    w = np.array(value, dtype=float)
+    if w.ndim == 0:
+        w = w * np.eye(n)
+    elif w.ndim == 1:
+        w = np.diag(w)
+    if w.shape != (n, n) or not np.all(np.isfinite(w)) or not np.allclose(w, w.T):
+        raise ValueError(f"{name} must be a finite symmetric ({n}, {n}) matrix, a ({n},) diagonal "
+                         "or a scalar")
+    return w
