@@ -120,7 +120,8 @@ class ClimberTransferEnv(TSSEnv):
                         obs_low=np.concatenate([olo, clo, [-1.0]]),
                         obs_high=np.concatenate([ohi, chi, [1.0]]),
                         obs_names=names + CLIMBER_OBS_NAMES + ("2 target/L - 1",),
-                        target=L * sum(self.target_range) / 2, target_index=4)
+                        target=L * sum(self.target_range) / 2, target_index=4,
+                        climber_index=(4, 5))
         super().__init__(task, episode_steps=episode_steps, angle_bound=angle_bound,
                          init_angle=init_angle, init_rate=init_rate, render_mode=render_mode)
 
@@ -129,4 +130,4 @@ class ClimberTransferEnv(TSSEnv):
         return float(self.np_random.uniform(lo, hi) * self.params.tether_length)
 
     def _sample_state(self):
-        return self._angle_rate_noise(self.model.initial_state(), (2, 3))
+        return self._angle_rate_noise(self.model.initial_state())

@@ -105,4 +105,4 @@ class ClimberTransitEnv(TSSEnv):
         return self.model.profile
 
     def _sample_state(self):
-        return self._angle_rate_noise(np.zeros(4), (2, 3))
+        return self._angle_rate_noise(np.zeros(4))

@@ -97,6 +97,8 @@ class TaskSpec:
         target: climber target position l1*, m, of the current episode (None for tasks without).
             ``reference`` uses it unless a ``target`` argument is given (batched targets).
         target_index: index of ``l1`` in the state (None if the climber is not a state).
+        angle_index, rate_index: state indices of (theta1, theta2) and of their rates.
+        climber_index: state indices of (l1, l1_dot), or None if the climber is not a state.
         obs_index, obs_offset, obs_scale: the state features of the observation,
             ``(x[obs_index] - obs_offset) / obs_scale``; followed by the task's extra features
             (``obs_names`` lists them all).
@@ -107,7 +109,8 @@ class TaskSpec:
     def __init__(self, model, dt: float, substeps: int, force_index, force_limits, scale, Q, R,
                  reference_state, *, obs_index, obs_offset, obs_scale, obs_low, obs_high, obs_names,
                  target: float | None = None, target_index: int | None = None,
-                 time_horizon: float | None = None, nu_index: int | None = None):
+                 time_horizon: float | None = None, nu_index: int | None = None,
+                 angle_index=(0, 1), rate_index=(2, 3), climber_index=None):
         self.model = model
         self.params: TSSParams = model.params
         self.omega0 = self.params.orbit_rate
@@ -124,6 +127,9 @@ class TaskSpec:
         self._ref0 = np.asarray(reference_state, dtype=float)
         self.target = None if target is None else float(target)
         self.target_index = target_index
+        self.angle_index = tuple(angle_index)
+        self.rate_index = tuple(rate_index)
+        self.climber_index = None if climber_index is None else tuple(climber_index)
         self.nu_index = nu_index  # the orbit angle's reference is omega0 t (full model)
         self.time_horizon = None if time_horizon is None else float(time_horizon)
         self.obs_index = np.asarray(obs_index, dtype=int)
@@ -255,22 +261,25 @@ class TSSEnv(gym.Env):
     classed so when ``l1 + dt * l1_dot`` lies outside ``[l_min, L - l_min]``. Truncation after
     ``episode_steps`` steps.
 
-    Early-end penalty: on termination the end state (possibly near-singular) is not charged;
-    instead ``c_end = max(c_bound, c(t0, x0, a))`` stands for the cost rate at ``t1`` in the step's
-    trapezoid, and the reward also loses ``penalty = n_left * omega0 dt * c_end`` (``n_left``: the
-    steps left to ``episode_steps``). ``c_bound`` is the cost rate of both angles at the bound
-    (``angle_bound``, or ``DEFAULT_ANGLE_BOUND`` = 60 deg when there is none) with the rest on the
-    reference and the largest action cost over the box (``max a'Ra``). So ending early costs as
-    much as staying at the bound (or at the last in-bound state, if that is worse) with full action
-    for the rest of the episode.
+    Early-end penalty: on termination the end state (possibly near-singular, with huge rates) is
+    not charged; instead the cost rate ``c_bound`` stands for ``c(t1)`` in the step's trapezoid, and
+    the reward also loses ``penalty = n_left * omega0 dt * c_bound`` (``n_left``: the steps left to
+    ``episode_steps``): ending early costs as much as staying at the bound with full action for the
+    rest of the episode. ``c_bound = e_b'Qe_b + max a'Ra`` (max over the action box) with ``e_b``
+    both angles at the bound (``angle_bound``, or ``DEFAULT_ANGLE_BOUND`` = 60 deg where there is
+    none) and every other component on the reference: 221.3 (two actions) / 222.3 (three) with the
+    default weights. A caveat: states inside the bound whose scaled rates exceed ~10 on both angles
+    cost more than ``c_bound`` per unit time; the uncontrolled libration of the default start
+    averages ~30-120 (``tests/envs``), well below it. The penalty stays bounded (at most
+    ``episode_steps * omega0 dt * c_bound`` ~ 2,800 at the defaults), so returns keep a usable scale.
     """
 
     metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 15}
-    angle_index = (0, 1)  # positions of theta1, theta2 in the state
 
     def __init__(self, task: TaskSpec, *, episode_steps: int, angle_bound: float | None,
                  init_angle: float, init_rate: float, render_mode: str | None = None):
         self.task = task
+        self.angle_index, self.rate_index = task.angle_index, task.rate_index
         self.model = task.model
         self.params = task.params
         self.dt = task.dt
@@ -284,7 +293,7 @@ class TSSEnv(gym.Env):
         self.render_mode = render_mode
         self.action_space = spaces.Box(-1.0, 1.0, (task.n_act,), np.float32)
         self.observation_space = spaces.Box(task.obs_low, task.obs_high, (task.obs_dim,), np.float32)
-        self._climber_is_state = (task.target_index is not None)
+        self._climber_is_state = task.climber_index is not None
         # Cost rate at the bound, for the early-end penalty.
         nominal = DEFAULT_ANGLE_BOUND if angle_bound is None else angle_bound
         e = np.zeros(task.state_dim)
@@ -305,32 +314,61 @@ class TSSEnv(gym.Env):
     def _sample_target(self):
         return None
 
-    def _angle_rate_noise(self, x: np.ndarray, rate_index) -> np.ndarray:
+    def _angle_rate_noise(self, x: np.ndarray) -> np.ndarray:
         rng = self.np_random
         w = self.params.orbit_rate
         x[list(self.angle_index)] += rng.uniform(-self.init_angle, self.init_angle, 2)
-        x[list(rate_index)] += rng.uniform(-self.init_rate * w, self.init_rate * w, 2)
+        x[list(self.rate_index)] += rng.uniform(-self.init_rate * w, self.init_rate * w, 2)
         return x
 
     # ---- helpers -------------------------------------------------------------------------
-    def _l1_ok(self, t, x) -> bool:
+    def _l1_ok(self, t, x):
+        """Whether ``l1`` lies in ``[l_min, L - l_min]`` (batched: states (..., n) -> bool (...))."""
         p = self.params
-        l1 = float(self.model.l1(t, x))
-        return p.l_min <= l1 <= p.tether_length - p.l_min
+        l1 = self.model.l1(t, x)
+        return (p.l_min <= l1) & (l1 <= p.tether_length - p.l_min)
 
     def _climber_leaves(self, t, x) -> bool:
         """Whether the climber, moving on at its current speed, would leave ``[l_min, L - l_min]``
         within the step (a step that fails there has carried it past a tether end)."""
         if not self._climber_is_state:
-            return False
-        i = self.task.target_index
-        n = self.task.state_dim // 2
-        return not self._l1_ok(t, x + self.dt * np.eye(self.task.state_dim)[i] * x[i + n])
+            return np.zeros(np.shape(x)[:-1], dtype=bool)
+        i, j = self.task.climber_index
+        ahead = np.array(x, dtype=float)
+        ahead[..., i] += self.dt * ahead[..., j]
+        return ~self._l1_ok(t, ahead)
 
-    def _angles_ok(self, x) -> bool:
+    def _angles_ok(self, x):
+        """Whether both angles lie in ``+-angle_bound`` (batched: (..., n) -> bool (...))."""
         if self.angle_bound is None:
-            return True
-        return bool(np.all(np.abs(x[list(self.angle_index)]) <= self.angle_bound))
+            return np.ones(np.shape(x)[:-1], dtype=bool)
+        i, j = self.angle_index
+        return (np.abs(x[..., i]) <= self.angle_bound) & (np.abs(x[..., j]) <= self.angle_bound)
+
+    # ---- the step's rules (batched; TSSEnv.step and the vector env both use them) --------
+    def _termination_code(self, t0, x0, t1, x1, failed):
+        """Why a step ends (batched): 0 it does not, else ``1 + TERMINATION_REASONS.index(reason)``.
+
+        ``x1``: the states after the step (rows where ``failed`` -- the integration failed --
+        may hold anything finite); ``failed``: bool (...)."""
+        code = np.where(self._angles_ok(x1), 0, 2)
+        if self._climber_is_state:
+            code = np.where(self._l1_ok(t1, x1), code, 1)
+        if np.any(failed):
+            code = np.where(failed, np.where(self._climber_leaves(t0, x0), 1, 3), code)
+        return code
+
+    def _step_costs(self, cs0, cs1, ca, ended, steps):
+        """(cost_state, cost_action, penalty) of a step (batched, see the class docstring):
+        ``cs0``, ``cs1``: ``e'Qe`` at the step's start and end; ``ca``: ``a'Ra``; ``ended``:
+        terminated; ``steps``: the step count after the step."""
+        k = self.params.orbit_rate * self.dt / 2.0
+        # The end state may be near-singular (huge rates): charge the bound instead.
+        c_end = self._c_bound
+        cost_state = k * np.where(ended, cs0 + c_end - ca, cs0 + cs1)
+        cost_action = 2.0 * k * ca
+        penalty = np.where(ended, np.maximum(self.episode_steps - steps, 0) * 2.0 * k * c_end, 0.0)
+        return cost_state, cost_action, penalty
 
     def _check_state_option(self, x) -> np.ndarray:
         x = np.array(x, dtype=float)
@@ -380,8 +418,9 @@ class TSSEnv(gym.Env):
         return self.task.encode(self._t, self._x)
 
     # ---- Gymnasium API --------------------------------------------------------------------
-    def reset(self, *, seed: int | None = None, options: dict | None = None):
-        super().reset(seed=seed)
+    def _draw_start(self, options):
+        """The episode's start (target, state) from ``options`` or ``self.np_random`` (sets
+        ``self.task.target``); reset() and the vector env use it."""
         options = {} if options is None else dict(options)
         unknown = set(options) - {"state", "target"}
         if unknown:
@@ -394,8 +433,12 @@ class TSSEnv(gym.Env):
             x = self._check_state_option(options["state"])
         else:
             x = self._sample_state()
+        return target, (self.model.constrain(0.0, x) if hasattr(self.model, "constrain") else x)
+
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        super().reset(seed=seed)
+        _, self._x = self._draw_start(options)
         self._t = 0.0
-        self._x = self.model.constrain(0.0, x) if hasattr(self.model, "constrain") else x
         self._steps = 0
         self._cs = float(self.task.state_cost(0.0, self._x))
         self._last_info = self._info(np.zeros(self.task.force_dim))
@@ -411,36 +454,23 @@ class TSSEnv(gym.Env):
         Qf = task.forces(a)
         t0, x0 = self._t, self._x
         t1 = t0 + self.dt
-        termination = None
+        failed = False
         try:
             with np.errstate(over="raise", invalid="raise", divide="raise", under="ignore"):
                 x1 = rk4_step(self.model, t0, x0, Qf, self.dt, task.substeps)
-            if not np.all(np.isfinite(x1)):
+            if not np.isfinite(x1).all():
                 raise FloatingPointError("non-finite state")
         except (SingularConfigurationError, FloatingPointError):
-            termination = "climber_limit" if self._climber_leaves(t0, x0) else "integration_failure"
-            x1 = None
-        if termination is None:
-            if self._climber_is_state and not self._l1_ok(t1, x1):
-                termination = "climber_limit"
-            elif not self._angles_ok(x1):
-                termination = "angle_bound"
-        k = self.params.orbit_rate * self.dt / 2.0
+            failed, x1 = True, None
+        code = self._termination_code(t0, x0, t1, x0 if failed else x1, failed)
+        termination = TERMINATION_REASONS[code - 1] if code else None
         ca = float(task.action_cost(a))
         cs0 = self._cs  # e'Qe of the current state, kept from the last step/reset
-        penalty = 0.0
         self._steps += 1
-        if termination is None:
-            cs1 = float(task.state_cost(t1, x1))
-            self._cs = cs1
-            cost_state, cost_action = k * (cs0 + cs1), 2.0 * k * ca
-        else:
-            # The end state may be near-singular (huge rates): charge the bound instead.
-            c_end = max(self._c_bound, cs0 + ca)
-            cost_state, cost_action = k * (cs0 + c_end - ca), 2.0 * k * ca
-            penalty = max(self.episode_steps - self._steps, 0) * 2.0 * k * c_end
-            if x1 is not None:
-                self._cs = float(task.state_cost(t1, x1))
+        if x1 is not None:
+            self._cs = float(task.state_cost(t1, x1))
+        cost_state, cost_action, penalty = (
+            float(c) for c in self._step_costs(cs0, self._cs, ca, termination is not None, self._steps))
         if x1 is not None:  # else keep the last finite state (time stays at the step's start)
             self._x = x1
             self._t = t1

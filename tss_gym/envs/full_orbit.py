@@ -77,7 +77,6 @@ class FullOrbitEnv(TSSEnv):
     ``(Q_r, Q_nu, Q_theta1, Q_theta2, Q_l1)`` (N, N*m, N*m, N*m, N) with ``Q_r = Q_nu = 0``.
     """
 
-    angle_index = (2, 3)
 
     def __init__(self, formulation: str = "A", params=None, torque_limit: float = DEFAULT_TORQUE_LIMIT,
                  climber_force_limit: float = DEFAULT_CLIMBER_FORCE_LIMIT, dt: float = DEFAULT_DT,
@@ -114,7 +113,8 @@ class FullOrbitEnv(TSSEnv):
                         _as_weight_matrix("R", R, 3, 1.0, positive=True), ref,
                         obs_index=obs_index, obs_offset=obs_offset, obs_scale=obs_scale,
                         obs_low=obs_low, obs_high=obs_high, obs_names=names,
-                        target=L * sum(self.target_range) / 2, target_index=4, nu_index=1)
+                        target=L * sum(self.target_range) / 2, target_index=4, nu_index=1,
+                        angle_index=(2, 3), rate_index=(7, 8), climber_index=(4, 9))
         super().__init__(task, episode_steps=episode_steps, angle_bound=angle_bound,
                          init_angle=init_angle, init_rate=init_rate, render_mode=render_mode)
 
@@ -123,4 +123,4 @@ class FullOrbitEnv(TSSEnv):
         return float(self.np_random.uniform(lo, hi) * self.params.tether_length)
 
     def _sample_state(self):
-        return self._angle_rate_noise(self.model.initial_state(), (7, 8))
+        return self._angle_rate_noise(self.model.initial_state())

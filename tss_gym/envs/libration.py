@@ -114,4 +114,4 @@ class LibrationEnv(TSSEnv):
                          init_angle=init_angle, init_rate=init_rate, render_mode=render_mode)
 
     def _sample_state(self):
-        return self._angle_rate_noise(np.zeros(4), (2, 3))
+        return self._angle_rate_noise(np.zeros(4))

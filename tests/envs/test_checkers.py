@@ -1,0 +1,67 @@
+"""Gymnasium's and stable-baselines3's env checkers pass for every registered ID.
+
+Every warning either checker emits is collected; the only one allowed is explained below, any
+other fails the test.
+"""
+import warnings
+
+import gymnasium as gym
+from gymnasium.utils.env_checker import check_env as gym_check_env
+from stable_baselines3.common.env_checker import check_env as sb3_check_env
+
+# Gymnasium's check_env re-creates the env from its spec in every declared render mode and renders
+# once. In 'human' mode our renderer needs pygame or an interactive matplotlib backend; the test
+# machine has neither (matplotlib runs on Agg), so the renderer says that nothing is shown. That is
+# the documented behaviour of render_mode='human' on a headless machine, not a defect of the env.
+ALLOWED = ("render_mode='human' needs pygame or an interactive matplotlib backend",)
+
+
+def _unexplained(records):
+    return [str(w.message) for w in records if not any(a in str(w.message) for a in ALLOWED)]
+
+
+def test_gymnasium_check_env(env_id):
+    env = gym.make(env_id)
+    with warnings.catch_warnings(record=True) as records:
+        warnings.simplefilter("always")
+        gym_check_env(env.unwrapped)
+    assert _unexplained(records) == []
+    env.close()
+
+
+def test_sb3_check_env(env_id):
+    env = gym.make(env_id)
+    with warnings.catch_warnings(record=True) as records:
+        warnings.simplefilter("always")
+        sb3_check_env(env.unwrapped, warn=True)
+    assert [str(w.message) for w in records] == []
+    env.close()
+
+
+def test_make_with_module_prefix_in_a_fresh_interpreter():
+    """gym.make("tss_gym:<ID>") imports tss_gym itself (gymnasium's "module:ID" form)."""
+    import subprocess
+    import sys
+
+    code = ("import gymnasium as gym, sys; assert 'tss_gym' not in sys.modules; "
+            "env = gym.make('tss_gym:tss_gym/Libration-A-v0'); "
+            "print(type(env.unwrapped).__name__, env.unwrapped.task.dt)")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.split() == ["LibrationEnv", "240.0"]
+
+
+def test_registration_is_idempotent_and_complete():
+    import tss_gym
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # re-registering would warn "Overriding environment"
+        tss_gym.register_envs()
+    ids = {i for i in gym.registry if i.startswith("tss_gym/")}
+    expected = {f"tss_gym/{t}-{f}-v0" for t in ("Libration", "ClimberTransit", "ClimberTransfer",
+                                                 "FullOrbit") for f in "AC"}
+    assert ids == expected
+    for i in expected:
+        env = gym.make(i)
+        assert env.unwrapped.model.formulation == i.split("-")[1]
+        assert env.unwrapped.params.orbit_radius == {"A": 42_522e3, "C": 47_522e3}[i.split("-")[1]]

@@ -1,0 +1,27 @@
+"""The shared cost means something: zero torque is clearly worse than a simple PD law.
+
+The PD law (``tss_gym.envs._measure.pd_policy``) uses order-one gains on the scaled errors and
+nothing else. Measured means over seeds 0-4 (``python -m tss_gym.envs._measure``) give zero/PD
+cost ratios of 2.5-3.5 on the circular libration tasks, 2.7-3.1 on FullOrbit and 4.7-12 on
+ClimberTransfer (an unactuated climber drifts to a tether end). "Clearly worse" is asserted as a
+ratio above 1.5 on seeds 0-2.
+"""
+import numpy as np
+
+from tss_gym.envs._measure import episode_cost, pd_policy
+
+
+def test_zero_torque_is_clearly_worse_than_pd(env_id):
+    zero = np.mean([episode_cost(env_id, None, s)[0] for s in range(3)])
+    pd = np.mean([episode_cost(env_id, pd_policy, s)[0] for s in range(3)])
+    assert pd > 0 and zero > 1.5 * pd
+
+
+def test_action_cost_is_not_negligible():
+    """Neither term of the cost is negligible: full torque on both angles costs 2 per unit tau,
+    as much as a 0.1 rad (5.7 deg) angle error on both angles."""
+    import gymnasium as gym
+
+    task = gym.make("tss_gym/Libration-A-v0").unwrapped.task
+    x = np.array([0.1, 0.1, 0.0, 0.0])
+    assert task.running_cost(0.0, x, np.zeros(2)) == task.running_cost(0.0, np.zeros(4), np.ones(2))
