@@ -53,7 +53,17 @@ class FullOrbitEnv(TSSEnv):
     omega0 * 1,000 km)``; ``Q = diag(0, 0, 1, 1, 1, 0, 0, 1, 1, 1)`` (orbit terms weight 0: internal
     forces cannot regulate the orbit), ``R = I3``. Reward ``-(omega0 dt)`` times the trapezoid of
     ``e'Qe + a'Ra`` over the step, minus the early-end penalty (:class:`~tss_gym.envs.core.TSSEnv`;
-    with no angle bound its ``c_bound`` uses 60 deg).
+    with no angle bound its ``c_bound`` uses 60 deg). Mean episode cost over seeds 0-4: zero action
+    3,046 (A) / 3,399 (C) (4 of 5 end at the climber limit) vs 1,115 / 1,100 for the PD law of
+    ``tss_gym.envs._measure``.
+
+    ## Accuracy
+    Zero action from the exact section 4.1 state: the climber reaches the end after 137 steps
+    (9.1 h; the last step would carry it past the end at ~400 m/s, so the episode ends with
+    ``'climber_limit'`` at the last state inside). Over that flight RK4 at the default h = 120 s
+    keeps max ``|E - E0| / |E0|`` at 3.9e-9 (A) / 8.7e-10 (C) and max ``|H - H0| / |H0|`` at
+    6.6e-9 / 4.6e-10 (E, H from ``info['positions']``/``['velocities']``); halving h divides them by
+    10-11 (fourth order). ``tests/envs/test_full_orbit.py`` asserts < 1e-8 and the order.
 
     ## Starting State
     The paper's section 4.1 state (``r = r0`` = 42,522 km (A) / 47,522 km (C), ``nu = 0``,
