@@ -163,72 +163,121 @@ else:  # pragma: no cover
     _is_pd = _is_pd_py
 
 
+def _lyap_kron_py(Acl, C, M, rhs, out):
+    """``Acl' X + X Acl = -C`` by the Kronecker form (small n), symmetric X into ``out``."""
+    n = Acl.shape[0]
+    for i in range(n):
+        for j in range(n):
+            row = i * n + j
+            rhs[row] = -C[i, j]
+            for k in range(n):
+                for l in range(n):
+                    v = 0.0
+                    if j == l:
+                        v += Acl[k, i]
+                    if i == k:
+                        v += Acl[l, j]
+                    M[row, k * n + l] = v
+    sol = np.linalg.solve(M, rhs)
+    for i in range(n):
+        for j in range(n):
+            out[i, j] = 0.5 * (sol[i * n + j] + sol[j * n + i])
+
+
+def _nk_run_py(Ab, Bb, Qb, Rb, RBt, S, P0, tol, max_iter, M, rhs, Pbest):
+    """Newton-Kleinman from P0 for one element; best iterate into Pbest.
+    Returns (backward residual, Q-relative residual, iterations of the best)."""
+    n = Ab.shape[0]
+    Pc = P0.copy()
+    best, bestq, best_it = np.inf, np.inf, 0
+    prev = np.inf
+    for it in range(max_iter + 1):
+        if it > 0:
+            K = RBt @ Pc
+            Acl = Ab - Bb @ K
+            C = Qb + K.T @ (Rb @ K)
+            _lyap_kron(Acl, C, M, rhs, Pc)
+        AtP = Ab.T @ Pc
+        PSP = Pc @ (S @ Pc)
+        Rr = AtP + AtP.T - PSP + Qb
+        rn, qn = np.sqrt(np.sum(Rr * Rr)), np.sqrt(np.sum(Qb * Qb))
+        r = rn / (qn + 2 * np.sqrt(np.sum(AtP * AtP)) + np.sqrt(np.sum(PSP * PSP)) + 1e-300)
+        if not np.isfinite(r):
+            break
+        if r < best:
+            best, bestq, best_it = r, rn / max(qn, 1e-300), it
+            for a in range(n):
+                for b in range(n):
+                    Pbest[a, b] = Pc[a, b]
+        # done, or stagnating at the rounding floor (far from the solution NK's residual
+        # falls slowly at first, so stagnation counts only once it is small)
+        if r <= tol or (r < 1e-11 and r > 0.5 * prev):
+            break
+        prev = r
+    return best, bestq, best_it
+
+
 def _nk_kernel_py(A, B, Q, R, P0, tol, max_iter, P, res, resq, cert, iters):
     """Newton-Kleinman for each element in plain loops (compiled by numba when available).
 
-    Writes the best iterate into ``P``, its backward residual into ``res`` and into ``cert``
-    whether it certifies a Hurwitz closed loop (``P`` and ``Q + K'RK`` positive definite:
-    then ``V = e'Pe`` is a Lyapunov function of ``A - BK``, up to the small residual).
+    From the warm start ``P0``; if that does not end in a certified stabilizing solution (the
+    previous gain need not stabilize the new pair), once more from Bass's stabilizing gain
+    ``K0 = R^-1 B' Z^-1``, ``(A + beta I) Z + Z (A + beta I)' = 2 B R^-1 B'``, ``beta = 1 + ||A||_F``.
+    Writes the best iterate into ``P``, its backward residual into ``res`` (Q-relative into
+    ``resq``) and into ``cert`` whether it certifies a Hurwitz closed loop (``P`` and
+    ``Q + K'RK`` positive definite: ``V = e'Pe`` is then a Lyapunov function of ``A - BK``).
     """
     N, n = A.shape[0], A.shape[1]
     nn = n * n
     M = np.empty((nn, nn))
     rhs = np.empty(nn)
+    Pb = np.empty((n, n))
     for b in range(N):
         Ab, Bb, Qb, Rb = A[b], B[b], Q[b], R[b]
         RBt = np.linalg.solve(Rb, Bb.T.copy())
         S = Bb @ RBt
-        Pc = P0[b].copy()
+        ok = False
         best = np.inf
-        prev = np.inf
-        for it in range(max_iter + 1):
-            if it > 0:
-                K = RBt @ Pc
-                Acl = Ab - Bb @ K
+        for attempt in range(2):
+            if attempt == 0:
+                start = P0[b].copy()
+                if not np.all(np.isfinite(start)):
+                    continue
+            else:
+                beta = 1.0 + np.sqrt(np.sum(Ab * Ab))
+                At = Ab.T.copy()
+                for k in range(n):
+                    At[k, k] += beta
+                Z = np.empty((n, n))
+                _lyap_kron(At, -2.0 * S, M, rhs, Z)  # At' Z + Z At = 2 S
+                if not _is_pd(Z):
+                    break
+                start = np.linalg.inv(Z)
+                start = 0.5 * (start + start.T)
+            r, rq, it = _nk_run(Ab, Bb, Qb, Rb, RBt, S, start, tol, max_iter * (1 + 3 * attempt),
+                                M, rhs, Pb)
+            if np.isfinite(r):
+                K = RBt @ Pb
                 C = Qb + K.T @ (Rb @ K)
-                for i in range(n):
-                    for j in range(n):
-                        row = i * n + j
-                        rhs[row] = -C[i, j]
-                        for k in range(n):
-                            for l in range(n):
-                                v = 0.0
-                                if j == l:
-                                    v += Acl[k, i]
-                                if i == k:
-                                    v += Acl[l, j]
-                                M[row, k * n + l] = v
-                sol = np.linalg.solve(M, rhs)
-                for i in range(n):
-                    for j in range(n):
-                        Pc[i, j] = 0.5 * (sol[i * n + j] + sol[j * n + i])
-            AtP = Ab.T @ Pc
-            PSP = Pc @ (S @ Pc)
-            Rr = AtP + AtP.T - PSP + Qb
-            rn, qn = np.sqrt(np.sum(Rr * Rr)), np.sqrt(np.sum(Qb * Qb))
-            r = rn / (qn + 2 * np.sqrt(np.sum(AtP * AtP)) + np.sqrt(np.sum(PSP * PSP)) + 1e-300)
-            if not np.isfinite(r):
-                break
-            if r < best:
+                ok = _is_pd(Pb) and _is_pd(C) and r < 1e-10
+            if ok or r < best:
                 best = r
-                P[b] = Pc
-                iters[b] = it
-                resq[b] = rn / max(qn, 1e-300)
-            if r <= tol or (it >= 3 and r > 0.5 * prev):
+                P[b] = Pb
+                res[b] = r
+                resq[b] = rq
+                iters[b] = it + attempt * 1000
+            if ok:
                 break
-            prev = r
-        res[b] = best
-        ok = np.isfinite(best)
-        if ok:
-            K = RBt @ P[b]
-            C = Qb + K.T @ (Rb @ K)
-            ok = _is_pd(P[b]) and _is_pd(C)
         cert[b] = ok
 
 
 if _numba is not None:
+    _lyap_kron = _numba.njit(cache=True)(_lyap_kron_py)
+    _nk_run = _numba.njit(cache=True)(_nk_run_py)
     _nk_kernel = _numba.njit(cache=True)(_nk_kernel_py)
 else:  # pragma: no cover
+    _lyap_kron = _lyap_kron_py
+    _nk_run = _nk_run_py
     _nk_kernel = _nk_kernel_py
 
 HAVE_NUMBA = _numba is not None
@@ -300,7 +349,7 @@ def solve_care(A, B, Q, R, P0=None, tol=1e-10, newton_tol=1e-13, max_iter=12,
         if compiled:
             P, res, ok, it_each, resQ = newton_kleinman_compiled(A, B, Q, R, P0, newton_tol,
                                                                  max_iter)
-            its = int(it_each.max()) if N else 0
+            its = int(it_each.max() % 1000) if N else 0
             ok &= res < tol
             if ok.all():
                 return P, RiccatiInfo(ok=ok, residual=resQ, newton_iterations=its, n_scipy=0)
