@@ -516,7 +516,10 @@ def validate_common(*, dt, substeps, torque_limit, episode_steps, angle_bound, i
     episode_steps = check_int("episode_steps", episode_steps, 1)
     if angle_bound is not None:
         angle_bound = check_range("angle_bound", angle_bound, 0.0)
-    init_angle = check_range("init_angle", init_angle, 0.0, angle_bound, low_open=False)
+    # start angles within the bound, or within a quarter turn where there is no bound
+    init_angle = check_range("init_angle", init_angle, 0.0,
+                             math.pi / 2 if angle_bound is None else angle_bound,
+                             low_open=False, high_open=angle_bound is not None)
     init_rate = check_range("init_rate", init_rate, 0.0, low_open=False)
     return formulation, params, dt, substeps, torque_limit, episode_steps, angle_bound, init_angle, init_rate
 

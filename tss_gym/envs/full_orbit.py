@@ -68,7 +68,8 @@ class FullOrbitEnv(TSSEnv):
     ## Starting State
     The paper's section 4.1 state (``r = r0`` = 42,522 km (A) / 47,522 km (C), ``nu = 0``,
     ``l1 = L/2`` at rest, ``nu_dot = omega0``) with ``theta1, theta2`` uniform in ``+-init_angle``
-    (5 deg) and their rates uniform in ``+-init_rate * omega0`` (0.1 omega0). Target ``l1*``
+    (5 deg; at most pi/2 without an angle bound) and their rates uniform in
+    ``+-init_rate * omega0`` (0.1 omega0). Target ``l1*``
     uniform in ``target_range * L`` (default (0.5, 0.5): mid-tether). ``options={'state': x}``
     (the full 10-state, SI) and ``options={'target': l1*}`` set them exactly.
 
