@@ -305,6 +305,7 @@ class TSSEnv(gym.Env):
         self._x = None
         self._steps = 0
         self._last_info = None
+        self._trace: list[np.ndarray] = []
 
     # ---- hooks ---------------------------------------------------------------------------
     def _sample_state(self) -> np.ndarray:
@@ -414,6 +415,12 @@ class TSSEnv(gym.Env):
             info["target"] = task.target
         return info
 
+    def _mass_centre(self, info) -> np.ndarray:
+        """Inertial position of the mass centre C (kept per step for the render's orbit trace)."""
+        p = self.params
+        return (p.m_A * info["positions"][0] + p.m_B * info["positions"][1]
+                + p.m_D * info["positions"][2]) / p.total_mass
+
     def _obs(self) -> np.ndarray:
         return self.task.encode(self._t, self._x)
 
@@ -442,6 +449,7 @@ class TSSEnv(gym.Env):
         self._steps = 0
         self._cs = float(self.task.state_cost(0.0, self._x))
         self._last_info = self._info(np.zeros(self.task.force_dim))
+        self._trace = [self._mass_centre(self._last_info)] if self.render_mode is not None else []
         if self.render_mode == "human":
             self.render()
         return self._obs(), self._last_info
@@ -478,8 +486,10 @@ class TSSEnv(gym.Env):
         reward = -(cost_state + cost_action + penalty)
         info = self._info(Qf, cost_state, cost_action, termination, penalty)
         self._last_info = info
-        if self.render_mode == "human":
-            self.render()
+        if self.render_mode is not None:
+            self._trace.append(self._mass_centre(info))
+            if self.render_mode == "human":
+                self.render()
         return self._obs(), float(reward), termination is not None, truncated, info
 
     def render(self):

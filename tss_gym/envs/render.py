@@ -2,7 +2,8 @@
 
 The tether (10,000 km) is small beside the orbit (~45,000 km radius), so the frame has two panels:
 
-- left, the orbit: the Earth, the reference circle ``r0`` and the path of the mass centre so far;
+- left, the orbit: the Earth, the circle ``r0`` (dotted) and the path of the mass centre C since
+  the reset (the env records it each step when a render mode is set), the tether to scale;
 - right, the libration: A, B, D and the two tether segments in the local frame of the reference
   point (A or C), local radial pointing up, with the angles, the climber position and the forces.
 
@@ -29,7 +30,6 @@ class Renderer:
         self.canvas = FigureCanvasAgg(self.fig)
         self.ax_orbit = self.fig.add_axes((0.02, 0.05, 0.44, 0.88))
         self.ax_lib = self.fig.add_axes((0.52, 0.05, 0.46, 0.88))
-        self.trace: list[np.ndarray] = []
         self._window = None
         self._warned = False
 
@@ -39,15 +39,12 @@ class Renderer:
         R = np.asarray(info["positions"])
         m = np.array([p.m_A, p.m_B, p.m_D])[:, None]
         C = (m * R).sum(0) / m.sum()
-        if info.get("step", 0) == 0:
-            self.trace = []
-        self.trace.append(C)
-        tr = np.array(self.trace)
+        tr = np.array(env._trace) if env._trace else C[None]
         ax = self.ax_orbit
         ax.clear()
         ax.set_aspect("equal")
         ax.set_axis_off()
-        lim = 1.25 * (p.orbit_radius + p.tether_length)
+        lim = 1.15 * max(p.orbit_radius + p.tether_length, np.abs(tr).max() + p.tether_length)
         ax.set_xlim(-lim, lim)
         ax.set_ylim(-lim, lim)
         a = np.linspace(0, 2 * math.pi, 200)
