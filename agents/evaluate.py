@@ -1,0 +1,475 @@
+"""Score any controller with a ``predict`` method on a tss-gym task, against SDRE and zero torque.
+
+Three lines benchmark your own controller::
+
+    import gymnasium as gym, tss_gym
+    from agents.evaluate import evaluate_policy_on
+    print(evaluate_policy_on(my_controller, "tss_gym/Libration-A-v0"))
+
+``my_controller.predict(obs, state=None, episode_start=None, deterministic=True)`` must return
+``(action, state)`` like a Stable-Baselines3 model.
+
+Held-out initial states
+    Episode ``i`` (``i = 0 .. n_episodes-1``) starts from ``env.reset(seed=seed + i)`` with
+    ``seed = EVAL_SEED = 10_000`` by default. ``train.py`` seeds its training environments with
+    the run's ``--seed`` (< 10,000; vector-env copies use ``seed .. seed + n_envs - 1``) and lets
+    them draw every later reset from those generators, so the evaluation's initial states are
+    draws that training never saw. Same policy + same seeds -> identical numbers (nothing else
+    is random: the policies act with ``deterministic=True``).
+
+Metrics (per episode, then mean / std / min / max over episodes)
+    ``cost``         the episode's shared quadratic cost = minus its return (the env's reward is
+                     minus the trapezoid integral of the running cost in scaled time, see
+                     ``tss_gym/envs/core.py``); lower is better.
+    ``settle_orbits`` orbits to settle: the first time ``t_s`` after which every libration angle
+                     stays within ``SETTLE_BOUND_DEG = 0.5`` deg of the task's reference until the
+                     end of the episode, in orbits (``t_s * omega0 / 2 pi``), from ``info['state']``
+                     at every control instant (and the initial state). 0 if it starts and stays
+                     inside; ``inf`` when the final state is outside the bound or the episode ended
+                     early (terminated). The mean over episodes is ``inf`` if any episode never
+                     settles; ``settle_orbits_median`` is reported too.
+    ``peak_torque``  the largest |libration torque| (Q_theta1 or Q_theta2) applied, MN*m.
+    ``effort``       control effort ``int (Q_theta1^2 + Q_theta2^2) dt`` in (MN*m)^2 * orbit
+                     (so a constant 0.1 MN*m on one segment for a 2-orbit episode gives 0.02).
+    ``final_angle_deg`` the largest |libration angle error| at the episode's end, deg.
+    ``success``      settled (finite ``settle_orbits``) and not terminated early; the rate is the
+                     fraction of episodes.
+    ``terminated``   the fraction of episodes ended by the env (climber out of range, etc.).
+    Torques come from ``info['forces']`` when the env reports them, otherwise from
+    ``task.force_limits * action``.
+
+Command line::
+
+    python -m agents.evaluate --env tss_gym/Libration-A-v0 \
+        --agents agents/pretrained/ppo_Libration-A-v0.zip agents/pretrained/sac_Libration-A-v0.zip \
+        --sdre --zero --episodes 20 --out results/eval [--readme]
+
+writes ``OUT/<task>.md`` (markdown table), ``OUT/<task>.json`` and ``OUT/<task>.png`` (libration
+angles and torques of every policy on held-out case 0); ``--readme`` also puts the table (and a link
+to the plot) into README.md between the ``<!-- BEGIN agents -->`` markers.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+EVAL_SEED = 10_000
+SETTLE_BOUND_DEG = 0.5
+MNM = 1e6  # N*m per MN*m
+
+METRIC_KEYS = ("cost", "settle_orbits", "peak_torque", "effort", "final_angle_deg")
+
+
+# ----------------------------------------------------------------------------- env helpers
+def make_env(env_id: str, env_kwargs: dict | None = None):
+    import gymnasium as gym
+    try:
+        import tss_gym  # noqa: F401  (registers the tss_gym/... IDs)
+    except Exception:
+        pass
+    return gym.make(env_id, **(env_kwargs or {}))
+
+
+def _task(env):
+    return getattr(env.unwrapped, "task", None)
+
+
+def _orbit_period(env) -> float | None:
+    params = getattr(env.unwrapped, "params", None)
+    rate = getattr(params, "orbit_rate", None)
+    return 2 * math.pi / rate if rate else None
+
+
+def _dt(env) -> float:
+    dt = getattr(env.unwrapped, "dt", None)
+    if dt is None:
+        dt = getattr(_task(env), "dt", None)
+    return float(dt) if dt is not None else 1.0
+
+
+def _torque_slots(task):
+    """Positions of Q_theta1, Q_theta2 in the model's generalized-force vector."""
+    return (2, 3) if getattr(task.model, "full_state", False) else (0, 1)
+
+
+def libration_error(task, t: float, x) -> np.ndarray:
+    """(theta1, theta2) minus their reference at time t, wrapped to [-pi, pi), rad."""
+    model = task.model
+    th = np.asarray(model.to_full_state(t, np.asarray(x, dtype=float)))[..., 2:4]
+    ref = np.asarray(model.to_full_state(t, np.asarray(task.reference(t), dtype=float)))[..., 2:4]
+    return (th - ref + np.pi) % (2 * np.pi) - np.pi
+
+
+def libration_angles(task, t: float, x) -> np.ndarray:
+    return np.asarray(task.model.to_full_state(t, np.asarray(x, dtype=float)))[..., 2:4]
+
+
+def torques_from(task, info: dict, action) -> np.ndarray:
+    """(Q_theta1, Q_theta2) applied during the step, N*m (zeros for an axis not actuated)."""
+    slots = _torque_slots(task)
+    fidx = [int(i) for i in np.atleast_1d(task.force_index)]
+    out = np.zeros(2)
+    f = info.get("forces") if isinstance(info, dict) else None
+    if f is not None:
+        f = np.asarray(f, dtype=float).ravel()
+        if f.size == len(fidx) and f.size != task.model.force_dim:
+            for j, gi in enumerate(fidx):
+                if gi in slots:
+                    out[slots.index(gi)] = f[j]
+            return out
+        if f.size == task.model.force_dim:
+            return f[list(slots)].copy()
+    a = np.clip(np.asarray(action, dtype=float).ravel(), -1.0, 1.0)
+    lim = np.asarray(task.force_limits, dtype=float).ravel()
+    for j, gi in enumerate(fidx):
+        if gi in slots:
+            out[slots.index(gi)] = lim[j] * a[j]
+    return out
+
+
+def _info_state(info, task, obs):
+    x = info.get("state") if isinstance(info, dict) else None
+    t = None
+    if isinstance(info, dict):
+        for k in ("t", "time"):
+            if k in info:
+                t = float(info[k])
+                break
+    if x is None or t is None:
+        t_dec, x_dec = task.decode(obs)
+        t = float(t_dec) if t is None else t
+        x = x_dec if x is None else x
+    return t, np.asarray(x, dtype=float)
+
+
+# ----------------------------------------------------------------------------- rollouts
+def settle_index(err_max, bound: float, terminated: bool = False):
+    """Index k of the first sample after which every ``err_max[j] < bound`` (j >= k), or None
+    when the last sample is outside (or the episode was terminated). ``err_max[j]`` is the
+    largest |libration error| at sample j (j = 0 is the initial state, j = i after step i)."""
+    inside = np.asarray(err_max, dtype=float) < bound
+    if terminated or inside.size == 0 or not inside[-1]:
+        return None
+    outside = np.flatnonzero(~inside)
+    return 0 if outside.size == 0 else int(outside[-1]) + 1
+
+
+def rollout(policy, env, seed: int, record: bool = False) -> dict:
+    """One deterministic episode from ``env.reset(seed=seed)``; per-episode metrics (+ traces)."""
+    task = _task(env)
+    period = _orbit_period(env)
+    dt = _dt(env)
+    obs, info = env.reset(seed=int(seed))
+    state, episode_start = None, np.ones((1,), dtype=bool)
+    ret, n = 0.0, 0
+    terminated = truncated = False
+    traces = {"t": [], "theta": [], "torque": []}
+    err_max = []  # max |libration error| at each sampled instant, rad
+    peak, effort = 0.0, 0.0
+    if task is not None:
+        t, x = _info_state(info, task, obs)
+        err_max.append(float(np.max(np.abs(libration_error(task, t, x)))))
+        if record:
+            traces["t"].append(t)
+            traces["theta"].append(libration_angles(task, t, x))
+    while not (terminated or truncated):
+        action, state = policy.predict(obs, state=state, episode_start=episode_start,
+                                       deterministic=True)
+        episode_start = np.zeros((1,), dtype=bool)
+        action = np.asarray(action)
+        obs, reward, terminated, truncated, info = env.step(action)
+        reward = float(reward)
+        if not math.isfinite(reward):
+            raise ValueError(f"non-finite reward {reward} at step {n} of seed {seed}")
+        ret += reward
+        n += 1
+        if task is not None:
+            tq = torques_from(task, info, action)
+            peak = max(peak, float(np.max(np.abs(tq))) / MNM)
+            effort += float(np.sum((tq / MNM) ** 2)) * dt
+            t, x = _info_state(info, task, obs)
+            err_max.append(float(np.max(np.abs(libration_error(task, t, x)))))
+            if record:
+                traces["t"].append(t)
+                traces["theta"].append(libration_angles(task, t, x))
+                traces["torque"].append(tq)
+    out = {"seed": int(seed), "cost": -ret, "steps": n, "terminated": bool(terminated)}
+    if task is not None:
+        k = settle_index(err_max, math.radians(SETTLE_BOUND_DEG), terminated)
+        settle = math.inf if k is None else (k * dt / period if period else float(k))
+        out.update(settle_orbits=settle, peak_torque=peak,
+                   final_angle_deg=math.degrees(err_max[-1]),
+                   effort=effort / period if period else effort,
+                   success=bool(math.isfinite(settle) and not terminated))
+    else:  # not a tss-gym task (e.g. Pendulum-v1 while developing): cost only
+        out.update(settle_orbits=math.nan, peak_torque=math.nan, effort=math.nan,
+                   final_angle_deg=math.nan, success=bool(not terminated))
+    if record:
+        out["trace"] = {"t_orbits": (np.asarray(traces["t"]) / period).tolist() if period else [],
+                        "theta_deg": np.degrees(np.asarray(traces["theta"])).tolist(),
+                        "torque_MNm": (np.asarray(traces["torque"]) / MNM).tolist()}
+    return out
+
+
+def _summary(values) -> dict:
+    v = np.asarray(values, dtype=float)
+    with np.errstate(invalid="ignore"):
+        return {"mean": float(np.mean(v)), "std": float(np.std(v)), "min": float(np.min(v)),
+                "max": float(np.max(v)), "median": float(np.median(v))}
+
+
+def evaluate_policy_on(policy, env_id: str, n_episodes: int = 20, seed: int = EVAL_SEED,
+                       env_kwargs: dict | None = None, env=None, record_first: bool = False) -> dict:
+    """Score ``policy`` (anything with an SB3-style ``predict``) on ``n_episodes`` held-out cases.
+
+    Returns a dict with the summaries ``cost``, ``settle_orbits``, ``peak_torque``, ``effort``
+    (each ``{"mean", "std", "min", "max", "median"}``), ``success_rate``, ``terminated_rate``,
+    ``episodes`` (the per-episode metrics) and the evaluation's settings. See the module
+    docstring for the definitions and units.
+    """
+    if int(n_episodes) < 1:
+        raise ValueError(f"n_episodes = {n_episodes!r} is outside the allowed range [1, inf)")
+    own_env = env is None
+    if own_env:
+        env = make_env(env_id, env_kwargs)
+    try:
+        t0 = time.perf_counter()
+        eps = [rollout(policy, env, seed + i, record=record_first and i == 0)
+               for i in range(int(n_episodes))]
+        wall = time.perf_counter() - t0
+    finally:
+        if own_env:
+            env.close()
+    res = {k: _summary([e[k] for e in eps]) for k in METRIC_KEYS}
+    res["success_rate"] = float(np.mean([e["success"] for e in eps]))
+    res["terminated_rate"] = float(np.mean([e["terminated"] for e in eps]))
+    res.update(env_id=env_id, n_episodes=int(n_episodes), seed=int(seed),
+               env_kwargs=dict(env_kwargs or {}), settle_bound_deg=SETTLE_BOUND_DEG,
+               wall_s=wall, episodes=eps)
+    return res
+
+
+# ----------------------------------------------------------------------------- policies
+def load_agent(path: str, env=None):
+    """Load an SB3 zip; the algorithm is read from the file name (ppo_/sac_...) or tried."""
+    from stable_baselines3 import PPO, SAC
+    name = Path(path).name.lower()
+    order = [SAC, PPO] if name.startswith("sac") else [PPO, SAC]
+    err = None
+    for cls in order:
+        try:
+            return cls.load(path, device="cpu")
+        except Exception as e:  # wrong class for this file
+            err = e
+    raise ValueError(f"could not load {path} as PPO or SAC: {err}")
+
+
+def sdre_alpha_for(env_id: str) -> float:
+    """The SDRE alpha that ``agents/hyperparams.yaml`` sets for this task (0 if none)."""
+    try:
+        from agents.training import load_hyperparams_file, task_entry
+        return float(task_entry(load_hyperparams_file(), env_id).get("sdre_alpha", 0.0))
+    except Exception:
+        return 0.0
+
+
+def reference_policies(env_id: str, env_kwargs=None, sdre=True, zero=True, alpha=None):
+    """[(label, policy)] for SDRE (if available) and zero torque on this task."""
+    from agents.baselines import ZeroPolicy, make_sdre, sdre_available
+    out = []
+    env = make_env(env_id, env_kwargs)
+    if sdre:
+        if sdre_available():
+            a = sdre_alpha_for(env_id) if alpha is None else float(alpha)
+            out.append((f"SDRE (alpha={a:g})", make_sdre(env, alpha=a)))
+        else:
+            print("warning: agents.SDREPolicy is not available; SDRE left out", file=sys.stderr)
+    if zero:
+        out.append(("zero torque", ZeroPolicy(env)))
+    return out
+
+
+# ----------------------------------------------------------------------------- reporting
+def _fmt(x, nd=3):
+    if x is None or (isinstance(x, float) and math.isnan(x)):
+        return "n/a"
+    if isinstance(x, float) and math.isinf(x):
+        return "never"
+    if abs(x) >= 1e4 or (0 < abs(x) < 1e-3):
+        return f"{x:.3e}"
+    return f"{x:.{nd}g}" if abs(x) >= 1 else f"{x:.{nd}f}"
+
+
+def markdown_table(results: list[tuple[str, dict]]) -> str:
+    """Markdown table of [(label, evaluate_policy_on result)]."""
+    lines = ["| policy | cost mean | cost std | cost median | settled | settle (orbits, median) | "
+             "final max abs theta (deg, median) | peak torque (MN*m, max) | "
+             "effort ((MN*m)^2*orbit, mean) | terminated |",
+             "| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |"]
+    for label, r in results:
+        lines.append(
+            f"| {label} | {_fmt(r['cost']['mean'], 4)} | {_fmt(r['cost']['std'], 3)} | "
+            f"{_fmt(r['cost']['median'], 3)} | {r['success_rate']:.0%} | "
+            f"{_fmt(r['settle_orbits']['median'])} | {_fmt(r['final_angle_deg']['median'])} | "
+            f"{_fmt(r['peak_torque']['max'])} | {_fmt(r['effort']['mean'])} | "
+            f"{r['terminated_rate']:.0%} |")
+    first = results[0][1] if results else {}
+    lines.append("")
+    lines.append(f"{first.get('n_episodes', '?')} held-out episodes (reset seeds "
+                 f"{first.get('seed', '?')}..{first.get('seed', 0) + first.get('n_episodes', 1) - 1})"
+                 f", env kwargs {first.get('env_kwargs', {}) or 'default'}; settled = every "
+                 f"libration angle within {SETTLE_BOUND_DEG} deg of the reference to the end of the "
+                 "episode, not terminated.")
+    return "\n".join(lines)
+
+
+def _json_safe(o):
+    if isinstance(o, float) and not math.isfinite(o):
+        return str(o)
+    if isinstance(o, dict):
+        return {k: _json_safe(v) for k, v in o.items()}
+    if isinstance(o, (list, tuple)):
+        return [_json_safe(v) for v in o]
+    if isinstance(o, (np.floating, np.integer)):
+        return _json_safe(o.item())
+    if isinstance(o, np.ndarray):
+        return _json_safe(o.tolist())
+    return o
+
+
+def write_json(path, obj):
+    Path(path).write_text(json.dumps(_json_safe(obj), indent=1))
+
+
+def plot_traces(results: list[tuple[str, dict]], path, title: str = ""):
+    """Libration angles (deg) and torques (MN*m) vs time (orbits), one held-out case."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    fig, axes = plt.subplots(2, 2, figsize=(11, 6), sharex=True)
+    for label, r in results:
+        tr = r["episodes"][0].get("trace")
+        if not tr or not tr["t_orbits"]:
+            continue
+        t = np.asarray(tr["t_orbits"])
+        th = np.asarray(tr["theta_deg"])
+        tq = np.asarray(tr["torque_MNm"])
+        for k in range(2):
+            axes[0, k].plot(t, th[:, k], label=label, lw=1.2)
+            if tq.size:
+                axes[1, k].step(t[1:], tq[:, k], where="pre", label=label, lw=1.0)
+    for k in range(2):
+        axes[0, k].set_ylabel(f"theta{k + 1} (deg)")
+        axes[1, k].set_ylabel(f"Q_theta{k + 1} (MN*m)")
+        axes[1, k].set_xlabel("time (orbits)")
+        axes[0, k].grid(alpha=0.3)
+        axes[1, k].grid(alpha=0.3)
+    axes[0, 0].legend(fontsize=8)
+    seed = results[0][1]["episodes"][0]["seed"] if results else "?"
+    fig.suptitle(f"{title} held-out case seed={seed}")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def task_name(env_id: str) -> str:
+    return env_id.split("/")[-1]
+
+
+def compare(policies: list[tuple[str, object]], env_id: str, out_dir, n_episodes: int = 20,
+            seed: int = EVAL_SEED, env_kwargs=None, stem: str | None = None, verbose=True):
+    """Evaluate every (label, policy) on the same held-out cases; write .md, .json, .png."""
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    stem = stem or task_name(env_id)
+    results = []
+    for label, pol in policies:
+        if verbose:
+            print(f"evaluating {label} on {env_id} ({n_episodes} episodes) ...", flush=True)
+        results.append((label, evaluate_policy_on(pol, env_id, n_episodes, seed, env_kwargs,
+                                                  record_first=True)))
+    table = markdown_table(results)
+    png = out_dir / f"{stem}.png"
+    plot_traces(results, png, title=env_id)
+    (out_dir / f"{stem}.md").write_text(f"### {env_id}\n\n{table}\n\n![{stem}]({png.name})\n")
+    write_json(out_dir / f"{stem}.json", {"env_id": env_id, "results": [
+        {"policy": lab, **{k: v for k, v in r.items()}} for lab, r in results]})
+    return results, table, png
+
+
+# ----------------------------------------------------------------------------- README
+README_BEGIN, README_END = "<!-- BEGIN agents -->", "<!-- END agents -->"
+
+
+def update_readme(env_id: str, table: str, png_rel: str, command: str, readme="README.md"):
+    """Put this task's generated table between ``<!-- table ID -->`` / ``<!-- /table ID -->``
+    inside the README's agents block (appended at the block's end the first time)."""
+    p = Path(readme)
+    text = p.read_text()
+    if README_BEGIN not in text or README_END not in text:
+        raise ValueError(f"{readme} lacks the {README_BEGIN} / {README_END} markers")
+    head, rest = text.split(README_BEGIN, 1)
+    block, tail = rest.split(README_END, 1)
+    open_m, close_m = f"<!-- table {env_id} -->", f"<!-- /table {env_id} -->"
+    body = (f"{open_m}\n#### {env_id}\n\nGenerated by `{command}`.\n\n{table}\n\n"
+            f"![{task_name(env_id)}]({png_rel})\n{close_m}")
+    if open_m in block and close_m in block:
+        pre, r2 = block.split(open_m, 1)
+        _, post = r2.split(close_m, 1)
+        block = pre + body + post
+    else:
+        block = block.rstrip("\n") + "\n\n" + body + "\n"
+    p.write_text(head + README_BEGIN + block + README_END + tail)
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0],
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--env", required=True, help="Gymnasium ID, e.g. tss_gym/Libration-A-v0")
+    ap.add_argument("--agents", nargs="*", default=[], help="SB3 zip files (ppo_*/sac_*)")
+    ap.add_argument("--sdre", action="store_true", help="include SDREPolicy")
+    ap.add_argument("--alpha", type=float, default=None,
+                    help="SDRE alpha (default: agents/hyperparams.yaml's sdre_alpha, else 0)")
+    ap.add_argument("--zero", action="store_true", help="include zero torque")
+    ap.add_argument("--episodes", type=int, default=20)
+    ap.add_argument("--seed", type=int, default=EVAL_SEED, help="first held-out reset seed")
+    ap.add_argument("--env-kwargs", nargs="*", default=[], metavar="KEY=VALUE")
+    ap.add_argument("--out", default="results/eval")
+    ap.add_argument("--readme", action="store_true",
+                    help="write the table into README.md's agents block")
+    ap.add_argument("--threads", type=int, default=1, help="torch threads (default 1)")
+    args = ap.parse_args(argv)
+    import torch
+    torch.set_num_threads(args.threads)
+    from agents.training import parse_kv
+    env_kwargs = parse_kv(args.env_kwargs)
+    policies = []
+    for path in args.agents:
+        if not Path(path).exists():
+            ap.error(f"--agents: {path} does not exist")
+        policies.append((Path(path).stem.split("_")[0].upper(), load_agent(path)))
+    policies += reference_policies(args.env, env_kwargs, sdre=args.sdre, zero=args.zero,
+                                   alpha=args.alpha)
+    if not policies:
+        ap.error("nothing to evaluate: give --agents and/or --sdre/--zero")
+    results, table, png = compare(policies, args.env, args.out, args.episodes, args.seed,
+                                  env_kwargs)
+    print(table)
+    if args.readme:
+        cmd = "python -m agents.evaluate " + " ".join(a for a in (argv if argv is not None
+                                                                   else sys.argv[1:]))
+        rel = os.path.relpath(png, Path("README.md").resolve().parent)
+        update_readme(args.env, table, rel, cmd)
+        print(f"README.md agents block updated for {args.env}")
+    return results
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,100 @@
+"""agents.evaluate: determinism, metric definitions, any-object-with-predict."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+import torch
+
+torch.set_num_threads(1)
+
+from agents.baselines import ZeroPolicy  # noqa: E402
+from agents.evaluate import (evaluate_policy_on, make_env, markdown_table, settle_index,  # noqa: E402
+                             torques_from)
+
+ENV = "tss_gym/Libration-A-v0"
+SHORT = {"episode_steps": 60}
+
+
+class ConstantPolicy:
+    """Any object with predict() works: constant action."""
+
+    def __init__(self, a):
+        self.a = np.asarray(a, dtype=np.float32)
+
+    def predict(self, obs, state=None, episode_start=None, deterministic=True):
+        return self.a.copy(), state
+
+
+def test_deterministic_twice_and_seed_dependent():
+    from stable_baselines3 import PPO
+    env = make_env(ENV, SHORT)
+    model = PPO("MlpPolicy", env, seed=0, device="cpu")  # untrained but non-trivial weights
+    r1 = evaluate_policy_on(model, ENV, n_episodes=3, env_kwargs=SHORT)
+    r2 = evaluate_policy_on(model, ENV, n_episodes=3, env_kwargs=SHORT)
+    assert r1["episodes"] == r2["episodes"]
+    assert r1["cost"] == r2["cost"]
+    r3 = evaluate_policy_on(model, ENV, n_episodes=3, env_kwargs=SHORT, seed=123)
+    assert r3["cost"]["mean"] != r1["cost"]["mean"]  # other seeds, other initial states
+
+
+def test_cost_is_minus_return_and_torques_match_actions():
+    env = make_env(ENV, SHORT)
+    pol = ConstantPolicy([0.3, -0.2])
+    res = evaluate_policy_on(pol, ENV, n_episodes=1, env_kwargs=SHORT, seed=7)
+    obs, info = env.reset(seed=7)
+    ret, done = 0.0, False
+    while not done:
+        obs, r, te, tr, info = env.step(pol.a)
+        ret += r
+        done = te or tr
+    assert res["cost"]["mean"] == pytest.approx(-ret, rel=1e-12)
+    lim = env.unwrapped.task.force_limits
+    assert res["peak_torque"]["max"] == pytest.approx(0.3 * lim[0] / 1e6)
+    # effort: int sum Q^2 dt in (MN*m)^2 * orbit, constant torques over 60 steps of dt
+    task = env.unwrapped.task
+    period = 2 * math.pi / task.omega0
+    a = pol.a.astype(float)  # the float32 action the env received
+    expect = ((a[0] * lim[0] / 1e6) ** 2 + (a[1] * lim[1] / 1e6) ** 2) * 60 * task.dt / period
+    assert res["effort"]["mean"] == pytest.approx(expect, rel=1e-9)
+    tq = torques_from(task, info, pol.a)
+    np.testing.assert_allclose(tq, a * lim, rtol=1e-12)
+
+
+def test_settle_index_definition():
+    b = 1.0
+    assert settle_index([2, 0.5, 0.4, 0.3], b) == 1
+    assert settle_index([0.5, 0.4], b) == 0
+    assert settle_index([0.5, 2.0, 0.5, 0.5], b) == 2  # re-entering after leaving counts from the last exit
+    assert settle_index([0.5, 0.5, 2.0], b) is None  # outside at the end: never settled
+    assert settle_index([0.5, 0.5], b, terminated=True) is None
+
+
+def test_zero_torque_metrics_and_table():
+    env = make_env(ENV, SHORT)
+    res = evaluate_policy_on(ZeroPolicy(env), ENV, n_episodes=20, env_kwargs=SHORT)
+    assert res["n_episodes"] == 20 and len({e["seed"] for e in res["episodes"]}) == 20
+    assert res["peak_torque"]["max"] == 0.0 and res["effort"]["max"] == 0.0
+    # start angles up to 5 deg, 60 steps (4 h) without torque: some case is not within 0.5 deg
+    assert res["success_rate"] < 1.0
+    for e in res["episodes"]:
+        assert e["success"] == math.isfinite(e["settle_orbits"])
+    md = markdown_table([("zero torque", res)])
+    assert md.startswith("| policy |") and "zero torque" in md
+
+
+def test_bad_episode_count():
+    with pytest.raises(ValueError, match="n_episodes"):
+        evaluate_policy_on(ConstantPolicy([0, 0]), ENV, n_episodes=0)
+
+
+def test_sdre_on_same_cases_if_available():
+    from agents.baselines import make_sdre, sdre_available
+    if not sdre_available():
+        pytest.skip("agents.SDREPolicy is not available")
+    env = make_env(ENV, {"episode_steps": 20})
+    sd = evaluate_policy_on(make_sdre(env, alpha=0.0), ENV, 2, env_kwargs={"episode_steps": 20})
+    z = evaluate_policy_on(ZeroPolicy(env), ENV, 2, env_kwargs={"episode_steps": 20})
+    assert [e["seed"] for e in sd["episodes"]] == [e["seed"] for e in z["episodes"]]
+    assert sd["peak_torque"]["max"] > 0

@@ -1,0 +1,178 @@
+"""train.py / agents.training: smoke runs of PPO and SAC, checkpoints and --resume."""
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+import torch
+
+torch.set_num_threads(1)
+
+from stable_baselines3 import PPO, SAC  # noqa: E402
+from stable_baselines3.common.callbacks import BaseCallback  # noqa: E402
+
+from agents.baselines import ZeroPolicy  # noqa: E402
+from agents.evaluate import evaluate_policy_on, make_env  # noqa: E402
+from agents.training import (get_hyperparams, load_hyperparams_file, make_vec, parse_kv,  # noqa: E402
+                             read_checkpoint, train)
+
+ENV = "tss_gym/Libration-A-v0"
+SHORT = {"episode_steps": 50}  # 50 steps of 240 s: short episodes, so a few thousand steps see many
+SMALL = {
+    "ppo": {"n_steps": 256, "batch_size": 128, "n_epochs": 2, "n_envs": 2},
+    "sac": {"learning_starts": 200, "buffer_size": 5000, "batch_size": 64, "n_envs": 1},
+}
+
+
+@pytest.mark.parametrize("algo", ["ppo", "sac"])
+def test_smoke_train_save_reload_evaluate(tmp_path, algo):
+    model, info = train(ENV, algo, 2000, seed=3, out_dir=tmp_path, env_kwargs=SHORT,
+                        hyperparams=SMALL[algo], checkpoint_freq=1000)
+    assert info["num_timesteps"] >= 2000 and model.num_timesteps == info["num_timesteps"]
+    path = tmp_path / info["model"]
+    assert path.exists() and path.name == f"{algo}_Libration-A-v0.zip"
+    loaded = (PPO if algo == "ppo" else SAC).load(path, device="cpu")
+    env = make_env(ENV, SHORT)
+    obs, _ = env.reset(seed=0)
+    a_saved, _ = model.predict(obs, deterministic=True)
+    a_loaded, _ = loaded.predict(obs, deterministic=True)
+    np.testing.assert_array_equal(a_saved, a_loaded)  # the file holds the trained weights
+    res = evaluate_policy_on(loaded, ENV, n_episodes=2, env_kwargs=SHORT)
+    assert math.isfinite(res["cost"]["mean"]) and res["cost"]["mean"] > 0
+    assert res["episodes"][0]["steps"] == 50
+    run = json.loads((tmp_path / "run.json").read_text())
+    assert run["seed"] == 3 and run["num_timesteps"] == info["num_timesteps"]
+    assert run["env_kwargs"] == SHORT
+
+
+class Interrupt(Exception):
+    pass
+
+
+class InterruptAt(BaseCallback):
+    """Raise (as a crash or Ctrl-C would) once the run has passed ``n`` steps."""
+
+    def __init__(self, n):
+        super().__init__()
+        self.n = n
+
+    def _on_step(self):
+        if self.num_timesteps >= self.n:
+            raise Interrupt
+        return True
+
+
+@pytest.mark.parametrize("algo", ["sac", "ppo"])
+def test_resume_reaches_same_counter_and_keeps_buffer(tmp_path, algo):
+    total = 1536 if algo == "ppo" else 1200
+    hp = SMALL[algo]
+    with pytest.raises(Interrupt):
+        train(ENV, algo, total, seed=1, out_dir=tmp_path, env_kwargs=SHORT, hyperparams=hp,
+              checkpoint_freq=500, callbacks=[InterruptAt(total - 100)])
+    st = read_checkpoint(tmp_path)
+    assert st is not None and 500 <= st["num_timesteps"] < total
+    cls = PPO if algo == "ppo" else SAC
+    ck_model = cls.load(st["model"], device="cpu")
+    assert ck_model.num_timesteps == st["num_timesteps"]
+    if algo == "sac":
+        ck_model.load_replay_buffer(st["replay_buffer"])
+        saved = ck_model.replay_buffer
+        assert saved.size() == st["num_timesteps"]
+    model, info = train(ENV, algo, total, seed=1, out_dir=tmp_path, env_kwargs=SHORT,
+                        hyperparams=hp, checkpoint_freq=500, resume=True)
+    assert info["resumed_from"] == st["num_timesteps"]
+    # an uninterrupted run of the same length ends at the same counter
+    _, ref = train(ENV, algo, total, seed=1, out_dir=tmp_path / "ref", env_kwargs=SHORT,
+                   hyperparams=hp, checkpoint_freq=0)
+    assert model.num_timesteps == info["num_timesteps"] == ref["num_timesteps"]
+    final = read_checkpoint(tmp_path)
+    assert final["num_timesteps"] == info["num_timesteps"]
+    reloaded = cls.load(final["model"], device="cpu")
+    assert reloaded.num_timesteps == info["num_timesteps"]
+    if algo == "sac":
+        reloaded.load_replay_buffer(final["replay_buffer"])
+        buf = reloaded.replay_buffer
+        assert buf.size() == info["num_timesteps"]
+        n = st["num_timesteps"]  # the checkpointed transitions survived the resume unchanged
+        np.testing.assert_array_equal(buf.observations[:n], saved.observations[:n])
+        np.testing.assert_array_equal(buf.actions[:n], saved.actions[:n])
+        np.testing.assert_array_equal(buf.rewards[:n], saved.rewards[:n])
+
+
+def test_reward_normalization_stats_checkpointed_and_reloaded(tmp_path):
+    hp = {**SMALL["ppo"], "normalize": "reward"}
+    with pytest.raises(Interrupt):
+        train(ENV, "ppo", 1536, seed=2, out_dir=tmp_path, env_kwargs=SHORT, hyperparams=hp,
+              checkpoint_freq=500, callbacks=[InterruptAt(1400)])
+    st = read_checkpoint(tmp_path)
+    assert st["vecnormalize"] is not None
+    model, info = train(ENV, "ppo", 1536, seed=2, out_dir=tmp_path, env_kwargs=SHORT,
+                        hyperparams=hp, resume=True)
+    vn = model.get_vec_normalize_env()
+    assert vn is not None and vn.norm_obs is False and vn.norm_reward is True
+    assert vn.ret_rms.count > st["num_timesteps"]  # statistics continued, not restarted
+    assert info["num_timesteps"] == 1536
+
+
+def test_cli_default_style_run_writes_comparison(tmp_path):
+    import train as train_cli
+    out = tmp_path / "run"
+    info = train_cli.main(["--env", ENV, "--algo", "ppo", "--timesteps", "512", "--n-envs", "1",
+                           "--out", str(out), "--env-kwargs", "episode_steps=40",
+                           "--hyperparams", "n_steps=256", "batch_size=64", "n_epochs=1",
+                           "--eval-episodes", "2", "--no-progress"])
+    assert info["num_timesteps"] == 512
+    for f in ("comparison.md", "comparison.json", "comparison.png", "run.json",
+              "ppo_Libration-A-v0.zip"):
+        assert (out / f).exists(), f
+    comp = json.loads((out / "comparison.json").read_text())
+    labels = [r["policy"] for r in comp["results"]]
+    assert labels[0] == "PPO" and "zero torque" in labels
+    # every policy was scored on the same held-out cases
+    seeds = {tuple(e["seed"] for e in r["episodes"]) for r in comp["results"]}
+    assert seeds == {(10_000, 10_001)}
+    assert (out / "tb").is_dir() and any((out / "tb").rglob("events.out.tfevents*"))
+
+
+def test_hyperparams_cover_every_registered_task():
+    import tss_gym
+    table = load_hyperparams_file()
+    for env_id in tss_gym.ENV_IDS:
+        for algo in ("ppo", "sac"):
+            hp = get_hyperparams(env_id, algo, table=table)
+            assert 0.9 < hp["gamma"] < 1.0
+            assert hp.get("normalize") in (None, "none", "reward")  # shipped agents: raw obs
+
+
+def test_overrides_and_parsing():
+    assert parse_kv(["a=1", "b=1e-3", "c.d=[64, 64]", "e=true", "f=x"]) == {
+        "a": 1, "b": 1e-3, "c": {"d": [64, 64]}, "e": True, "f": "x"}
+    hp = get_hyperparams(ENV, "ppo", {"learning_rate": 1e-4, "policy_kwargs": {"net_arch": [8]}})
+    assert hp["learning_rate"] == 1e-4 and hp["policy_kwargs"]["net_arch"] == [8]
+    assert "activation_fn" in hp["policy_kwargs"]  # nested defaults kept
+    with pytest.raises(ValueError, match="algo"):
+        get_hyperparams(ENV, "dqn")
+    with pytest.raises(ValueError, match="KEY=VALUE"):
+        parse_kv(["novalue"])
+
+
+def test_vec_kinds():
+    v = make_vec(ENV, 2, 0, SHORT, "dummy")
+    assert v.num_envs == 2
+    v.close()
+    with pytest.raises(ValueError, match="vec"):
+        make_vec(ENV, 2, 0, SHORT, "threads")
+    try:
+        import tss_gym.envs.vector as vector  # noqa: F401
+        has_native = hasattr(vector, "make_sb3_vec_env")
+    except ImportError:
+        has_native = False
+    if not has_native:
+        with pytest.raises(SystemExit, match="make_sb3_vec_env"):
+            make_vec(ENV, 2, 0, SHORT, "native")
+    else:
+        v = make_vec(ENV, 2, 0, SHORT, "native")
+        assert v.num_envs == 2
+        v.close()

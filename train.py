@@ -1,0 +1,114 @@
+#!/usr/bin/env python
+"""Train a PPO or SAC agent on a tss-gym task, then compare it with SDRE and zero torque.
+
+rl-baselines3-zoo style::
+
+    python train.py --env tss_gym/Libration-A-v0 --algo sac --timesteps 200000 --seed 0 \
+        --n-envs 4 --out runs/sac_LA [--env-kwargs key=value ...] [--hyperparams key=value ...] \
+        [--checkpoint-freq 10000] [--resume] [--vec dummy|subproc|native] [--eval-episodes 20] \
+        [--no-compare]
+
+Hyperparameters: ``agents/hyperparams.yaml`` (defaults per algorithm, then per task), overridden
+by ``--hyperparams`` (``learning_rate=1e-3 policy_kwargs.net_arch=[64,64]``). Writes into DIR:
+``<algo>_<task>.zip`` (the agent), ``run.json`` (command, seed, steps, wall time, git commit),
+``checkpoints/`` (``--resume`` continues from there), ``tb/`` (TensorBoard), and unless
+``--no-compare``: ``comparison.md``, ``comparison.json``, ``comparison.png`` (the agent, SDRE and
+zero torque on the same held-out initial states; see ``agents/evaluate.py``).
+
+``python train.py`` with no arguments is the embedded default: a short PPO run on
+tss_gym/Libration-A-v0 (``default_run`` in agents/hyperparams.yaml) that prints the comparison.
+"""
+from __future__ import annotations
+
+import argparse
+import shlex
+import sys
+import time
+
+
+def build_parser():
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[1],
+                                 formatter_class=argparse.RawDescriptionHelpFormatter,
+                                 epilog=__doc__.split("\n", 2)[2])
+    ap.add_argument("--env", default=None, help="Gymnasium ID (default tss_gym/Libration-A-v0)")
+    ap.add_argument("--algo", choices=("ppo", "sac"), default=None, help="default ppo")
+    ap.add_argument("--timesteps", type=int, default=None,
+                    help="total env steps (default: hyperparams.yaml n_timesteps, or the "
+                         "default run's length when no argument is given)")
+    ap.add_argument("--seed", type=int, default=0, help="training seed (< 10000: evaluation "
+                                                         "uses reset seeds from 10000)")
+    ap.add_argument("--n-envs", type=int, default=None, help="parallel env copies (yaml n_envs)")
+    ap.add_argument("--out", default=None, help="output directory (default runs/<algo>_<task>)")
+    ap.add_argument("--env-kwargs", nargs="*", default=[], metavar="KEY=VALUE",
+                    help="keyword arguments for gym.make")
+    ap.add_argument("--hyperparams", nargs="*", default=[], metavar="KEY=VALUE",
+                    help="override hyperparams.yaml entries (dots nest)")
+    ap.add_argument("--resume", action="store_true",
+                    help="continue from DIR/checkpoints (same step counter, replay buffer, "
+                         "normalization statistics)")
+    ap.add_argument("--checkpoint-freq", type=int, default=None,
+                    help="env steps between checkpoints (default: yaml, else 10000; 0 = only at "
+                         "the end)")
+    ap.add_argument("--vec", choices=("dummy", "subproc", "native"), default="dummy",
+                    help="vector env: DummyVecEnv, SubprocVecEnv, or tss_gym's batched env")
+    ap.add_argument("--eval-episodes", type=int, default=20,
+                    help="held-out episodes per policy in the final comparison")
+    ap.add_argument("--no-compare", action="store_true", help="skip the final comparison")
+    ap.add_argument("--threads", type=int, default=1,
+                    help="torch threads (default 1: on small shared machines more is slower)")
+    ap.add_argument("--no-progress", action="store_true", help="no progress bar")
+    ap.add_argument("--verbose", type=int, default=0, help="SB3 verbosity")
+    return ap
+
+
+def main(argv=None):
+    argv = sys.argv[1:] if argv is None else list(argv)
+    args = build_parser().parse_args(argv)
+    import torch
+    torch.set_num_threads(max(1, args.threads))
+
+    from agents.training import load_hyperparams_file, parse_kv, ship, train  # noqa: F401
+    from agents import evaluate as ev
+
+    table = load_hyperparams_file()
+    default_run = not argv
+    dflt = table.get("default_run", {})
+    env_id = args.env or dflt.get("env", "tss_gym/Libration-A-v0")
+    algo = args.algo or dflt.get("algo", "ppo")
+    timesteps = args.timesteps
+    if timesteps is None and default_run:
+        timesteps = int(dflt.get("timesteps", 50_000))
+    eval_episodes = args.eval_episodes
+    if default_run and "eval_episodes" in dflt:
+        eval_episodes = int(dflt["eval_episodes"])
+    task = env_id.split("/")[-1]
+    out = args.out or f"runs/{algo}_{task}"
+    env_kwargs = parse_kv(args.env_kwargs)
+    hyper = parse_kv(args.hyperparams)
+    command = "python train.py " + " ".join(shlex.quote(a) for a in argv)
+
+    print(f"training {algo.upper()} on {env_id} -> {out}  (torch threads {args.threads})",
+          flush=True)
+    t0 = time.time()
+    model, info = train(env_id, algo, timesteps, args.seed, out, n_envs=args.n_envs,
+                        env_kwargs=env_kwargs, hyperparams=hyper, resume=args.resume,
+                        checkpoint_freq=args.checkpoint_freq, vec=args.vec,
+                        progress_bar=not args.no_progress, verbose=args.verbose, command=command)
+    print(f"trained {info['num_timesteps']} steps in {time.time() - t0:.0f} s "
+          f"(total {info['wall_s']:.0f} s) -> {out}/{info['model']}", flush=True)
+    if args.no_compare:
+        return info
+    policies = [(algo.upper(), model)]
+    policies += ev.reference_policies(env_id, info["env_kwargs"])
+    _, md, png = ev.compare(policies, env_id, out, eval_episodes, ev.EVAL_SEED,
+                            info["env_kwargs"], stem="comparison")
+    print()
+    print(f"## {env_id}: {algo.upper()} ({info['num_timesteps']} steps, seed {args.seed}) vs "
+          "SDRE vs zero torque")
+    print(md)
+    print(f"\nwritten: {out}/comparison.md, {out}/comparison.json, {png}")
+    return info
+
+
+if __name__ == "__main__":
+    main()
