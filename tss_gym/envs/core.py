@@ -468,7 +468,7 @@ class TSSEnv(gym.Env):
                 x1 = rk4_step(self.model, t0, x0, Qf, self.dt, task.substeps)
             if not np.isfinite(x1).all():
                 raise FloatingPointError("non-finite state")
-        except (SingularConfigurationError, FloatingPointError):
+        except (SingularConfigurationError, ArithmeticError):  # FloatingPoint/ZeroDivision/Overflow
             failed, x1 = True, None
         code = self._termination_code(t0, x0, t1, x0 if failed else x1, failed)
         termination = TERMINATION_REASONS[code - 1] if code else None
