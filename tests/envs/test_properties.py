@@ -1,6 +1,7 @@
 """Property-based tests (hypothesis): finite observations under any actions, seeds and kwargs;
 clear errors for invalid kwargs and actions."""
 import math
+import os
 
 import gymnasium as gym
 import numpy as np
@@ -10,7 +11,9 @@ from hypothesis import strategies as st
 
 from .conftest import ENV_IDS
 
-SETTINGS = dict(deadline=None, max_examples=25, suppress_health_check=[HealthCheck.too_slow])
+# 25 examples keep the suite fast; TSS_HYPOTHESIS_EXAMPLES=500 for a thorough run.
+SETTINGS = dict(deadline=None, max_examples=int(os.environ.get("TSS_HYPOTHESIS_EXAMPLES", 25)),
+                suppress_health_check=[HealthCheck.too_slow])
 
 ids = st.sampled_from(ENV_IDS)
 kwargs = st.fixed_dictionaries({}, optional={
