@@ -125,11 +125,14 @@ class SDREController:
         feedforward: cancel the known drift (see module docstring).
         check: 'certificate' (PBH only where the solve fails) or 'pbh' (at every decision).
         compiled: numba Riccati kernel (default when available).
+        compiled_sdc: evaluate the factorization's probes with the dynamics package's compiled
+            per-state kernel (circular-orbit models; default when available, see
+            ``agents/_sdc_fast.py``); ``False``: one batched ``model.derivative`` call.
     """
 
     def __init__(self, task, alpha: float = 0.0, Q=None, R=None, n_gauss: int = 2,
                  fd_step: float = 1e-5, feedforward: bool = True, check: str = "certificate",
-                 compiled: bool | None = None):
+                 compiled: bool | None = None, compiled_sdc: bool | None = None):
         alpha = float(alpha)
         if not (np.isfinite(alpha) and alpha >= 0):
             raise ValueError(f"alpha = {alpha!r} must lie in [0, inf) 1/s")
@@ -169,8 +172,16 @@ class SDREController:
         self.feedforward = bool(feedforward)
         self.check = check
         self.compiled = compiled
+        from . import _sdc_fast
+        can = _sdc_fast.supports(self.model)
+        self.compiled_sdc = can if compiled_sdc is None else (bool(compiled_sdc) and can)
         self._P_prev = None
         self._K_prev = None
+        self._eye = np.eye(self.m)
+        self._Rinv = np.linalg.inv(Rf)
+        tt = np.array([0.0, 1.0, 123.4, 1.0e4, 1.0e6])
+        refs = self._reference(tt, None)[:, self.S]
+        self._static_ref = bool(np.all(refs == refs[0]))
         # LQR at the reference (t = 0, the task's current target): warm start and fallback.
         t0 = np.zeros(1)
         x0 = self._reference(t0, None)
@@ -199,10 +210,20 @@ class SDREController:
         S, m, na = self.S, self.m, self.n_act
         xr = self._reference(t, target)
         xr[:, self.O] = x[:, self.O]
-        # reference rate (regulated components), by central differences in t
-        ht = 1.0
-        rdot = (self._reference(t + ht, target) - self._reference(t - ht, target))[:, S] / (2 * ht)
+        # reference rate (regulated components), by central differences in t (skipped where
+        # the regulated reference was found constant in time at construction)
+        if self._static_ref:
+            rdot = 0.0
+        else:
+            ht = 1.0
+            rdot = (self._reference(t + ht, target)
+                    - self._reference(t - ht, target))[:, S] / (2 * ht)
         dx = x - xr
+        rs = 1.0 / (self.scale_S * self.omega0)  # row scaling: SI rate -> d e / d tau
+        if self.compiled_sdc:
+            from ._sdc_fast import factorize_compiled
+            A, B, e, df, fr = factorize_compiled(self, t, x, xr)
+            return Factorization(A=A, B=B, d=(fr - rdot) * rs * np.ones_like(e), e=e, df=df)
         # ---- probe batch: [x, x_ref, x + B probes (na), gauss points +- h (2 m ng)] ----
         K = 2 + na + 2 * m * self.n_gauss
         X = np.empty((N, K, n))
@@ -220,7 +241,6 @@ class SDREController:
             k += 2 * m
         F = self.model.derivative(np.repeat(t, K), X.reshape(N * K, n),
                                   Qf.reshape(N * K, -1)).reshape(N, K, n)
-        rs = 1.0 / (self.scale_S * self.omega0)  # row scaling: SI rate -> d e / d tau
         fx, fr = F[:, 0, S], F[:, 1, S]
         B = np.swapaxes(F[:, 2:2 + na, S] - fx[:, None], 1, 2) * rs[None, :, None]
         J = np.zeros((N, m, m))
@@ -239,7 +259,7 @@ class SDREController:
                          corr[:, :, None] * e[:, None, :] / np.where(safe, ee, 1.0)[:, None, None],
                          0.0)
         d = (fr - rdot) * rs
-        return Factorization(A=A, B=B, d=d, e=e, df=df)
+        return Factorization(A=A, B=B, d=d * np.ones_like(e), e=e, df=df)
 
     # ------------------------------------------------------------------------------------
     def reset(self, mask=None):
@@ -257,20 +277,25 @@ class SDREController:
         x = np.atleast_2d(np.asarray(x, dtype=float))
         N = x.shape[0]
         fac = self.factorize(t, x, target)
-        Aa = fac.A + self.alpha_s * np.eye(self.m)
+        Aa = fac.A + self.alpha_s * self._eye
         if self._P_prev is None or self._P_prev.shape[0] != N:
             self._P_prev = np.broadcast_to(self.P_ref, (N, self.m, self.m)).copy()
             self._K_prev = np.broadcast_to(self.K_ref, (N, self.n_act, self.m)).copy()
         P, rinfo = solve_care(Aa, fac.B, self.Q, self.R, self._P_prev, compiled=self.compiled)
         ok = rinfo.ok
-        Kg = np.zeros((N, self.n_act, self.m))
-        if np.any(ok):
-            Kg[ok] = np.linalg.solve(self.R, np.swapaxes(fac.B[ok], 1, 2) @ P[ok])
-        fallback = np.full(N, "", dtype=object)
+        all_ok = bool(ok.all())
+        if all_ok:
+            Kg = self._Rinv @ (np.swapaxes(fac.B, 1, 2) @ P)
+        else:
+            Kg = np.zeros((N, self.n_act, self.m))
+            if np.any(ok):
+                Kg[ok] = self._Rinv @ (np.swapaxes(fac.B[ok], 1, 2) @ P[ok])
+        fallback = None
         stab = None
         if self.check == "pbh":
             stab = pbh_stabilizable(Aa, fac.B)
-        if not np.all(ok):
+        if not all_ok:
+            fallback = np.full(N, "", dtype=object)
             bad = np.nonzero(~ok)[0]
             if stab is None:
                 stab = np.ones(N, bool)
@@ -284,13 +309,15 @@ class SDREController:
                 else:
                     fallback[i] = "zero"
             P = np.where(ok[:, None, None], P, self._P_prev)
-        self._P_prev = P.copy()
-        self._K_prev = Kg.copy()
-        a = -np.einsum("nij,nj->ni", Kg, fac.e)
+        self._P_prev = P
+        self._K_prev = Kg
+        a = -(Kg @ fac.e[:, :, None])[:, :, 0]
         if self.feedforward and np.any(fac.d != 0):
-            a = a - np.einsum("nij,nj->ni", np.linalg.pinv(fac.B), fac.d)
+            a = a - (np.linalg.pinv(fac.B) @ np.asarray(fac.d)[:, :, None])[:, :, 0]
         a = np.clip(a, -1.0, 1.0)
         if return_info:
+            if fallback is None:
+                fallback = np.full(N, "", dtype=object)
             return a, DecisionInfo(gains=Kg, P=P, solved=ok, fallback=fallback,
                                    residual=rinfo.residual, n_scipy=rinfo.n_scipy,
                                    stabilizable=stab), fac

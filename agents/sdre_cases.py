@@ -1,0 +1,395 @@
+"""The paper's SDRE cases 1-4 (sections 5.1 and 5.2, Figures 16-23), reproduced.
+
+    python -m agents.sdre_cases --out results/sdre [--readme] [--orbits 12]
+
+Setting (the paper's Q, R, alpha and initial angles were lost; MODEL.md): the circular-orbit
+reduced models with the climber fixed at mid-tether, i.e. the ``tss_gym/Libration-{A,C}-v0`` tasks,
+with their cost (``Q = I4``, ``R = I2`` in the scaled units of ``TaskSpec``: angles / 0.1 rad,
+rates / 0.1 omega0, torques / 1 MN*m, time tau = omega0 t), control interval (240 s), integrator
+(``tss_gym.dynamics.rk4_step``, 2 RK4 steps per interval, zero-order hold) and torque limit
+(1 MN*m). Initial state ``theta1 = 5 deg, theta2 = -5 deg``, rates 0. Degrees of stability:
+``alpha = 0`` (plain SDRE), ``0.05 omega0`` (cases 1, 3: "smaller") and ``0.2 omega0`` (cases 2, 4:
+"larger"); a sensitivity sweep varies alpha, the Q weight and the R weight one at a time.
+
+Metrics: *settled* = the time after which both ``|theta_k|`` stay below 1 % of the initial largest
+angle (0.05 deg); *transient period* = period of the dominant frequency of ``theta1`` over the first
+orbit (Hann window, zero padding, the mean removed); *peak torque* = max ``|Q_theta|`` in MN*m;
+*cost* = the env's cost ``int (e'Qe + a'Ra) dtau`` (trapezoid per interval, as the env's reward).
+All configurations of one formulation run as one batch (a batched SDC, one batched Riccati solve).
+"""
+from __future__ import annotations
+
+import argparse
+import math
+import shutil
+import time
+from pathlib import Path
+
+import numpy as np
+
+from tss_gym.dynamics import rk4_step
+
+from .riccati import solve_care
+from .sdre import SDREController
+
+PAPER = {  # sections 5.1, 5.2: (orbits to suppress, transient period s, peak torque MN*m)
+    ("A", "small"): ("~10", "~1,930", "~0.16"),
+    ("A", "large"): ("~8", "~1,930", "~0.28"),
+    ("C", "small"): ("~10", "~3,954.8", "~0.35"),
+    ("C", "large"): ("faster (~8)", "~3,954.8", "similar, converges faster"),
+}
+CASE_NO = {("A", "small"): 1, ("A", "large"): 2, ("C", "small"): 3, ("C", "large"): 4}
+ALPHA = {"zero": 0.0, "small": 0.05, "large": 0.2}  # times omega0
+THETA0 = (2.0, -2.0)  # deg: cases 1-4 and the sensitivity sweep
+THETA0_SMALL = (0.1, -0.1)  # deg: the unsaturated (linear) regime
+SETTLE_FRACTION = 0.01
+
+
+def make_task(formulation: str):
+    """The Libration task's TaskSpec (the env is built only for its task)."""
+    from tss_gym.envs.libration import LibrationEnv
+    return LibrationEnv(formulation=formulation).task
+
+
+def configurations():
+    """[(key, alpha/omega0, q, r, theta0 deg)]: the three main runs at THETA0 and at
+    THETA0_SMALL, then the sensitivity sweep (one parameter at a time about case 1/3)."""
+    out = [(name, a, 1.0, 1.0, THETA0) for name, a in ALPHA.items()]
+    out += [(name + "/small-angle", a, 1.0, 1.0, THETA0_SMALL) for name, a in ALPHA.items()]
+    out += [(f"alpha={a:g}", a, 1.0, 1.0, THETA0) for a in (0.02, 0.1, 0.5)]
+    out += [(f"q={q:g}", ALPHA["small"], q, 1.0, THETA0) for q in (0.1, 10.0)]
+    out += [(f"r={r:g}", ALPHA["small"], 1.0, r, THETA0) for r in (0.1, 10.0)]
+    out += [(f"theta0={th[0]:g}", ALPHA["small"], 1.0, 1.0, th) for th in ((1.0, -1.0), (5.0, -5.0))]
+    return out
+
+
+def run_formulation(formulation: str, orbits: float, configs=None):
+    """Simulate every configuration (key, alpha/omega0, q, r, theta0 deg) and zero torque (from the
+    first configuration's theta0); returns a dict of arrays."""
+    task = make_task(formulation)
+    w = task.omega0
+    configs = configurations() if configs is None else configs
+    ctrls = [SDREController(task, alpha=a * w, Q=q * task.Q, R=r * task.R)
+             for _, a, q, r, _ in configs]
+    nc = len(configs)
+    N = nc + 1  # the last row: zero torque
+    m = task.state_dim
+    Aalpha = np.array([c.alpha_s for c in ctrls])[:, None, None] * np.eye(m)
+    Qs = np.stack([c.Q for c in ctrls])
+    Rs = np.stack([c.R for c in ctrls])
+    P = np.stack([c.P_ref for c in ctrls])
+    x = np.zeros((N, m))
+    x[:nc, :2] = np.radians([c[4] for c in configs])
+    x[nc, :2] = np.radians(configs[0][4])  # zero torque from the first configuration's start
+    dt, sub = task.dt, task.substeps
+    steps = int(round(orbits * 2 * math.pi / w / dt))
+    ts = np.arange(steps + 1) * dt
+    X = np.empty((steps + 1, N, m))
+    A_act = np.zeros((steps, N, task.n_act))
+    X[0] = x
+    n_fail = 0
+    n_scipy = 0
+    t_solve = 0.0
+    for k in range(steps):
+        t = ts[k]
+        fac = ctrls[0].factorize(np.full(nc, t), x[:nc])  # the SDC does not depend on Q, R, alpha
+        t0 = time.perf_counter()
+        P_new, info = solve_care(fac.A + Aalpha, fac.B, Qs, Rs, P)
+        t_solve += time.perf_counter() - t0
+        n_scipy += info.n_scipy
+        ok = info.ok
+        n_fail += int((~ok).sum())
+        P = np.where(ok[:, None, None], P_new, P)  # fallback: previous solution
+        K = np.linalg.solve(Rs, np.swapaxes(fac.B, 1, 2) @ P)
+        a = np.zeros((N, task.n_act))
+        a[:nc] = np.clip(-np.einsum("nij,nj->ni", K, fac.e), -1.0, 1.0)
+        A_act[k] = a
+        x = rk4_step(task.model, t, x, task.forces(a), dt, sub)
+        X[k + 1] = x
+    # the env's cost: trapezoid of the cost rate per interval, action held
+    c_state = task.state_cost(ts[:, None], X)  # (steps+1, N)
+    c_act = task.action_cost(A_act)  # (steps, N)
+    cost = (w * dt) * (0.5 * (c_state[:-1] + c_state[1:]) + c_act).sum(axis=0)
+    return dict(task=task, configs=configs, t=ts, x=X, a=A_act, cost=cost, n_fail=n_fail,
+                n_scipy=n_scipy, t_solve=t_solve, steps=steps)
+
+
+def settle_time(t, theta, fraction=SETTLE_FRACTION):
+    """First time after which every |theta_k| stays below ``fraction`` * initial max (nan: never)."""
+    bound = fraction * np.abs(theta[0]).max()
+    above = np.nonzero(np.any(np.abs(theta) > bound, axis=1))[0]
+    if len(above) == 0:
+        return 0.0
+    if above[-1] == len(t) - 1:
+        return math.nan
+    return t[above[-1] + 1]
+
+
+def dominant_period(t, y, t_window):
+    """Period, s, of the largest spectral peak of ``y`` over ``[0, t_window]``."""
+    sel = t <= t_window
+    y = y[sel] - y[sel].mean()
+    n = len(y)
+    dt = t[1] - t[0]
+    nfft = 16 * int(2 ** math.ceil(math.log2(n)))
+    spec = np.abs(np.fft.rfft(y * np.hanning(n), nfft))
+    f = np.fft.rfftfreq(nfft, dt)
+    spec[0] = 0.0
+    return 1.0 / f[np.argmax(spec)]
+
+
+def linear_modes(task):
+    """Open-loop periods, s, of the linearization about theta = 0 (fast, slow)."""
+    ctrl = SDREController(task, alpha=0.0)
+    fac = ctrl.factorize(np.zeros(1), task.reference(0.0)[None])
+    ev = np.linalg.eigvals(fac.A[0]) * task.omega0
+    per = sorted({round(2 * math.pi / abs(z.imag), 3) for z in ev if abs(z.imag) > 0})
+    return per
+
+
+def metrics(res):
+    task, t = res["task"], res["t"]
+    w = task.omega0
+    orbit = 2 * math.pi / w
+    out = []
+    labels = [c[0] for c in res["configs"]] + ["zero torque"]
+    for j, label in enumerate(labels):
+        th = res["x"][:, j, :2]
+        ts = settle_time(t, th)
+        out.append(dict(label=label, settle_orbits=ts / orbit,
+                        period=dominant_period(t, th[:, 0], orbit),
+                        peak=np.abs(res["a"][:, j] * task.force_limits).max() / 1e6,
+                        effort=np.abs(res["a"][res["t"][:-1] < orbit, j]).mean(),
+                        cost=res["cost"][j]))
+    return out
+
+
+def plot_case(res, j, path, title):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    task = res["task"]
+    w = task.omega0
+    orb = res["t"] * w / (2 * math.pi)
+    th = np.degrees(res["x"][:, j, :2])
+    tq = res["a"][:, j] * task.force_limits / 1e6
+    fig, ax = plt.subplots(3, 1, figsize=(6.4, 6.4), dpi=80)
+    for k in range(2):
+        ax[0].plot(orb, th[:, k], lw=0.8, label=f"theta{k + 1}")
+    ax[0].set_ylabel("angle, deg")
+    ax[0].legend(loc="upper right")
+    ax[0].set_title(title, fontsize=10)
+    zoom = orb <= 0.25
+    for k in range(2):
+        ax[1].plot(res["t"][zoom], th[zoom, k], lw=0.8)
+    ax[1].set_xlabel("time, s (first quarter orbit)")
+    ax[1].set_ylabel("angle, deg")
+    for k in range(2):
+        ax[2].step(orb[:-1], tq[:, k], where="post", lw=0.8, label=f"Q_theta{k + 1}")
+    ax[2].set_ylabel("torque, MN*m")
+    ax[2].set_xlabel("time, orbits")
+    ax[2].legend(loc="upper right")
+    for a in ax:
+        a.grid(alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+
+
+def fmt_orbits(v, horizon):
+    return f"> {horizon:g}" if not np.isfinite(v) else f"{v:.1f}"
+
+
+def build_tables(results, orbits):
+    main = ["| case | formulation | theta0 (deg) | alpha | settled (orbits) | paper | transient period (s) "
+            "| paper | peak torque (MN*m) | paper | mean abs(a), 1st orbit | cost J |",
+            "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
+    sens = ["| formulation | variation (others: theta0 = +-2 deg, alpha = 0.05 omega0, Q = I, R = I) "
+            "| settled (orbits) | transient period (s) | peak torque (MN*m) | mean abs(a), 1st orbit "
+            "| cost J |",
+            "| --- | --- | --- | --- | --- | --- | --- |"]
+
+    def th(c):
+        return f"{c[0]:g}, {c[1]:g}"
+
+    for f, res in results.items():
+        ms = {m["label"]: m for m in metrics(res)}
+        cfg = {c[0]: c for c in res["configs"]}
+        rows = [("zero torque", THETA0, "-", "no control", ("-", "-", "-"))]
+        for suffix, th0 in (("", THETA0), ("/small-angle", THETA0_SMALL)):
+            for key in ("zero", "small", "large"):
+                if key in ("small", "large") and not suffix:
+                    case, p = str(CASE_NO[(f, key)]), PAPER[(f, key)]
+                else:
+                    case, p = "-", ("-", "-", "-")
+                alpha = "0 (plain SDRE)" if key == "zero" else f"{ALPHA[key]:g} omega0"
+                rows.append((key + suffix, th0, case, alpha, p))
+        for key, th0, case, alpha, p in rows:
+            m = ms[key]
+            main.append(f"| {case} | {f} | {th(th0)} | {alpha} | {fmt_orbits(m['settle_orbits'], orbits)} "
+                        f"| {p[0]} | {m['period']:,.0f} | {p[1]} | {m['peak']:.3f} | {p[2]} "
+                        f"| {m['effort']:.2f} | {m['cost']:.1f} |")
+        for key in ["small"] + [k for k in cfg if "=" in k]:
+            if key == "small":
+                label = "none (case %d)" % CASE_NO[(f, "small")]
+            elif key.startswith("alpha="):
+                label = f"alpha = {key[6:]} omega0"
+            elif key.startswith("q="):
+                label = f"Q = {key[2:]} * I"
+            elif key.startswith("r="):
+                label = f"R = {key[2:]} * I"
+            else:
+                label = f"theta0 = {th(cfg[key][4])} deg"
+            m = ms[key]
+            sens.append(f"| {f} | {label} | {fmt_orbits(m['settle_orbits'], orbits)} | {m['period']:,.0f} "
+                        f"| {m['peak']:.3f} | {m['effort']:.2f} | {m['cost']:.1f} |")
+    return "\n".join(main), "\n".join(sens)
+
+
+def readme_block_det_ratio(deg=5.0):
+    """det of the theta mass block at +-deg over its value at theta = 0 (formulation A)."""
+    from tss_gym.dynamics import reduced_terms
+    from tss_gym.params import TSSParams
+    p = TSSParams.for_formulation("A")
+    d = []
+    for a in (0.0, deg):
+        M, _ = reduced_terms("A", np.radians([a, -a]), np.zeros(2), p.tether_length / 2, 0.0, p)
+        d.append(np.linalg.det(M[:2, :2]))
+    return d[1] / d[0]
+
+
+def readme_facts(results, orbits):
+    """The numbers the README's explanation quotes, from this run."""
+    mA = {m["label"]: m for m in metrics(results["A"])}
+    mC = {m["label"]: m for m in metrics(results["C"])}
+
+    def so(m):
+        return fmt_orbits(m["settle_orbits"], orbits)
+
+    pC01 = mC["small/small-angle"]["period"]
+    return dict(effA=mA["small"]["effort"], effC=mC["small"]["effort"],
+                sA0=so(mA["zero"]), sA1=so(mA["small"]), sA2=so(mA["large"]),
+                sC0=so(mC["zero"]), sC1=so(mC["small"]), sC2=so(mC["large"]),
+                det5=readme_block_det_ratio(5.0), pA01=mA["small/small-angle"]["period"],
+                pA2=mA["small"]["period"], pA5=mA["theta0=5"]["period"], pC01=pC01,
+                dC=100 * abs(pC01 - 3954.8) / 3954.8)
+
+
+def readme_block(main, sens, modes, orbits, figs, cmd, facts):
+    mA, mC = modes["A"], modes["C"]
+    return f"""
+`agents/` holds the paper's controller (section 3) as the baseline every learned agent is scored
+against: `from agents import SDREPolicy; SDREPolicy(env, alpha=...)` (alpha in 1/s) with SB3's
+`predict(obs, state, episode_start, deterministic)`, on every registered ID, acting on the decoded
+observation only.
+
+- **Cost and units.** The controller minimises the env's own cost `int (e'Qe + a'Ra) dtau`
+  (`TaskSpec`: `e = (x - reference)/scale`, angles / 0.1 rad, rates / 0.1 omega0, climber / 1,000 km,
+  action `a = Q_phys/force_limit`, `tau = omega0 t`). The Riccati data are scaled the same way
+  (`A_s = D^-1 A D / omega0`, `B_s = D^-1 B diag(force_limits) / omega0`, `alpha_s = alpha/omega0`);
+  in SI they are ~1e-16 and scipy's solver fails or is silently wrong.
+- **Factorization.** `f(x) - f(x_ref) = A(x)(x - x_ref)` built numerically from the env's own
+  `model.derivative` (never retyped): the Jacobian averaged over 2 Gauss points on the segment
+  `x_ref -> x` plus a rank-one correction that makes the identity exact to rounding; `B(x) = df/dQ`
+  (exact, the equations are affine in Q). All probes of a batch of decisions go through one batched
+  `derivative` call. Near the target it is the LQR of the linearization. States with zero weight
+  (the full model's `r, nu, r_dot, nu_dot`) are not regulated: they enter as parameters; the known
+  drift `f(x_ref) - dx_ref/dt` (moving climber, holding force, non-circular orbit) is a feedforward
+  `-B^+ d`. `agents/sdre.py` documents the details.
+- **Riccati.** `agents/riccati.py`: Newton-Kleinman warm-started from the previous decision's `P`,
+  Lyapunov steps in Kronecker form (numba kernel; a batched numpy path), accepted only with a small
+  backward residual and a certified Hurwitz closed loop `A + alpha I - BK`; otherwise scipy's
+  `solve_continuous_are` (polished by Newton steps), otherwise (PBH test reports why) the previous
+  gain, the gain at the reference, or zero feedback. Speed: `python benchmarks/sdre_speed.py`.
+
+**Cases 1-4** (`{cmd}`): Libration-A/C tasks (circular orbit, climber fixed at mid-tether), env cost
+Q = I, R = I, torque limit 1 MN*m, control interval 240 s, the env's RK4 (2 steps per interval),
+`theta1 = 5 deg, theta2 = -5 deg` at rest, {orbits:g} orbits. The paper's Q, R, alpha and initial angles
+were lost, so the alphas are round fractions of omega0 chosen to show the effect (not fitted to the
+paper). *Settled*: both angles stay below 1 % of the initial 5 deg (0.05 deg). *Transient period*:
+dominant frequency of theta1 over the first orbit. Linearized open-loop periods about theta = 0:
+A {mA[0]:,.0f} s (fast) and {mA[1]:,.0f} s (pitch); C {mC[0]:,.0f} s and {mC[1]:,.0f} s.
+
+{main}
+
+Sensitivity (one parameter at a time about case 1/3):
+
+{sens}
+
+Reading the numbers. (1) *The torque limit binds.* The transient is the anti-phase ("kink")
+mode, whose rate is ~30 omega0 times its angle; with the env's weights the SDRE gain on the rates
+is ~1 per 0.1 omega0, so from +-2 deg every alpha saturates at the 1 MN*m limit during the first
+orbit (mean abs(a) {facts['effA']:.2f} / {facts['effC']:.2f} for case 1 / 3): the peak torque is the limit for every alpha, and alpha shows in the
+settling instead (A: {facts['sA0']} orbits for alpha = 0, {facts['sA1']} / {facts['sA2']} for cases 1 / 2; C: {facts['sC0']}, {facts['sC1']}, {facts['sC2']}). In the
+unsaturated regime (+-0.1 deg rows) the paper's claim appears in both metrics: larger alpha settles
+faster *and* peaks higher. The paper's peaks (0.16-0.35 MN*m, no saturation) and slower settling
+(~10 orbits) point to a weaker controller (larger R or smaller initial angles; lost), which we do not
+fit. (2) *The period depends on the amplitude.* The kink mode's inertia grows as the V opens: the
+theta block of the mass matrix has determinant m_D l^4 (m_B + m_D sin^2(theta1 - theta2)) (formulation
+A, l1 = l2 = l), i.e. x{facts['det5']:.1f} at +-5 deg relative to theta = 0, since the end mass D must move along the
+tether; the natural angle scale is sqrt(m_B/m_D) = 5.7 deg. So the period grows from the linear value
+(A {facts['pA01']:,.0f} s at +-0.1 deg) to {facts['pA2']:,.0f} s at +-2 deg and {facts['pA5']:,.0f} s at +-5 deg. Formulation C at small angles
+({facts['pC01']:,.0f} s) is within {facts['dC']:.0f} % of the paper's 3,954.8 s; for A our model has no oscillation near the paper's
+1,930 s at any amplitude, so the paper's case-1 parameters (lost) must differ from MODEL.md's.
+(3) Only the ratio of Q to R matters for the gain (the rows Q = 10 I and R = 0.1 I coincide); a
+cheaper state weight settles slower with less effort. Zero torque does not settle at all: the
+free librations are undamped.
+
+{figs}
+"""
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--out", default="results/sdre", help="output folder (PNGs, tables)")
+    ap.add_argument("--orbits", type=float, default=12.0, help="simulated time, orbits")
+    ap.add_argument("--readme", action="store_true",
+                    help="write the table into README.md between the sdre markers")
+    args = ap.parse_args(argv)
+    if not (math.isfinite(args.orbits) and 0 < args.orbits <= 100):
+        ap.error("--orbits must lie in (0, 100]")
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    t0 = time.perf_counter()
+    results, modes, figs = {}, {}, []
+    for f in ("A", "C"):
+        res = run_formulation(f, args.orbits)
+        results[f] = res
+        modes[f] = sorted(linear_modes(res["task"]))
+        labels = [c[0] for c in res["configs"]]
+        for key in ("small", "large"):
+            j = labels.index(key)
+            n = CASE_NO[(f, key)]
+            path = out / f"case{n}_{f}_alpha{ALPHA[key]:g}.png"
+            plot_case(res, j, path, f"Case {n}: formulation {f}, alpha = {ALPHA[key]:g} omega0")
+            figs.append(path)
+        j = labels.index("zero")
+        plot_case(res, j, out / f"plain_{f}_alpha0.png", f"Formulation {f}, alpha = 0 (plain SDRE)")
+        print(f"formulation {f}: {res['steps']} steps x {len(labels)} configurations, "
+              f"Riccati failures {res['n_fail']}, scipy fallbacks {res['n_scipy']}, "
+              f"Riccati time {res['t_solve']:.1f} s")
+    main_t, sens_t = build_tables(results, args.orbits)
+    (out / "cases.md").write_text(main_t + "\n\n" + sens_t + "\n")
+    print(main_t + "\n\n" + sens_t)
+    print(f"total {time.perf_counter() - t0:.1f} s; figures and cases.md in {out}")
+    if args.readme:
+        root = Path(__file__).resolve().parents[1]
+        figdir = root / "docs" / "figures"
+        figdir.mkdir(parents=True, exist_ok=True)
+        md = []
+        for p in (figs[0], figs[2]):
+            shutil.copy(p, figdir / p.name)
+            md.append(f"![{p.stem}](docs/figures/{p.name})")
+        block = readme_block(main_t, sens_t, modes, args.orbits, "\n".join(md),
+                             "python -m agents.sdre_cases --out results/sdre --readme",
+                             readme_facts(results, args.orbits))
+        readme = root / "README.md"
+        text = readme.read_text()
+        b, e = "<!-- BEGIN sdre -->", "<!-- END sdre -->"
+        i, k = text.index(b) + len(b), text.index(e)
+        readme.write_text(text[:i] + "\n" + block.strip() + "\n" + text[k:])
+        print(f"README.md sdre section and {figdir} updated")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,157 @@
+"""Decisions per second of the SDRE baseline against scipy's from-scratch Riccati solve.
+
+    python benchmarks/sdre_speed.py [--steps 60] [--batch 256] [--tasks Libration-A-v0 ...]
+
+For each task: a closed-loop trajectory batch (``--batch`` random start states of the env, the
+SDRE acting, ``--steps`` decisions) is recorded first; then, on exactly those states and in this
+process, we time
+
+- *Riccati only*: ``scipy.linalg.solve_continuous_are`` from scratch, one state at a time, against
+  ``agents.riccati.solve_care`` warm-started from the previous decision's ``P`` (single: one state
+  at a time along a trajectory; batched: all trajectories' states of a step in one call);
+- *whole decision* (SDC factorization + Riccati + gain): ``SDREController.decide`` single and
+  batched, against the same factorization followed by scipy's solve.
+
+Times are wall-clock on whatever the machine is doing; both sides run interleaved in the same
+process, so the ratios are the meaningful numbers.
+"""
+from __future__ import annotations
+
+import argparse
+import os
+import time
+
+os.environ.setdefault("OMP_NUM_THREADS", "1")
+
+import gymnasium as gym  # noqa: E402
+import numpy as np  # noqa: E402
+import scipy.linalg  # noqa: E402
+
+import tss_gym  # noqa: E402,F401
+from agents.riccati import solve_care  # noqa: E402
+from agents.sdre import SDREController  # noqa: E402
+from tss_gym.dynamics import rk4_step  # noqa: E402
+
+DEFAULT_TASKS = ("Libration-A-v0", "Libration-C-v0", "ClimberTransit-A-v0", "ClimberTransfer-A-v0")
+
+
+def record(env_id, steps, batch, seed=0):
+    env = gym.make("tss_gym/" + env_id)
+    task = env.unwrapped.task
+    ctrl = SDREController(task, alpha=0.05 * task.omega0)
+    x0, targets = [], []
+    for i in range(batch):
+        env.reset(seed=seed + i)
+        x0.append(env.unwrapped._x.copy())
+        targets.append(task.target)
+    x = np.array(x0)
+    target = None if targets[0] is None else np.array(targets)
+    ts, xs = [], []
+    for k in range(steps):
+        t = k * task.dt
+        ts.append(t)
+        xs.append(x.copy())
+        a = ctrl.decide(np.full(batch, t), x, target)
+        x = rk4_step(task.model, t, x, task.forces(a), task.dt, task.substeps)
+    return task, np.array(ts), np.array(xs), target
+
+
+def best_of(fn, repeat=3):
+    best = np.inf
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        fn()
+        best = min(best, time.perf_counter() - t0)
+    return best
+
+
+def bench(env_id, steps, batch, n_single):
+    task, ts, xs, target = record(env_id, steps, batch)
+    ctrl = SDREController(task, alpha=0.05 * task.omega0)
+    m = ctrl.m
+    Aa_shift = ctrl.alpha_s * np.eye(m)
+    tg = None if target is None else target[:1]
+    # factorizations of every recorded state (batched; used by the Riccati-only timings)
+    facs = [ctrl.factorize(np.full(batch, t), x, target) for t, x in zip(ts, xs)]
+    A = np.stack([f.A for f in facs]) + Aa_shift  # (steps, batch, m, m)
+    B = np.stack([f.B for f in facs])
+    nsing = min(n_single, steps)
+
+    def scipy_single():
+        for k in range(nsing):
+            scipy.linalg.solve_continuous_are(A[k, 0], B[k, 0], ctrl.Q, ctrl.R)
+
+    def ours_single():
+        P = ctrl.P_ref[None]
+        for k in range(nsing):
+            P, _ = solve_care(A[k, :1], B[k, :1], ctrl.Q, ctrl.R, P)
+
+    def ours_batched():
+        P = np.broadcast_to(ctrl.P_ref, (batch, m, m))
+        for k in range(steps):
+            P, _ = solve_care(A[k], B[k], ctrl.Q, ctrl.R, P)
+
+    def dec_scipy_single():
+        for k in range(nsing):
+            f = ctrl.factorize(ts[k:k + 1], xs[k, :1], tg)
+            P = scipy.linalg.solve_continuous_are(f.A[0] + Aa_shift, f.B[0], ctrl.Q, ctrl.R)
+            np.clip(-np.linalg.solve(ctrl.R, f.B[0].T @ P) @ f.e[0], -1, 1)
+
+    def dec_ours_single():
+        ctrl.reset()
+        for k in range(nsing):
+            ctrl.decide(ts[k:k + 1], xs[k, :1], tg)
+
+    def dec_ours_batched():
+        ctrl.reset()
+        for k in range(steps):
+            ctrl.decide(np.full(batch, ts[k]), xs[k], target)
+
+    # check: our batched answers agree with scipy's on a sample of the states
+    P_ours = np.broadcast_to(ctrl.P_ref, (batch, m, m))
+    worst = 0.0
+    for k in range(steps):
+        P_ours, info = solve_care(A[k], B[k], ctrl.Q, ctrl.R, P_ours)
+    Ps = scipy.linalg.solve_continuous_are(A[-1, 0], B[-1, 0], ctrl.Q, ctrl.R)
+    worst = np.abs(P_ours[0] - Ps).max() / np.abs(Ps).max()
+    ours_single()  # compile / warm caches
+    rows = []
+    t_sc = best_of(scipy_single) / nsing
+    t_os = best_of(ours_single) / nsing
+    t_ob = best_of(ours_batched, 2) / (steps * batch)
+    rows.append((env_id, m, "Riccati only", 1 / t_sc, 1 / t_os, 1 / t_ob))
+    t_dsc = best_of(dec_scipy_single) / nsing
+    t_dos = best_of(dec_ours_single) / nsing
+    t_dob = best_of(dec_ours_batched, 2) / (steps * batch)
+    rows.append((env_id, m, "whole decision", 1 / t_dsc, 1 / t_dos, 1 / t_dob))
+    return rows, worst, int(info.n_scipy)
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--steps", type=int, default=60, help="decisions per trajectory")
+    ap.add_argument("--batch", type=int, default=256, help="trajectories (batch size)")
+    ap.add_argument("--single", type=int, default=60, help="decisions timed one at a time")
+    ap.add_argument("--tasks", nargs="*", default=list(DEFAULT_TASKS))
+    args = ap.parse_args(argv)
+    for name, v in (("steps", args.steps), ("batch", args.batch), ("single", args.single)):
+        if v < 1:
+            ap.error(f"--{name} must be >= 1")
+    print("| task | states | what | scipy from scratch, 1/s | ours single, 1/s | ours batched, 1/s "
+          "| speed-up single | speed-up batched |")
+    print("| --- | --- | --- | --- | --- | --- | --- | --- |")
+    notes = []
+    for env_id in args.tasks:
+        rows, worst, nsc = bench(env_id, args.steps, args.batch, args.single)
+        for tid, m, what, sc, os_, ob in rows:
+            print(f"| {tid} | {m} | {what} | {sc:,.0f} | {os_:,.0f} | {ob:,.0f} | {os_ / sc:.1f}x "
+                  f"| {ob / sc:.1f}x |", flush=True)
+        notes.append(f"{env_id}: max relative difference of P from scipy {worst:.1e}; "
+                     f"scipy fallbacks in the last batched step {nsc}")
+    print()
+    for n in notes:
+        print("- " + n)
+
+
+if __name__ == "__main__":
+    main()
