@@ -113,7 +113,11 @@ def simulate(model, x0, t_end: float, dt: float, forces: ForceLaw | np.ndarray |
         t0 = k * dt
         Q = law(t0, x)
         if method == "rk4":
-            x_new, t_new = rk4_step(model, t0, x, Q, dt, substeps), t0 + dt
+            try:
+                x_new, t_new = rk4_step(model, t0, x, Q, dt, substeps), t0 + dt
+            except SingularConfigurationError:  # the step jumped past l_min to a tether end
+                status = "l1_limit"
+                break
             if check and _limit_margin(model, t_new, x_new) < 0:
                 status = "l1_limit"
         else:
