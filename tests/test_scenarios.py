@@ -75,8 +75,8 @@ def test_section_43_uses_the_42522_km_circle_for_both(quick):
 def test_readme_sections_only(quick, tmp_path):
     readme = tmp_path / "README.md"
     before = ("# title\n<!-- BEGIN model -->\nold model\n<!-- END model -->\nkeep me\n"
-              "<!-- BEGIN paper -->\nold paper\n<!-- END paper -->\n<!-- BEGIN envs -->\nenvs text\n"
-              "<!-- END envs -->\n")
+              "<!-- BEGIN paper -->\nold paper\n<!-- END paper -->\n"
+              "<!-- BEGIN envs -->\nenvs text\n<!-- END envs -->\n")
     readme.write_text(before)
     scenarios.write_readme(quick, tmp_path)
     after = readme.read_text()

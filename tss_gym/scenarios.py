@@ -24,7 +24,6 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import json
-import os
 import re
 import shutil
 import sys
@@ -57,10 +56,15 @@ class Settings:
     dt43: float = 200.0
     rtol: float = 1e-10
     extra_case: bool = True  # also run 4.3 with THETA0_EXTRA_DEG (table only)
+    sensitivity: bool = True  # 4.3 zero-angle amplitude for other (lost) climber profiles
 
 
 QUICK = Settings(t41=1 * HOUR, t42=3 * HOUR, t43=3 * HOUR, dt41=300.0, dt42=300.0, dt43=300.0,
-                 extra_case=False)
+                 extra_case=False, sensitivity=False)
+
+#: Other values of the climber's lost start and ramp time, for the 4.3 sensitivity row.
+SENSITIVITY_PROFILES = ((1_000e3, 300.0), (1_000e3, 3_000.0), (3_000e3, 1_000.0),
+                        (4_000e3, 300.0))
 
 
 @dataclasses.dataclass
@@ -124,9 +128,11 @@ def circular_params(formulation: str) -> TSSParams:
 
 
 def run_circular(formulation: str, theta0_deg: float, t_end: float, dt: float,
-                 rtol: float) -> tuple[CircularModel, SimResult]:
+                 rtol: float, profile: ClimberProfile | None = None
+                 ) -> tuple[CircularModel, SimResult]:
     """Section 4.3: reduced model on the circle, prescribed climber, both angles ``theta0_deg``."""
-    model = CircularModel(circular_params(formulation), formulation, climber="prescribed")
+    model = CircularModel(circular_params(formulation), formulation, climber="prescribed",
+                          profile=profile)
     th = np.radians(theta0_deg)
     x0 = model.initial_state(th, th)
     return model, simulate(model, x0, t_end, dt, method="DOP853", rtol=rtol)
@@ -200,8 +206,10 @@ def _row(section, quantity, paper, ours, notes=""):
 
 def markdown_table(rows) -> str:
     head = "| section | quantity | paper | ours | notes |\n| --- | --- | --- | --- | --- |\n"
-    body = "".join(f"| {r['section']} | {r['quantity']} | {r['paper']} | {r['ours']} | "
-                   f"{r['notes']} |\n" for r in rows)
+    def cell(v):
+        return str(v).replace("|", "\\|")
+    body = "".join("| " + " | ".join(cell(r[k]) for k in ("section", "quantity", "paper", "ours",
+                                                            "notes")) + " |\n" for r in rows)
     return head + body
 
 
@@ -329,7 +337,7 @@ def run_all(out, settings: Settings = Settings(), make_figures: bool = True,
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     s = settings
-    t_start = time.perf_counter()
+    t_start, cpu_start = time.perf_counter(), time.process_time()
     timings = {}
 
     t0 = time.perf_counter()
@@ -351,10 +359,17 @@ def run_all(out, settings: Settings = Settings(), make_figures: bool = True,
                                                    if s.extra_case else [])
     r43 = {(f, name): run_circular(f, th, s.t43, s.dt43, s.rtol)
            for name, th in cases for f in "AC"}
+    sens = []
+    if s.sensitivity:
+        for l_start, t_accel in SENSITIVITY_PROFILES:
+            prof = ClimberProfile(l_start=l_start, t_accel=t_accel)
+            model, res = run_circular("A", 0.0, prof.duration + 86400.0, s.dt43, s.rtol, prof)
+            ss = res.t >= prof.duration
+            sens.append((prof, np.max(np.abs(np.degrees(res.x[ss, :2])), axis=0)))
     timings["4.3"] = time.perf_counter() - t0
     log(f"4.3 done in {timings['4.3']:.1f} s")
 
-    rows = table_rows(r41, r42, r43, profile, s)
+    rows = table_rows(r41, r42, r43, profile, s, sens)
     table = markdown_table(rows)
 
     t0 = time.perf_counter()
@@ -391,6 +406,7 @@ def run_all(out, settings: Settings = Settings(), make_figures: bool = True,
             figures.append(fname)
     timings["figures"] = time.perf_counter() - t0
     timings["total"] = time.perf_counter() - t_start
+    timings["total_cpu"] = time.process_time() - cpu_start
 
     (out / "table.md").write_text(table)
     meta = {"settings": dataclasses.asdict(s), "timings_s": timings,
@@ -403,7 +419,7 @@ def run_all(out, settings: Settings = Settings(), make_figures: bool = True,
 
 
 def table_rows(r41: FullRun, r42: FullRun, r43: dict, profile: ClimberProfile,
-               s: Settings) -> list:
+               s: Settings, sensitivity=()) -> list:
     rows = []
     pA = r41.params["A"]
     L, lmin = pA.tether_length, pA.l_min
@@ -416,7 +432,7 @@ def table_rows(r41: FullRun, r42: FullRun, r43: dict, profile: ClimberProfile,
     which = "L - l_min" if a.x[-1, 4] > L / 2 else "l_min"
     if stopped:
         rows.append(_row("4.1", "end of the run", "plots continue through l1 = 0 and 10,000 km",
-                         f"t = {_h(t_stop)} (A), {c.t[-1] / HOUR:.4f} h (C): l1 = {which}",
+                         f"t = {t_stop / HOUR:.3f} h (A), {c.t[-1] / HOUR:.3f} h (C): l1 = {which}",
                          f"our run stops at the event l1 = {which} (l_min = {lmin / 1e3:.0f} km): "
                          "the mass matrix is singular at the tether ends and the short segment "
                          "whips round; integrating through it is not meaningful"))
@@ -508,7 +524,8 @@ def table_rows(r41: FullRun, r42: FullRun, r43: dict, profile: ClimberProfile,
                          "ramp time; no damping, so a free oscillation remains"))
     for name, th, paper in (("zero", 0.0, "'0.01 degrees'"),
                             ("init", THETA0_DEG, "'0.1 degrees'"),
-                            ("extra", THETA0_EXTRA_DEG, "'0.1 degrees' (if the lost value was 0.1)")):
+                            ("extra", THETA0_EXTRA_DEG,
+                             "'0.1 degrees' (if the lost value was 0.1)")):
         for f in "AC":
             if (f, name) not in r43:
                 continue
@@ -530,6 +547,15 @@ def table_rows(r41: FullRun, r42: FullRun, r43: dict, profile: ClimberProfile,
                         "the paper's 4.3 (not 47,522 km); " + note)
             rows.append(_row("4.3", f"steady amplitude theta1 / theta2, {f}, initial "
                                     f"{th:g} deg", paper, ours, note))
+    if sensitivity:
+        parts = [f"{p.l_start / 1e3:,.0f} km, {p.t_accel:,.0f} s: {a[0]:.2g} / {a[1]:.2g} deg"
+                 for p, a in sensitivity]
+        rows.append(_row("4.3", "steady amplitude theta1 / theta2, A, initial 0 deg, other "
+                                "climber starts and ramp times", "'0.01 degrees'",
+                         "; ".join(parts),
+                         "the climber's start and ramp time were lost; none of these plausible "
+                         "choices (cruise 0.5 km/s as in the paper) comes near 0.01 deg; each "
+                         "run ends one day after the climber arrives"))
     return rows
 
 
@@ -580,10 +606,11 @@ Planar two-piece dumbbell in the Earth's central field (`mu = {p.mu:.10g} m^3/s^
   `r0 = {p.orbit_radius / 1e3:,.0f} km` (A), `{pc.orbit_radius / 1e3:,.0f} km` (C; the paper's
   section 4.3 uses 42,522 km for C too). State `(theta1, theta2, theta1_dot, theta2_dot)`, plus
   `(l1, l1_dot)` when the climber is free; the climber can be `fixed`, `prescribed` or `free`.
-- **Climber profile** (`ClimberProfile`, paper eqs. 47-48): from `l_start = {prof.l_start / 1e3:,.0f}
-  km` (lost in the paper; our choice) to `l_end = {prof.l_end / 1e3:,.0f} km` at cruise speed
-  `{prof.v_cruise / 1e3:g} km/s`, with half-cosine speed ramps of `t_accel = {prof.t_accel:,.0f} s`
-  (lost; our choice) so position, speed and acceleration are continuous (only the jerk jumps);
+- **Climber profile** (`ClimberProfile`, paper eqs. 47-48): from
+  `l_start = {prof.l_start / 1e3:,.0f} km` (lost in the paper; our choice) to
+  `l_end = {prof.l_end / 1e3:,.0f} km` at cruise speed `{prof.v_cruise / 1e3:g} km/s`, with
+  half-cosine speed ramps of `t_accel = {prof.t_accel:,.0f} s` (lost; our choice),
+  so position, speed and acceleration are continuous (only the jerk jumps);
   arrival after {prof.duration:,.0f} s.
 - **Singularities:** at `l1 -> 0` or `l1 -> L` the mass matrix is singular. `simulate` ends a run
   with status `l1_limit` at the event where `l1` leaves `[l_min, L - l_min]`,
@@ -591,7 +618,7 @@ Planar two-piece dumbbell in the Earth's central field (`mu = {p.mu:.10g} m^3/s^
   `(0, L)`, never return NaN.
 - **Integrators:** `simulate(model, x0, t_end, dt, forces, method='DOP853' | 'rk4')`: the adaptive
   DOP853 reference (`solve_ivp`) or the fixed-step batched RK4 of the environments (`rk4_step`).
-  Every function accepts a leading batch axis.
+  The models, the kinematics and `rk4_step` take a leading batch axis; `simulate` runs one state.
 """
 
 
@@ -615,17 +642,19 @@ integrator (`simulate(..., method='DOP853', rtol={s.rtol:g})`), writes the PNG f
 
 (`--readme` regenerates this section and the model section above from the run and copies the
 figures shown below to `docs/figures/`; the table below is never typed by hand. This run took
-{meta['timings_s']['total']:.0f} s on one core.) Where the paper compares the formulations
-(Figures 4-11) the figures overlay the formulation-A run and the formulation-C run, the latter
-converted to the same coordinates with `convert_state`: the curves coincide.
+{meta['timings_s']['total_cpu']:.0f} s of CPU time, one core, on the machine that wrote it.
+The quick version, `--quick`, is run by `tests/test_scenarios.py`.) Where the paper compares the
+formulations (Figures 4-11) the figures overlay the formulation-A run and the formulation-C run,
+the latter converted to the same coordinates with `convert_state`: the curves coincide.
 
 **Choices where the paper's numbers were lost** (none tuned to match the paper):
 
-- `omega0 = {TSSParams().orbit_rate:g} rad/s`, the climber's start `{prof.l_start / 1e3:,.0f} km` and
-  ramp time `{prof.t_accel:,.0f} s`: MODEL.md defaults (see the model section).
+- `omega0 = {TSSParams().orbit_rate:g} rad/s`, the climber's start
+  `{prof.l_start / 1e3:,.0f} km` and ramp time `{prof.t_accel:,.0f} s`: MODEL.md defaults (see the
+  model section).
 - 4.1: formulation C starts from `convert_state` of the A state; it equals the paper's C state
-  (`rc = 47,522 km`, rates `omega0`), checked at run time. The free climber drifts from mid-tether to
-  the far end: **our run ends at {t_stop / HOUR:.2f} h** at the event `l1 = L - l_min`
+  (`rc = 47,522 km`, rates `omega0`), checked at run time. The free climber drifts from
+  mid-tether to the far end: **our run ends at {t_stop / HOUR:.2f} h** at the event `l1 = L - l_min`
   (`l_min = {r41.params['A'].l_min / 1e3:,.0f} km`). The paper's plots continue through `l1 = 0` and
   `10,000 km` with 360-degree jumps of a libration angle; there the mass matrix is singular and the
   short segment whips round, so we stop instead of integrating through the singularity. Hence no
@@ -640,19 +669,26 @@ converted to the same coordinates with `convert_state`: the curves coincide.
   {s.t43 / HOUR:.0f} h sampled every {s.dt43:g} s. The nonzero initial angles were lost: we use
   `theta1 = theta2 = {THETA0_DEG:g} deg` (rates zero) for Figures 14-15 and add a
   `{THETA0_EXTRA_DEG:g} deg` case to the table. "Transient" = the climber's motion (until
-  {prof.duration:,.0f} s); "steady amplitude" = the largest `|theta|` after it.
+  {prof.duration:,.0f} s); "steady amplitude" = the largest sampled `|theta|` after it.
 - Mean and amplitude of a radius: `(max + min)/2` and `(max - min)/2` over one period; period: the
   first return to perigee (the runs start at perigee).
 
 {result['table']}
 **Where we differ from the paper, and why.** (1) 4.1 stops at `l_min` from the tether end instead
-of passing through it (see above). (2) The paper's 4.3 steady amplitude with zero initial angles
-(0.01 deg) is smaller than ours: the amplitude left by the climber is set by its (lost) start
-position and ramp time, which we did not fit. With no damping in the model, the steady amplitude
-with nonzero initial angles is about the initial angle combined with the climber's excitation,
-so the paper's 0.1 deg suggests it started from about 0.1 deg. (3) Periods, means and amplitudes
-of the radii were lost from the text, so only ours are given. The 4.2 libration range agrees with
-the paper's ±50 deg.
+of passing through it (see above), so its radii show no period. (2) Our 4.3 steady amplitude with
+zero initial angles is larger than the paper's 0.01 deg: that amplitude is what the climber's
+Coriolis force leaves behind, and it depends on the climber's start and ramp time, which the paper
+lost and we did not fit; the table's last row shows it for other plausible choices, none of them
+near 0.01 deg at the paper's cruise speed of 0.5 km/s. The model has no damping, so with nonzero initial angles the steady
+amplitude is roughly the initial angle combined with the climber's excitation. The paper's 0.1 deg
+therefore suggests it started from about 0.1 deg; our 0.1 deg row is larger still because our
+climber excites more. (3) The text lost the periods, means and amplitudes of the radii, so the
+table gives only ours. The 4.2 libration range agrees with the paper's ±50 deg. (4) The A and C
+angles are different quantities (measured from the radial at A or at C), so their ranges differ
+slightly even though the physical motion is the same to within millimetres.
+
+Figures 6 (4.1, climber drifting to the far end; the dotted line is the stop), 10 (4.2, the
+prescribed climber, librations of about ±50 deg) and 12 (4.3, zero initial angles, formulation A):
 
 {figs}
 """
@@ -672,7 +708,8 @@ def write_readme(result: dict, repo_root: Path) -> None:
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m tss_gym.scenarios", description=__doc__.split("\n")[0])
+    ap = argparse.ArgumentParser(prog="python -m tss_gym.scenarios",
+                                 description=__doc__.split("\n")[0])
     ap.add_argument("--out", default="results/paper", help="output folder (figures and table)")
     ap.add_argument("--quick", action="store_true", help="short runs (tests); not for the README")
     ap.add_argument("--readme", action="store_true",
@@ -684,8 +721,9 @@ def main(argv=None) -> int:
     result = run_all(args.out, QUICK if args.quick else Settings())
     print()
     print(result["table"])
+    tm = result["meta"]["timings_s"]
     print(f"figures and table written to {result['out']}/ "
-          f"({result['meta']['timings_s']['total']:.1f} s)")
+          f"({tm['total']:.1f} s wall, {tm['total_cpu']:.1f} s CPU)")
     if args.readme:
         root = Path(__file__).resolve().parent.parent
         write_readme(result, root)
