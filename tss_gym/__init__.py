@@ -23,13 +23,17 @@ def register_envs() -> None:
 
     The formulation is passed as the ``formulation`` kwarg. No ``max_episode_steps`` is registered:
     each env truncates itself after its ``episode_steps`` kwarg (default two orbits), so that kwarg
-    and the truncation cannot disagree.
+    and the truncation cannot disagree. ``vector_entry_point``: the native batched env
+    (:mod:`tss_gym.envs.vector`), so ``gym.make_vec(ID, num_envs=N,
+    vectorization_mode="vector_entry_point")`` steps all copies in one call.
     """
     import gymnasium as gym
 
     for env_id, (entry_point, formulation) in ENV_IDS.items():
         if env_id not in gym.registry:
-            gym.register(id=env_id, entry_point=entry_point, kwargs={"formulation": formulation})
+            cls = entry_point.split(":")[1]
+            gym.register(id=env_id, entry_point=entry_point, kwargs={"formulation": formulation},
+                         vector_entry_point=f"tss_gym.envs.vector:{cls[:-3]}VectorEnv")
 
 
 register_envs()
