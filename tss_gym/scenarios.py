@@ -33,7 +33,7 @@ from pathlib import Path
 import numpy as np
 
 from .dynamics import (CircularModel, ClimberProfile, FullModel, SimResult, convert_state,
-                       inertial_kinematics, simulate, state_scale)
+                       inertial_kinematics, mass_center, simulate, state_scale)
 from .params import TSSParams
 
 HOUR = 3600.0
@@ -167,10 +167,7 @@ def orbit_metrics(t, r):
 def osculating_period(formulation: str, x, params: TSSParams) -> dict:
     """Kepler orbit of the mass centre from a full state: period, s; perigee, apogee, a, m.
     (An estimate: the tether system is not a point mass.)"""
-    R, V = inertial_kinematics(formulation, x, params)
-    m = np.array([params.m_A, params.m_B, params.m_D])[:, None]
-    Rc = np.sum(m * R, axis=0) / params.total_mass
-    Vc = np.sum(m * V, axis=0) / params.total_mass
+    Rc, Vc = mass_center(*inertial_kinematics(formulation, x, params), params)
     rc = float(np.linalg.norm(Rc))
     energy = 0.5 * float(Vc @ Vc) - params.mu / rc
     a = -params.mu / (2 * energy)
@@ -615,7 +612,7 @@ Planar two-piece dumbbell in the Earth's central field (`mu = {p.mu:.10g} m^3/s^
 - **Singularities:** at `l1 -> 0` or `l1 -> L` the mass matrix is singular. `simulate` ends a run
   with status `l1_limit` at the event where `l1` leaves `[l_min, L - l_min]`,
   `l_min = {p.l_min / 1e3:,.0f} km`; the models raise `SingularConfigurationError` outside
-  `(0, L)`, never return NaN.
+  `(0, L)`.
 - **Integrators:** `simulate(model, x0, t_end, dt, forces, method='DOP853' | 'rk4')`: the adaptive
   DOP853 reference (`solve_ivp`) or the fixed-step batched RK4 of the environments (`rk4_step`).
   The models, the kinematics and `rk4_step` take a leading batch axis; `simulate` runs one state.
