@@ -128,7 +128,9 @@ def generate() -> str:
             f"Formulation {f.upper()}: upper triangle of M (15) then h (5); nu is cyclic."))
         sub = {r: r0, rd: 0, nud: w0}
         upper_red = [M[i, j].subs(sub) for a, i in enumerate(free) for j in free[a:]]
-        h_red = [sp.expand(h[i].subs(sub)) for i in free]
+        # h is already expanded in the velocities; substituting into that sum (no second
+        # sp.expand, which took minutes for formulation C) leaves fewer, shorter terms for cse.
+        h_red = [h[i].subs(sub) for i in free]
         parts.append("\n" + emit(
             f"reduced_terms_{f}", [th1, th2, l1, th1d, th2d, l1d, r0, w0] + params,
             upper_red + h_red,

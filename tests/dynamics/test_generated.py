@@ -1,0 +1,33 @@
+"""The committed ``tss_gym/dynamics/_generated.py`` is exactly what ``tools/derive_equations.py``
+generates from the Lagrangian now (about 20 s of sympy on one core)."""
+import importlib.util
+import pathlib
+
+import pytest
+
+ROOT = pathlib.Path(__file__).resolve().parents[2]
+GENERATOR = ROOT / "tools" / "derive_equations.py"
+GENERATED = ROOT / "tss_gym" / "dynamics" / "_generated.py"
+
+
+def _generator():
+    pytest.importorskip("sympy")
+    spec = importlib.util.spec_from_file_location("derive_equations", GENERATOR)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def test_committed_equations_match_a_fresh_generation():
+    gen = _generator()
+    assert gen.OUT.resolve() == GENERATED.resolve()
+    fresh = gen.generate()
+    committed = GENERATED.read_text()
+    assert fresh == committed, (
+        "tss_gym/dynamics/_generated.py is stale: run .venv/bin/python tools/derive_equations.py")
+    # and the module is the one the package imports
+    from tss_gym.dynamics import _generated
+    assert pathlib.Path(_generated.__file__).resolve() == GENERATED.resolve()
+    for name in ("full_terms_a", "full_terms_c", "reduced_terms_a", "reduced_terms_c",
+                 "kinematics_a", "kinematics_c"):
+        assert f"def {name}(" in committed
