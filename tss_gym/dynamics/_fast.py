@@ -17,13 +17,28 @@ except ImportError:  # pragma: no cover - exercised only without numba
     numba = None
 
 ENABLED = numba is not None and os.environ.get("TSS_GYM_NUMBA", "1") != "0"
+#: Batches of at least this many rows run on numba's threads (``TSS_GYM_NUMBA_PARALLEL=0``: never);
+#: each row's arithmetic is the same either way.
+PARALLEL_MIN_ROWS = 256 if os.environ.get("TSS_GYM_NUMBA_PARALLEL", "1") != "0" else None
 
 if ENABLED:
     from . import _generated as _gen
 
-    _jit = numba.njit(cache=True)
+    # Fast-math lets LLVM reassociate, contract (FMA) and use approximate-function identities such
+    # as pow(x, -1.5) = 1 / (x sqrt(x)): the results then differ from the numpy path at rounding
+    # level (tests/envs/test_vector_*.py and tests/dynamics check the agreement). No 'nnan'/'ninf':
+    # the NaN/inf checks on the results stay valid. TSS_GYM_FASTMATH=0 turns it off, and with it
+    # the on-disk cache (numba's cache key does not include the fast-math flags).
+    FASTMATH = os.environ.get("TSS_GYM_FASTMATH", "1") != "0"
+    _flags = dict(cache=True, fastmath={"nsz", "reassoc", "contract", "arcp", "afn"}) if FASTMATH \
+        else dict(cache=False, fastmath=False)
+    _jit = numba.njit(**_flags)
+    _pjit = numba.njit(parallel=True, **_flags)
     _full_a, _full_c = _jit(_gen.full_terms_a), _jit(_gen.full_terms_c)
     _reduced_a, _reduced_c = _jit(_gen.reduced_terms_a), _jit(_gen.reduced_terms_c)
+    # Kinematics (info, rendering, energy checks): exact IEEE arithmetic, no fast-math.
+    _kjit = numba.njit(cache=True)
+    _kin_a, _kin_c = _kjit(_gen.kinematics_a), _kjit(_gen.kinematics_c)
     # Kernels pick the formulation by an integer (0: A, 1: C) rather than taking a function
     # argument: dispatcher arguments cost tens of microseconds per call from Python.
     FULL_TERMS = {"A": 0, "C": 1}
@@ -57,6 +72,24 @@ if ENABLED:
         return y
 
     @_jit
+    def _solve3(m00, m01, m02, m11, m12, m22, b0, b1, b2):
+        """Solve the symmetric positive-definite 3x3 system (the Cholesky of :func:`_spd_solve`,
+        same arithmetic, unrolled: no allocation)."""
+        l00 = np.sqrt(m00)
+        l10 = m01 / l00
+        l20 = m02 / l00
+        l11 = np.sqrt(m11 - l10 * l10)
+        l21 = (m12 - l20 * l10) / l11
+        l22 = np.sqrt(m22 - l20 * l20 - l21 * l21)
+        y0 = b0 / l00
+        y1 = (b1 - l10 * y0) / l11
+        y2 = (b2 - l20 * y0 - l21 * y1) / l22
+        z2 = y2 / l22
+        z1 = (y1 - l21 * z2) / l11
+        z0 = (y0 - l10 * z1 - l20 * z2) / l00
+        return z0, z1, z2
+
+    @_jit
     def _reduced_deriv(terms, x, Q, l1, l1d, l1dd, free, pars, out):
         r0, w0, mA, mB, mD, L, mu, rB, rD = pars
         if free:
@@ -67,13 +100,9 @@ if ENABLED:
             v = _reduced_c(x[0], x[1], l1, x[2], x[3], l1d, r0, w0, mA, mB, mD, L, mu, rB, rD)
         out[0], out[1] = x[2], x[3]
         if free:
-            M = np.empty((3, 3))
-            M[0, 0], M[0, 1], M[0, 2], M[1, 1], M[1, 2], M[2, 2] = v[0], v[1], v[2], v[3], v[4], v[5]
-            M[1, 0], M[2, 0], M[2, 1] = v[1], v[2], v[4]
-            b = np.empty(3)
-            b[0], b[1], b[2] = Q[0] - v[6], Q[1] - v[7], Q[2] - v[8]
-            a = _spd_solve(M, b, 3)
-            out[2], out[3], out[4], out[5] = a[0], a[1], l1d, a[2]
+            a0, a1, a2 = _solve3(v[0], v[1], v[2], v[3], v[4], v[5],
+                                 Q[0] - v[6], Q[1] - v[7], Q[2] - v[8])
+            out[2], out[3], out[4], out[5] = a0, a1, l1d, a2
         else:
             b0 = Q[0] - v[6] - v[2] * l1dd
             b1 = Q[1] - v[7] - v[4] * l1dd
@@ -82,33 +111,49 @@ if ENABLED:
             out[3] = (v[0] * b1 - v[1] * b0) / det
 
     @_jit
+    def _reduced_row(terms, x, Q, prof, h, substeps, free, pars, k1, k2, k3, k4, xs):
+        """RK4 of one reduced state ``x`` (n,), in place; prof (substeps, 3, 3)."""
+        n = x.shape[0]
+        for s in range(substeps):
+            p0, pm, p1 = prof[s, 0], prof[s, 1], prof[s, 2]
+            _reduced_deriv(terms, x, Q, p0[0], p0[1], p0[2], free, pars, k1)
+            for j in range(n):
+                xs[j] = x[j] + h / 2 * k1[j]
+            _reduced_deriv(terms, xs, Q, pm[0], pm[1], pm[2], free, pars, k2)
+            for j in range(n):
+                xs[j] = x[j] + h / 2 * k2[j]
+            _reduced_deriv(terms, xs, Q, pm[0], pm[1], pm[2], free, pars, k3)
+            for j in range(n):
+                xs[j] = x[j] + h * k3[j]
+            _reduced_deriv(terms, xs, Q, p1[0], p1[1], p1[2], free, pars, k4)
+            for j in range(n):
+                x[j] = x[j] + h / 6 * (k1[j] + 2 * k2[j] + 2 * k3[j] + k4[j])
+
+    @_jit
     def reduced_rk4(terms, X, Qs, prof, h, substeps, free, pars):
         """RK4 of the reduced model for each row of X (N, n) under forces Qs (N, k).
 
-        prof: (substeps, 3, 3) climber (l1, l1_dot, l1_ddot) at each substep's t, t + h/2,
-        t + h (ignored when the climber is free)."""
+        prof: (P, substeps, 3, 3) climber (l1, l1_dot, l1_ddot) at each substep's t, t + h/2,
+        t + h (ignored when the climber is free); P = 1 (shared) or N (one per row)."""
         N, n = X.shape
-        out = np.empty_like(X)
-        k1, k2, k3, k4 = np.empty(n), np.empty(n), np.empty(n), np.empty(n)
-        xs = np.empty(n)
+        out = X.copy()
+        w = np.empty((5, n))
+        ps = 1 if prof.shape[0] > 1 else 0  # row stride into prof
         for i in range(N):
-            x = X[i].copy()
-            Q = Qs[i]
-            for s in range(substeps):
-                p0, pm, p1 = prof[s, 0], prof[s, 1], prof[s, 2]
-                _reduced_deriv(terms, x, Q, p0[0], p0[1], p0[2], free, pars, k1)
-                for j in range(n):
-                    xs[j] = x[j] + h / 2 * k1[j]
-                _reduced_deriv(terms, xs, Q, pm[0], pm[1], pm[2], free, pars, k2)
-                for j in range(n):
-                    xs[j] = x[j] + h / 2 * k2[j]
-                _reduced_deriv(terms, xs, Q, pm[0], pm[1], pm[2], free, pars, k3)
-                for j in range(n):
-                    xs[j] = x[j] + h * k3[j]
-                _reduced_deriv(terms, xs, Q, p1[0], p1[1], p1[2], free, pars, k4)
-                for j in range(n):
-                    x[j] = x[j] + h / 6 * (k1[j] + 2 * k2[j] + 2 * k3[j] + k4[j])
-            out[i] = x
+            _reduced_row(terms, out[i], Qs[i], prof[i * ps], h, substeps, free, pars,
+                         w[0], w[1], w[2], w[3], w[4])
+        return out
+
+    @_pjit
+    def reduced_rk4_parallel(terms, X, Qs, prof, h, substeps, free, pars):
+        """:func:`reduced_rk4` with the rows shared among numba's threads (same arithmetic)."""
+        N, n = X.shape
+        out = X.copy()
+        w = np.empty((N, 5, n))
+        ps = 1 if prof.shape[0] > 1 else 0  # row stride into prof
+        for i in numba.prange(N):
+            _reduced_row(terms, out[i], Qs[i], prof[i * ps], h, substeps, free, pars,
+                         w[i, 0], w[i, 1], w[i, 2], w[i, 3], w[i, 4])
         return out
 
     @_jit
@@ -145,29 +190,77 @@ if ENABLED:
                 out[5 + i] = a[i]
 
     @_jit
+    def _full_row(terms, x, Q, prof, h, substeps, prescribed, pars, k1, k2, k3, k4, xs):
+        """RK4 of one full state ``x`` (10,), in place; prof (substeps, 3, 3)."""
+        n = x.shape[0]
+        for s in range(substeps):
+            p0, pm, p1 = prof[s, 0], prof[s, 1], prof[s, 2]
+            xs[:] = x
+            _full_deriv(terms, xs, Q, p0[0], p0[1], p0[2], prescribed, pars, k1)
+            for j in range(n):
+                xs[j] = x[j] + h / 2 * k1[j]
+            _full_deriv(terms, xs, Q, pm[0], pm[1], pm[2], prescribed, pars, k2)
+            for j in range(n):
+                xs[j] = x[j] + h / 2 * k2[j]
+            _full_deriv(terms, xs, Q, pm[0], pm[1], pm[2], prescribed, pars, k3)
+            for j in range(n):
+                xs[j] = x[j] + h * k3[j]
+            _full_deriv(terms, xs, Q, p1[0], p1[1], p1[2], prescribed, pars, k4)
+            for j in range(n):
+                x[j] = x[j] + h / 6 * (k1[j] + 2 * k2[j] + 2 * k3[j] + k4[j])
+
+    @_jit
     def full_rk4(terms, X, Qs, prof, h, substeps, prescribed, pars):
         """RK4 of the full model for each row of X (N, 10); prof as in :func:`reduced_rk4`."""
         N, n = X.shape
-        out = np.empty_like(X)
-        k1, k2, k3, k4 = np.empty(n), np.empty(n), np.empty(n), np.empty(n)
-        xs = np.empty(n)
+        out = X.copy()
+        w = np.empty((5, n))
+        ps = 1 if prof.shape[0] > 1 else 0  # row stride into prof
         for i in range(N):
-            x = X[i].copy()
-            Q = Qs[i]
-            for s in range(substeps):
-                p0, pm, p1 = prof[s, 0], prof[s, 1], prof[s, 2]
-                xs[:] = x
-                _full_deriv(terms, xs, Q, p0[0], p0[1], p0[2], prescribed, pars, k1)
-                for j in range(n):
-                    xs[j] = x[j] + h / 2 * k1[j]
-                _full_deriv(terms, xs, Q, pm[0], pm[1], pm[2], prescribed, pars, k2)
-                for j in range(n):
-                    xs[j] = x[j] + h / 2 * k2[j]
-                _full_deriv(terms, xs, Q, pm[0], pm[1], pm[2], prescribed, pars, k3)
-                for j in range(n):
-                    xs[j] = x[j] + h * k3[j]
-                _full_deriv(terms, xs, Q, p1[0], p1[1], p1[2], prescribed, pars, k4)
-                for j in range(n):
-                    x[j] = x[j] + h / 6 * (k1[j] + 2 * k2[j] + 2 * k3[j] + k4[j])
-            out[i] = x
+            _full_row(terms, out[i], Qs[i], prof[i * ps], h, substeps, prescribed,
+                      pars, w[0], w[1], w[2], w[3], w[4])
         return out
+
+    @_pjit
+    def full_rk4_parallel(terms, X, Qs, prof, h, substeps, prescribed, pars):
+        """:func:`full_rk4` with the rows shared among numba's threads (same arithmetic)."""
+        N, n = X.shape
+        out = X.copy()
+        w = np.empty((N, 5, n))
+        ps = 1 if prof.shape[0] > 1 else 0  # row stride into prof
+        for i in numba.prange(N):
+            _full_row(terms, out[i], Qs[i], prof[i * ps], h, substeps, prescribed,
+                      pars, w[i, 0], w[i, 1], w[i, 2], w[i, 3], w[i, 4])
+        return out
+
+    @_kjit
+    def kinematics(terms, x, pars, out):
+        """Inertial positions then velocities of A, B, D (out: (2, 3, 2)) of one full state x
+        (10,): the generated rotating-frame kinematics turned by nu (as ``inertial_kinematics``)."""
+        mA, mB, mD, L, rB, rD = pars
+        if terms == 0:
+            v = _kin_a(x[0], x[2], x[3], x[4], x[5], x[6], x[7], x[8], x[9], mA, mB, mD, L, rB, rD)
+        else:
+            v = _kin_c(x[0], x[2], x[3], x[4], x[5], x[6], x[7], x[8], x[9], mA, mB, mD, L, rB, rD)
+        f = np.empty(12)  # literal indices: the generated tuple mixes ints (a 0) and floats
+        f[0] = v[0]
+        f[1] = v[1]
+        f[2] = v[2]
+        f[3] = v[3]
+        f[4] = v[4]
+        f[5] = v[5]
+        f[6] = v[6]
+        f[7] = v[7]
+        f[8] = v[8]
+        f[9] = v[9]
+        f[10] = v[10]
+        f[11] = v[11]
+        c, s = np.cos(x[1]), np.sin(x[1])
+        for k in range(2):
+            for m in range(3):
+                px, py = f[6 * k + 2 * m], f[6 * k + 2 * m + 1]
+                out[k, m, 0] = c * px - s * py
+                out[k, m, 1] = s * px + c * py
+
+    #: serial kernel -> its threaded twin (used for batches of PARALLEL_MIN_ROWS rows or more)
+    PARALLEL = {reduced_rk4: reduced_rk4_parallel, full_rk4: full_rk4_parallel}

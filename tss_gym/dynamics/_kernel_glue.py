@@ -7,36 +7,58 @@ from . import _fast
 from .equations import SingularConfigurationError
 
 
-def climber_samples(profile_fn, t: float, dt: float, substeps: int) -> np.ndarray:
-    """(substeps, 3, 3): (l1, l1_dot, l1_ddot) at each substep's start, middle and end."""
+def climber_samples(profile_fn, t, dt: float, substeps: int) -> np.ndarray:
+    """(P, substeps, 3, 3): (l1, l1_dot, l1_ddot) at each substep's start, middle and end;
+    ``t`` a scalar (P = 1) or one start time per state of the batch (P = its size)."""
     h = dt / substeps
-    times = t + h * (np.arange(substeps)[:, None] + np.array([0.0, 0.5, 1.0]))
+    t = np.asarray(t, dtype=float).reshape(-1)
+    times = t[:, None, None] + h * (np.arange(substeps)[:, None] + np.array([0.0, 0.5, 1.0]))
     pos, vel, acc = profile_fn(times)
     return np.stack(np.broadcast_arrays(pos, vel, acc), axis=-1).astype(float)
 
 
-def run_kernel(kernel, terms, x, Q, force_dim, prof, dt, substeps, flag, pars, l1_index, params):
-    """Flatten the batch, call ``kernel`` and check the result (never return NaN)."""
+def run_kernel(kernel, terms, x, Q, force_dim, prof, dt, substeps, flag, pars, l1_index, params,
+               on_failure: str = "raise"):
+    """Flatten the batch, call ``kernel`` (its threaded twin for large batches) and check the
+    result (never return NaN silently): a row that is not finite, or whose climber left
+    ``(0, L)``, raises :class:`SingularConfigurationError` (``on_failure='raise'``) or comes back
+    all NaN (``on_failure='nan'``, for batches whose rows fail independently)."""
     if not _fast.ENABLED:
         raise RuntimeError("compiled kernels need numba (pip install numba) and TSS_GYM_NUMBA != 0")
     x = np.asarray(x, dtype=float)
     shape = x.shape
     X = x.reshape(-1, shape[-1])
-    if Q is None:
+    if len(shape) == 1 and Q is not None and np.shape(Q) == (force_dim,):  # one state: the env's step
+        Qb = np.asarray(Q, dtype=float).reshape(1, force_dim)
+    elif Q is None:
         Qb = np.zeros((X.shape[0], force_dim))
     else:
         Qb = np.asarray(Q, dtype=float)
         if Qb.shape != shape[:-1] + (force_dim,):
             Qb = np.broadcast_to(Qb, shape[:-1] + (force_dim,))
         Qb = Qb.reshape(-1, force_dim)
+    if not Qb.flags.c_contiguous:
+        Qb = np.ascontiguousarray(Qb)
+    if prof.shape[0] not in (1, X.shape[0]):
+        raise ValueError(f"t has {prof.shape[0]} entries for a batch of {X.shape[0]} states")
+    if _fast.PARALLEL_MIN_ROWS is not None and X.shape[0] >= _fast.PARALLEL_MIN_ROWS:
+        kernel = _fast.PARALLEL[kernel]
     out = kernel(terms, X, Qb, prof, dt / substeps, substeps, flag, pars)
-    if not np.isfinite(out).all():
-        raise SingularConfigurationError(
-            "the RK4 step left the valid configurations (non-finite state): the climber reached "
-            "a tether end or the step is too large")
+    bad = None
+    finite = np.isfinite(out)
+    if not finite.all():
+        bad = ~finite.all(axis=1)
+        msg = ("the RK4 step left the valid configurations (non-finite state): the climber "
+               "reached a tether end or the step is too large")
     if l1_index is not None:
         l1 = out[:, l1_index]
-        if np.any((l1 <= 0) | (l1 >= params.tether_length)):
-            raise SingularConfigurationError(
-                f"l1 left (0, {params.tether_length:g}) m during the step: the climber reached a tether end")
+        off = (l1 <= 0) | (l1 >= params.tether_length)
+        if off.any():
+            bad = off if bad is None else bad | off
+            msg = (f"l1 left (0, {params.tether_length:g}) m during the step: the climber reached "
+                   "a tether end")
+    if bad is not None:
+        if on_failure == "raise":
+            raise SingularConfigurationError(msg)
+        out[bad] = np.nan
     return out.reshape(shape)

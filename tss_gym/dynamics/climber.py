@@ -9,6 +9,7 @@ only the jerk jumps. Before ``t = 0`` the climber rests at ``l_start``, after ar
 from __future__ import annotations
 
 import dataclasses
+import functools
 
 import numpy as np
 
@@ -59,6 +60,11 @@ class ClimberProfile:
 
     def __call__(self, t):
         """(position m, speed m/s, acceleration m/s^2) at time(s) ``t``, s."""
+        if np.ndim(t) == 0:  # one time: memoized (an env asks for the same few times each step)
+            return _at_time(self, float(t))
+        return self._evaluate(t)
+
+    def _evaluate(self, t):
         t = np.asarray(t, dtype=float)
         v, ta, t2 = self.v_cruise, self.t_accel, self.t_cruise_end
         w = np.pi / ta
@@ -78,3 +84,9 @@ class ClimberProfile:
         acc = np.where(still, 0.0, acc)
         d = self.direction
         return self.l_start + d * s, d * speed, d * acc
+
+
+@functools.lru_cache(maxsize=16384)
+def _at_time(profile: ClimberProfile, t: float):
+    """``profile(t)`` for one time as immutable numpy scalars (memoized)."""
+    return tuple(np.float64(v) for v in profile._evaluate(t))

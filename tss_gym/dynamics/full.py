@@ -39,6 +39,8 @@ class FullModel:
         self.params = params if params is not None else TSSParams.for_formulation(self.formulation)
         self.climber = climber
         self._free = [0, 1, 2, 3] if climber is not None else [0, 1, 2, 3, 4]
+        self._kernel_pars = self.params.symbolic_args()
+        self._zero_prof = {}
 
     def l1(self, t, x):
         """Climber position(s), m."""
@@ -69,17 +71,23 @@ class FullModel:
             xdot[..., 9] = acc[..., 0]
         return xdot
 
-    def compiled_rk4(self, t, x, Q, dt, substeps=1):
-        """RK4 step by the numba kernel of the same equations (see ``_fast``)."""
+    def compiled_rk4(self, t, x, Q, dt, substeps=1, on_failure="raise"):
+        """RK4 step by the numba kernel of the same equations (see ``_fast``); ``t`` a scalar or
+        one start time per state."""
         if self.climber is not None:
             prof = climber_samples(self.climber, t, dt, substeps)
         else:
-            prof = np.zeros((substeps, 3, 3))
+            prof = self._zero_prof.get(substeps)
+            if prof is None:
+                prof = self._zero_prof[substeps] = np.zeros((1, substeps, 3, 3))
         check_configuration(np.asarray(x)[..., 4], self.params)
         out = run_kernel(_fast.full_rk4, _fast.FULL_TERMS[self.formulation] if _fast.ENABLED else None,
                          x, Q, 5, prof, dt, substeps, self.climber is not None,
-                         self.params.symbolic_args(), 4, self.params)
-        return self.constrain(t + dt, out) if self.climber is not None else out
+                         self._kernel_pars, 4, self.params, on_failure)
+        if self.climber is not None:
+            t1 = np.asarray(t, dtype=float) + dt
+            return self.constrain(t1 if t1.ndim == 0 else t1.reshape(np.shape(out)[:-1]), out)
+        return out
 
     def climber_drive_force(self, t, x, Q=None):
         """Q_l1, N, that the prescribed profile takes (the l1 row of Lagrange's equations)."""

@@ -15,19 +15,50 @@ from . import _fast
 from .equations import SingularConfigurationError
 
 
-def rk4_step(model, t: float, x, Q, dt: float, substeps: int = 1, compiled: bool | None = None):
+def rk4_step(model, t, x, Q, dt: float, substeps: int = 1, compiled: bool | None = None,
+             on_failure: str = "raise"):
     """Advance states ``x`` (..., n) by ``dt`` seconds under forces ``Q`` held constant,
     in ``substeps`` classical Runge-Kutta steps.
 
+    ``t``: the start time, s: a scalar, or one per state (shape ``x.shape[:-1]``, a batch of
+    states at different times, e.g. the vector env's copies).
     ``compiled``: use the numba kernel of the same equations (default: when numba is
     available and ``TSS_GYM_NUMBA`` is not ``0``); ``False`` forces the pure-numpy path.
+    ``on_failure``: ``'raise'`` (default): a step that leaves the valid configurations raises
+    :class:`SingularConfigurationError` (numpy floating-point errors propagate as the caller's
+    ``np.errstate`` says); ``'nan'``: the rows of a batch whose step failed so come back all NaN
+    and the others are unaffected (the numpy path then retries a failing batch row by row).
     """
+    if on_failure not in ("raise", "nan"):
+        raise ValueError(f"on_failure = {on_failure!r} is not one of 'raise', 'nan'")
     if compiled is None:
         compiled = _fast.ENABLED
     if compiled:
-        return model.compiled_rk4(t, x, Q, dt, substeps)
+        return model.compiled_rk4(t, x, Q, dt, substeps, on_failure)
+    if on_failure == "nan":
+        try:
+            return _rk4_numpy(model, t, x, Q, dt, substeps, check=True)
+        except (SingularConfigurationError, FloatingPointError):
+            x = np.asarray(x, dtype=float)
+            if x.ndim == 1:
+                return np.full_like(x, np.nan)
+            shape = x.shape
+            X = x.reshape(-1, shape[-1])
+            T = np.broadcast_to(np.asarray(t, dtype=float), shape[:-1]).reshape(-1)
+            Qb = None if Q is None else np.broadcast_to(
+                np.asarray(Q, dtype=float), shape[:-1] + (np.shape(Q)[-1],)).reshape(len(X), -1)
+            out = np.empty_like(X)
+            for i in range(len(X)):
+                out[i] = rk4_step(model, T[i], X[i], None if Qb is None else Qb[i], dt, substeps,
+                                  False, "nan")
+            return out.reshape(shape)
+    return _rk4_numpy(model, t, x, Q, dt, substeps)
+
+
+def _rk4_numpy(model, t, x, Q, dt, substeps, check=False):
     h = dt / substeps
     f = model.derivative
+    t = np.asarray(t, dtype=float) if np.ndim(t) else t
     for _ in range(substeps):
         k1 = f(t, x, Q)
         k2 = f(t + h / 2, x + h / 2 * k1, Q)
@@ -35,7 +66,12 @@ def rk4_step(model, t: float, x, Q, dt: float, substeps: int = 1, compiled: bool
         k4 = f(t + h, x + h * k3, Q)
         x = x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
         t = t + h
-    return model.constrain(t, x)
+    x = model.constrain(t, x)
+    if check and not np.isfinite(x).all():
+        bad = ~np.isfinite(x).all(axis=-1)
+        raise SingularConfigurationError("the RK4 step left the valid configurations (non-finite "
+                                         f"state in {int(np.sum(bad))} of the batch)")
+    return x
 
 
 def state_scale(model) -> np.ndarray:

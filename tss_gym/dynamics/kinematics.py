@@ -7,6 +7,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..params import TSSParams, check_formulation
+from . import _fast
 from .equations import rotating_kinematics
 
 MASS_NAMES = ("A", "B", "D")
@@ -18,10 +19,19 @@ def _rotate(v, angle):
     return np.stack([c * x - s * y, s * x + c * y], axis=-1)
 
 
-def inertial_kinematics(formulation: str, x, params: TSSParams):
+def inertial_kinematics(formulation: str, x, params: TSSParams, compiled: bool | None = None):
     """Positions (..., 3, 2), m, and velocities (..., 3, 2), m/s, of A, B, D in the inertial
-    frame (X, Y) centred on the Earth."""
+    frame (X, Y) centred on the Earth.
+
+    ``compiled``: for a single state (10,), use the numba kernel of the same generated
+    expressions (default: when numba is available, as ``rk4_step``); ``False``: numpy."""
     x = np.asarray(x, dtype=float)
+    if x.ndim == 1 and (_fast.ENABLED if compiled is None else compiled):
+        args = params.symbolic_args()
+        out = np.empty((2, 3, 2))
+        _fast.kinematics(_fast.FULL_TERMS[check_formulation(formulation)], x,
+                         (args[0], args[1], args[2], args[3], args[5], args[6]), out)
+        return out[0], out[1]
     R, V = rotating_kinematics(formulation, x, params)
     nu = x[..., 1][..., None]
     return _rotate(R, nu), _rotate(V, nu)

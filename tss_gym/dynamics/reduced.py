@@ -46,6 +46,7 @@ class CircularModel:
         else:
             self.profile = None
         self._constant_prof = {}
+        self._prof_cache = {}
         self._kernel_pars = (p.orbit_radius, p.orbit_rate) + p.symbolic_args()
         self.state_dim = 6 if climber == "free" else 4
         self.force_dim = 3 if climber == "free" else 2
@@ -93,27 +94,43 @@ class CircularModel:
             xdot[..., 2:4] = solve_accelerations(M, rhs, [0, 1], [2], pa)
         return xdot
 
-    def compiled_rk4(self, t, x, Q, dt, substeps=1):
-        """RK4 step by the numba kernel of the same equations (see ``_fast``)."""
+    def compiled_rk4(self, t, x, Q, dt, substeps=1, on_failure="raise"):
+        """RK4 step by the numba kernel of the same equations (see ``_fast``); ``t`` a scalar or
+        one start time per state."""
         p = self.params
         if self.climber == "prescribed":
-            prof = climber_samples(self.profile, t, dt, substeps)
+            if np.ndim(t) == 0:  # one start time: cached (an episode revisits the same times)
+                key = (float(t), float(dt), substeps)
+                prof = self._prof_cache.get(key)
+                if prof is None:
+                    if len(self._prof_cache) > 8192:
+                        self._prof_cache.clear()
+                    prof = self._prof_cache[key] = climber_samples(self.profile, t, dt, substeps)
+                    prof.flags.writeable = False
+            else:
+                prof = climber_samples(self.profile, t, dt, substeps)
         else:  # constant: cached per number of substeps
             prof = self._constant_prof.get(substeps)
             if prof is None:
-                prof = np.zeros((substeps, 3, 3))
+                prof = np.zeros((1, substeps, 3, 3))
                 prof[..., 0] = self.l1_fixed
                 self._constant_prof[substeps] = prof
         return run_kernel(_fast.reduced_rk4, _fast.REDUCED_TERMS[self.formulation] if _fast.ENABLED
                           else None, x, Q, self.force_dim, prof, dt, substeps,
                           self.climber == "free", self._kernel_pars,
-                          4 if self.climber == "free" else None, p)
+                          4 if self.climber == "free" else None, p, on_failure)
 
     def to_full_state(self, t, x):
         """The physical state in the full 10-coordinate form of the same formulation."""
         x = np.asarray(x, dtype=float)
         l1, l1_dot, _ = self.climber_state(t, x)
         p = self.params
+        if x.ndim == 1 and np.ndim(t) == 0:  # one state (the env's info): plain assignments
+            out = np.zeros(10)
+            out[0], out[1], out[6] = p.orbit_radius, p.orbit_rate * t, p.orbit_rate
+            out[2:4], out[7:9] = x[0:2], x[2:4]
+            out[4], out[9] = l1, l1_dot
+            return out
         out = np.zeros(x.shape[:-1] + (10,))
         out[..., 0] = p.orbit_radius
         out[..., 1] = p.orbit_rate * np.asarray(t, dtype=float)

@@ -75,6 +75,14 @@ def _as_weight_matrix(name: str, value, n: int, default, positive: bool) -> np.n
     return w
 
 
+def _as_slice(index):
+    """``index`` (int array) as an equivalent slice when it is a contiguous run, else itself."""
+    index = np.asarray(index, dtype=int)
+    if len(index) and np.array_equal(index, np.arange(index[0], index[0] + len(index))):
+        return slice(int(index[0]), int(index[0]) + len(index))
+    return index
+
+
 def check_int(name: str, value, low: int) -> int:
     """An integer >= low, else ValueError naming ``name``."""
     if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < low:
@@ -142,13 +150,18 @@ class TaskSpec:
         assert len(self.obs_low) == len(self.obs_high) == self.obs_dim
         assert self.scale.shape == (self.state_dim,) and self.Q.shape == (self.state_dim,) * 2
         assert self.R.shape == (self.n_act, self.n_act)
+        # Hot-path helpers (same numbers, fewer numpy calls): contiguous index runs as slices.
+        self._force_sel = _as_slice(self.force_index)
+        self._obs_sel = _as_slice(self.obs_index)
+        self._ref_fixed = self.nu_index is None and self.target_index is None
+        assert np.all(self.obs_low >= -OBS_LIMIT) and np.all(self.obs_high <= OBS_LIMIT)
 
     # ---- forces -------------------------------------------------------------------------
     def forces(self, a) -> np.ndarray:
         """The model's generalized-force vector (..., force_dim), N*m / N, of actions (..., n_act)."""
         a = np.asarray(a, dtype=float)
         Qf = np.zeros(a.shape[:-1] + (self.force_dim,))
-        Qf[..., self.force_index] = self.force_limits * a
+        Qf[..., self._force_sel] = self.force_limits * a
         return Qf
 
     # ---- cost ---------------------------------------------------------------------------
@@ -157,6 +170,13 @@ class TaskSpec:
         broadcast). Angles and their rates: 0; climber: ``target`` (default ``self.target``) at
         rest; full model: ``r0, omega0 t, r_dot = 0, nu_dot = omega0`` (weight 0, see ``Q``)."""
         target = self.target if target is None else target
+        if np.ndim(t) == 0 and np.ndim(target) == 0:  # one state: no broadcasting
+            ref = self._ref0.copy()
+            if self.target_index is not None and target is not None:
+                ref[self.target_index] = target
+            if self.nu_index is not None:
+                ref[self.nu_index] = self.omega0 * float(t)
+            return ref
         shape = np.broadcast_shapes(np.shape(t), np.shape(target) if target is not None else ())
         ref = np.broadcast_to(self._ref0, shape + (self.state_dim,)).copy()
         if self.target_index is not None and target is not None:
@@ -167,17 +187,18 @@ class TaskSpec:
 
     def error(self, t, x, target=None) -> np.ndarray:
         """Scaled error ``(x - reference(t)) / scale`` (..., state_dim)."""
-        return (np.asarray(x, dtype=float) - self.reference(t, target)) / self.scale
+        ref = self._ref0 if self._ref_fixed else self.reference(t, target)
+        return (np.asarray(x, dtype=float) - ref) / self.scale
 
     def state_cost(self, t, x, target=None) -> np.ndarray:
         """``e'Qe`` (...)."""
         e = self.error(t, x, target)
-        return np.einsum("...i,ij,...j->...", e, self.Q, e)
+        return ((e @ self.Q) * e).sum(axis=-1)
 
     def action_cost(self, a) -> np.ndarray:
         """``a'Ra`` (...)."""
         a = np.asarray(a, dtype=float)
-        return np.einsum("...i,ij,...j->...", a, self.R, a)
+        return ((a @ self.R) * a).sum(axis=-1)
 
     def running_cost(self, t, x, a, target=None) -> np.ndarray:
         """Cost rate per unit of scaled time ``tau = omega0 t``: ``e'Qe + a'Ra`` (batched)."""
@@ -201,23 +222,37 @@ class TaskSpec:
         Features beyond ``obs_low``/``obs_high`` are clipped to them (``OBS_LIMIT`` for the
         unbounded ones), so the observation is always finite and inside the observation space."""
         x = np.asarray(x, dtype=float)
-        parts = [(x[..., self.obs_index] - self.obs_offset) / self.obs_scale]
+        parts = [(x[..., self._obs_sel] - self.obs_offset) / self.obs_scale]
         batch = x.shape[:-1]
         L = self.params.tether_length
-        if self.time_horizon is not None:  # prescribed climber: l1, l1_dot, phase, clock
-            l1, l1d, _ = self.model.climber_state(t, x)
-            tt = np.broadcast_to(np.asarray(t, dtype=float), batch)
-            parts += [np.broadcast_to(2.0 * l1 / L - 1.0, batch)[..., None],
-                      np.broadcast_to(l1d / (self.omega0 * CLIMBER_SCALE), batch)[..., None],
-                      np.broadcast_to(self._profile_phase(tt), batch)[..., None],
-                      (tt / self.time_horizon)[..., None]]
-        if self.target_index is not None:
-            target = self.target if target is None else target
-            parts.append(np.broadcast_to(2.0 * np.asarray(target, dtype=float) / L - 1.0,
-                                         batch)[..., None])
-        obs = np.concatenate(parts, axis=-1)
-        obs = np.nan_to_num(obs, nan=0.0, posinf=OBS_LIMIT, neginf=-OBS_LIMIT)
-        return np.clip(obs, self.obs_low, self.obs_high).astype(np.float32)
+        if batch == () and np.ndim(t) == 0 and np.ndim(target) == 0:  # one state: no broadcasting
+            extra = []
+            if self.time_horizon is not None:  # prescribed climber: l1, l1_dot, phase, clock
+                l1, l1d, _ = self.model.climber_state(t, x)
+                extra += [2.0 * l1 / L - 1.0, l1d / (self.omega0 * CLIMBER_SCALE),
+                          min(max(float(t) / self.model.profile.duration, 0.0), 1.0),
+                          float(t) / self.time_horizon]
+            if self.target_index is not None:
+                extra.append(2.0 * float(self.target if target is None else target) / L - 1.0)
+            if extra:
+                parts.append(np.array(extra))
+        else:
+            if self.time_horizon is not None:  # prescribed climber: l1, l1_dot, phase, clock
+                l1, l1d, _ = self.model.climber_state(t, x)
+                tt = np.broadcast_to(np.asarray(t, dtype=float), batch)
+                parts += [np.broadcast_to(2.0 * l1 / L - 1.0, batch)[..., None],
+                          np.broadcast_to(l1d / (self.omega0 * CLIMBER_SCALE), batch)[..., None],
+                          np.broadcast_to(self._profile_phase(tt), batch)[..., None],
+                          (tt / self.time_horizon)[..., None]]
+            if self.target_index is not None:
+                target = self.target if target is None else target
+                parts.append(np.broadcast_to(2.0 * np.asarray(target, dtype=float) / L - 1.0,
+                                             batch)[..., None])
+        obs = np.concatenate(parts, axis=-1) if len(parts) > 1 else parts[0]
+        if np.isnan(obs).any():
+            obs = np.nan_to_num(obs, nan=0.0, posinf=OBS_LIMIT, neginf=-OBS_LIMIT)
+        # +-inf clip to the bounds as nan_to_num's +-OBS_LIMIT would (|bounds| <= OBS_LIMIT)
+        return np.minimum(np.maximum(obs, self.obs_low), self.obs_high).astype(np.float32)
 
     def decode(self, obs):
         """(t, x) from observations (..., obs_dim): the inverse of :meth:`encode` up to float32
@@ -344,7 +379,8 @@ class TSSEnv(gym.Env):
         if self.angle_bound is None:
             return np.ones(np.shape(x)[:-1], dtype=bool)
         i, j = self.angle_index
-        return (np.abs(x[..., i]) <= self.angle_bound) & (np.abs(x[..., j]) <= self.angle_bound)
+        b = self.angle_bound
+        return (np.abs(x[..., i]) <= b) & (np.abs(x[..., j]) <= b)
 
     # ---- the step's rules (batched; TSSEnv.step and the vector env both use them) --------
     def _termination_code(self, t0, x0, t1, x1, failed):
@@ -352,11 +388,13 @@ class TSSEnv(gym.Env):
 
         ``x1``: the states after the step (rows where ``failed`` -- the integration failed --
         may hold anything finite); ``failed``: bool (...)."""
-        code = np.where(self._angles_ok(x1), 0, 2)
+        code = 2 * ~self._angles_ok(x1)  # bools as 0/1: one state costs no np.where
         if self._climber_is_state:
-            code = np.where(self._l1_ok(t1, x1), code, 1)
-        if np.any(failed):
-            code = np.where(failed, np.where(self._climber_leaves(t0, x0), 1, 3), code)
+            ok = self._l1_ok(t1, x1)
+            code = ok * code + ~ok
+        if (failed if np.ndim(failed) == 0 else failed.any()):
+            leaves = self._climber_leaves(t0, x0)
+            code = np.where(failed, np.where(leaves, 1, 3), code)
         return code
 
     def _step_costs(self, cs0, cs1, ca, ended, steps):
@@ -366,9 +404,16 @@ class TSSEnv(gym.Env):
         k = self.params.orbit_rate * self.dt / 2.0
         # The end state may be near-singular (huge rates): charge the bound instead.
         c_end = self._c_bound
-        cost_state = k * np.where(ended, cs0 + c_end - ca, cs0 + cs1)
+        left = self.episode_steps - steps
+        if np.ndim(ended):  # a batch
+            cs_end = np.where(ended, c_end - ca, cs1)
+            left = np.maximum(left, 0)
+        else:
+            cs_end = c_end - ca if ended else cs1
+            left = max(left, 0)
+        cost_state = k * (cs0 + cs_end)
         cost_action = 2.0 * k * ca
-        penalty = np.where(ended, np.maximum(self.episode_steps - steps, 0) * 2.0 * k * c_end, 0.0)
+        penalty = ended * (left * 2.0 * k * c_end)
         return cost_state, cost_action, penalty
 
     def _check_state_option(self, x) -> np.ndarray:
@@ -400,9 +445,9 @@ class TSSEnv(gym.Env):
         if a.shape != (self.task.n_act,):
             raise ValueError(f"action has shape {a.shape}; expected ({self.task.n_act},) "
                              "in [-1, 1] (values outside are clipped)")
-        if not np.all(np.isfinite(a)):
+        if not np.isfinite(a).all():
             raise ValueError(f"action = {a!r} must be finite (no NaN or inf)")
-        return np.clip(a, -1.0, 1.0)
+        return np.minimum(np.maximum(a, -1.0), 1.0)
 
     def _info(self, forces, cost_state=0.0, cost_action=0.0, termination=None, penalty=0.0):
         task = self.task
