@@ -221,8 +221,9 @@ def _nk_kernel_py(A, B, Q, R, P0, tol, max_iter, P, res, resq, cert, iters):
     """Newton-Kleinman for each element in plain loops (compiled by numba when available).
 
     From the warm start ``P0``; if that does not end in a certified stabilizing solution (the
-    previous gain need not stabilize the new pair), once more from Bass's stabilizing gain
-    ``K0 = R^-1 B' Z^-1``, ``(A + beta I) Z + Z (A + beta I)' = 2 B R^-1 B'``, ``beta = 1 + ||A||_F``.
+    previous gain need not stabilize the new pair), again from Bass's stabilizing gain
+    ``K0 = R^-1 B' Z^-1``, ``(A + beta I) Z + Z (A + beta I)' = 2 B R^-1 B'``, with
+    ``beta = 1 + max |Re lambda(A)|`` (a small shift: ~10 Newton steps), then ``1 + ||A||_F``.
     Writes the best iterate into ``P``, its backward residual into ``res`` (Q-relative into
     ``resq``) and into ``cert`` whether it certifies a Hurwitz closed loop (``P`` and
     ``Q + K'RK`` positive definite: ``V = e'Pe`` is then a Lyapunov function of ``A - BK``).
@@ -238,20 +239,24 @@ def _nk_kernel_py(A, B, Q, R, P0, tol, max_iter, P, res, resq, cert, iters):
         S = Bb @ RBt
         ok = False
         best = np.inf
-        for attempt in range(2):
+        for attempt in range(3):
             if attempt == 0:
                 start = P0[b].copy()
                 if not np.all(np.isfinite(start)):
                     continue
             else:
-                beta = 1.0 + np.sqrt(np.sum(Ab * Ab))
+                if attempt == 1:  # the tightest safe shift: -(A + beta I) Hurwitz
+                    ev = np.linalg.eigvals(Ab.astype(np.complex128))
+                    beta = 1.0 + np.max(np.abs(ev.real))
+                else:
+                    beta = 1.0 + np.sqrt(np.sum(Ab * Ab))
                 At = Ab.T.copy()
                 for k in range(n):
                     At[k, k] += beta
                 Z = np.empty((n, n))
                 _lyap_kron(At, -2.0 * S, M, rhs, Z)  # At' Z + Z At = 2 S
                 if not _is_pd(Z):
-                    break
+                    continue
                 start = np.linalg.inv(Z)
                 start = 0.5 * (start + start.T)
             r, rq, it = _nk_run(Ab, Bb, Qb, Rb, RBt, S, start, tol, max_iter * (1 + 3 * attempt),

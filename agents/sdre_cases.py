@@ -7,13 +7,15 @@ reduced models with the climber fixed at mid-tether, i.e. the ``tss_gym/Libratio
 with their cost (``Q = I4``, ``R = I2`` in the scaled units of ``TaskSpec``: angles / 0.1 rad,
 rates / 0.1 omega0, torques / 1 MN*m, time tau = omega0 t), control interval (240 s), integrator
 (``tss_gym.dynamics.rk4_step``, 2 RK4 steps per interval, zero-order hold) and torque limit
-(1 MN*m). Initial state ``theta1 = 5 deg, theta2 = -5 deg``, rates 0. Degrees of stability:
-``alpha = 0`` (plain SDRE), ``0.05 omega0`` (cases 1, 3: "smaller") and ``0.2 omega0`` (cases 2, 4:
-"larger"); a sensitivity sweep varies alpha, the Q weight and the R weight one at a time.
+(1 MN*m). Initial state ``theta1 = 2 deg, theta2 = -2 deg`` (mainly the fast anti-phase mode, the
+paper's "high-frequency oscillation"), rates 0; the same alphas also from +-0.1 deg (no saturation).
+Degrees of stability: ``alpha = 0`` (plain SDRE), ``0.05 omega0`` (cases 1, 3: "smaller") and ``0.2 omega0`` (cases 2, 4:
+"larger"); a sensitivity sweep varies alpha, the Q weight, the R weight and the initial angle one
+at a time. One orbit is 2 pi / omega0 = 86,164 s.
 
-Metrics: *settled* = the time after which both ``|theta_k|`` stay below 1 % of the initial largest
-angle (0.05 deg); *transient period* = period of the dominant frequency of ``theta1`` over the first
-orbit (Hann window, zero padding, the mean removed); *peak torque* = max ``|Q_theta|`` in MN*m;
+Metrics: *settled* = the time after which both ``|theta_k|`` stay below 1 % of the run's initial
+largest angle (0.02 deg from +-2 deg); *transient period* = period of the dominant frequency of
+``theta1`` over the first orbit (Hann window, zero padding, the mean removed); *peak torque* = max ``|Q_theta|`` in MN*m;
 *cost* = the env's cost ``int (e'Qe + a'Ra) dtau`` (trapezoid per interval, as the env's reward).
 All configurations of one formulation run as one batch (a batched SDC, one batched Riccati solve).
 """
@@ -287,7 +289,8 @@ observation only.
   (`TaskSpec`: `e = (x - reference)/scale`, angles / 0.1 rad, rates / 0.1 omega0, climber / 1,000 km,
   action `a = Q_phys/force_limit`, `tau = omega0 t`). The Riccati data are scaled the same way
   (`A_s = D^-1 A D / omega0`, `B_s = D^-1 B diag(force_limits) / omega0`, `alpha_s = alpha/omega0`);
-  in SI they are ~1e-16 and scipy's solver fails or is silently wrong.
+  in SI the entries span ~1e-16 (B) to ~1e-9 (A), and the solver's residual and eigenvalue checks
+  would have no meaningful tolerance.
 - **Factorization.** `f(x) - f(x_ref) = A(x)(x - x_ref)` built numerically from the env's own
   `model.derivative` (never retyped): the Jacobian averaged over 2 Gauss points on the segment
   `x_ref -> x` plus a rank-one correction that makes the identity exact to rounding; `B(x) = df/dQ`
@@ -304,10 +307,12 @@ observation only.
 
 **Cases 1-4** (`{cmd}`): Libration-A/C tasks (circular orbit, climber fixed at mid-tether), env cost
 Q = I, R = I, torque limit 1 MN*m, control interval 240 s, the env's RK4 (2 steps per interval),
-`theta1 = 5 deg, theta2 = -5 deg` at rest, {orbits:g} orbits. The paper's Q, R, alpha and initial angles
-were lost, so the alphas are round fractions of omega0 chosen to show the effect (not fitted to the
-paper). *Settled*: both angles stay below 1 % of the initial 5 deg (0.05 deg). *Transient period*:
-dominant frequency of theta1 over the first orbit. Linearized open-loop periods about theta = 0:
+`theta1 = 2 deg, theta2 = -2 deg` at rest (also +-0.1 deg: no saturation), {orbits:g} orbits of
+2 pi / omega0 = 86,164 s, all runs of a formulation in one batch (`agents/sdre_cases.py`). The paper's
+Q, R, alpha and initial angles were lost, so the alphas are round fractions of omega0 chosen to show
+the effect (not fitted to the paper). *Settled*: both angles stay below 1 % of the run's initial
+largest angle. *Transient period*: dominant frequency of theta1 over the first orbit. *Cost J*: the
+env's cost over the run. Linearized open-loop periods about theta = 0:
 A {mA[0]:,.0f} s (fast) and {mA[1]:,.0f} s (pitch); C {mC[0]:,.0f} s and {mC[1]:,.0f} s.
 
 {main}
@@ -387,7 +392,15 @@ def main(argv=None):
         text = readme.read_text()
         b, e = "<!-- BEGIN sdre -->", "<!-- END sdre -->"
         i, k = text.index(b) + len(b), text.index(e)
-        readme.write_text(text[:i] + "\n" + block.strip() + "\n" + text[k:])
+        # keep the speed table that benchmarks/sdre_speed.py --readme writes inside this section
+        sb, se = "<!-- BEGIN sdre-speed -->", "<!-- END sdre-speed -->"
+        old = text[i:k]
+        if sb in old and se in old:
+            speed = old[old.index(sb):old.index(se) + len(se)]
+        else:
+            speed = sb + "\n(run `python benchmarks/sdre_speed.py --readme`)\n" + se
+        block = block.strip() + "\n\n**Speed** (`python benchmarks/sdre_speed.py --readme`):\n\n" + speed
+        readme.write_text(text[:i] + "\n" + block + "\n" + text[k:])
         print(f"README.md sdre section and {figdir} updated")
 
 

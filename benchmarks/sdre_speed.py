@@ -133,24 +133,51 @@ def main(argv=None):
     ap.add_argument("--batch", type=int, default=256, help="trajectories (batch size)")
     ap.add_argument("--single", type=int, default=60, help="decisions timed one at a time")
     ap.add_argument("--tasks", nargs="*", default=list(DEFAULT_TASKS))
+    ap.add_argument("--readme", action="store_true",
+                    help="write the table into README.md (sdre-speed markers in the sdre section)")
     args = ap.parse_args(argv)
     for name, v in (("steps", args.steps), ("batch", args.batch), ("single", args.single)):
         if v < 1:
             ap.error(f"--{name} must be >= 1")
-    print("| task | states | what | scipy from scratch, 1/s | ours single, 1/s | ours batched, 1/s "
-          "| speed-up single | speed-up batched |")
-    print("| --- | --- | --- | --- | --- | --- | --- | --- |")
+    lines = ["| task | states | what | scipy from scratch, 1/s | ours single, 1/s "
+             "| ours batched, 1/s | speed-up single | speed-up batched |",
+             "| --- | --- | --- | --- | --- | --- | --- | --- |"]
+    print("\n".join(lines))
     notes = []
     for env_id in args.tasks:
         rows, worst, nsc = bench(env_id, args.steps, args.batch, args.single)
         for tid, m, what, sc, os_, ob in rows:
-            print(f"| {tid} | {m} | {what} | {sc:,.0f} | {os_:,.0f} | {ob:,.0f} | {os_ / sc:.1f}x "
-                  f"| {ob / sc:.1f}x |", flush=True)
+            lines.append(f"| {tid} | {m} | {what} | {sc:,.0f} | {os_:,.0f} | {ob:,.0f} "
+                         f"| {os_ / sc:.1f}x | {ob / sc:.1f}x |")
+            print(lines[-1], flush=True)
         notes.append(f"{env_id}: max relative difference of P from scipy {worst:.1e}; "
                      f"scipy fallbacks in the last batched step {nsc}")
     print()
     for n in notes:
         print("- " + n)
+    if args.readme:
+        write_readme(lines, notes, args)
+
+
+def write_readme(lines, notes, args):
+    from pathlib import Path
+    readme = Path(__file__).resolve().parents[1] / "README.md"
+    text = readme.read_text()
+    sb, se = "<!-- BEGIN sdre-speed -->", "<!-- END sdre-speed -->"
+    if sb not in text:
+        end = text.index("<!-- END sdre -->")
+        text = text[:end] + sb + "\n" + se + "\n" + text[end:]
+    i, k = text.index(sb) + len(sb), text.index(se)
+    body = ("\n" + "\n".join(lines) + "\n\n"
+            + f"Decisions per second, best of repeated runs, {args.batch} trajectories x {args.steps} "
+            f"decisions of the closed loop from the env's random start states, alpha = 0.05 omega0, "
+            f"1 thread, a shared 2-core machine (ratios matter, not absolute rates). *Riccati only*: "
+            f"scipy's `solve_continuous_are` from scratch vs our warm-started Newton-Kleinman. *Whole "
+            f"decision*: SDC factorization + Riccati + gain, ours vs the same factorization + scipy. "
+            f"Single = one state per call along a trajectory; batched = {args.batch} states per call.\n\n"
+            + "\n".join("- " + n for n in notes) + "\n")
+    readme.write_text(text[:i] + body + text[k:])
+    print("README.md sdre-speed block updated")
 
 
 if __name__ == "__main__":
