@@ -9,7 +9,7 @@ unstable everywhere along the tether (tidal and centrifugal forces push it away 
 centre), so that run goes to the event. A second state stays clear for a full orbit: the same
 rigid radial rotation with the climber at rest at l1 = 4,610 km. It was found by bisection on
 the initial climber position between 4,000 km (the climber falls to A within 0.3 orbit) and
-4,900 km (it goes to D within 0.4 orbit); near the separating trajectory the climber lingers,
+4,900 km (it goes to D within 0.45 orbit); near the separating trajectory the climber lingers,
 and here it ends the orbit at about 6,660 km. The test asserts that it does stay clear, so a
 change in the dynamics that moved it would fail loudly rather than pass a shortened run.
 """

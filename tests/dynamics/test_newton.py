@@ -126,9 +126,9 @@ def test_newton_route_detects_a_wrong_drive_sign():
 
 
 @pytest.mark.parametrize("formulation", ["A", "C"])
-def test_free_climber_on_straight_tether_accelerates_along_it(formulation):
-    """A physical cross-check independent of both routes' algebra: on the straight radial tether
-    of the paper's state the tension is positive (the tether is taut under tidal stretching)."""
+def test_tether_is_taut_in_the_paper_state(formulation):
+    """A physical sanity check of the Newtonian route itself: on the straight radial tether of
+    the paper's section 4.1 state the tension is positive (tidal and centrifugal stretching)."""
     model = FullModel(formulation=formulation)
     x = model.initial_state()
     R, V = inertial_kinematics(formulation, x, model.params)
