@@ -37,9 +37,18 @@ The error then obeys ``de/dtau = A(x) e + B(x) a + d`` with the known drift
 ``d = (f(x_ref) - dx_ref/dt) / (omega0 scale)``: zero for the fixed-climber libration tasks (the
 radial configuration is an equilibrium), nonzero where the climber moves (the prescribed
 profile's Coriolis and inertial terms), where a climber held at a target needs a holding force,
-and for the non-circular orbit. It is handled as a feedforward ``a_ff = -B^+ d`` (least squares;
-exact where ``d`` lies in the range of ``B``), added to the SDRE feedback ``-R^-1 B' P e``:
-``a = clip(a_ff - K e, -1, 1)``. ``feedforward=False`` gives the plain SDRE.
+and for the non-circular orbit. Two treatments (``feedforward=``):
+
+- ``"optimal"`` (default): the frozen problem's optimal steady state. Minimise ``e'Qe + a'Ra``
+  subject to ``0 = A e + B a + d`` (a KKT linear system per decision) for ``(e*, a*)``, then
+  ``a = clip(a* - K (e - e*), -1, 1)``: the LQ-optimal answer to a constant known disturbance,
+  which trades the standing error against the torque it would take to remove it. Accepted only
+  if ``|e*| <= 1`` (within the cost's scales) and ``|a*| <= 1`` (inside the actuator box); else
+  the cancellation below (a fast-varying drift, e.g. the eccentric orbit, has no meaningful
+  steady state);
+- ``"cancel"``: ``a_ff = -B^+ d`` (least squares; cancels the part of ``d`` in the range of ``B``
+  whatever it costs), ``a = clip(a_ff - K e, -1, 1)``;
+- ``"none"`` (or ``False``): the plain SDRE ``a = clip(-K e, -1, 1)``.
 
 Stabilizability / detectability and fallback. The Riccati equation of ``(A + alpha I, B, Q, R)``
 has a stabilizing solution iff the pair is stabilizable (``Q > 0`` on the regulated states makes
@@ -122,7 +131,8 @@ class SDREController:
         Q, R: weights in the task's scaled units; default the task's own (the env's cost).
         n_gauss: Gauss points of the averaged Jacobian.
         fd_step: central-difference step in scaled units.
-        feedforward: cancel the known drift (see module docstring).
+        feedforward: 'optimal' (default), 'cancel' or 'none' (False): the known drift, see the
+            module docstring.
         check: 'certificate' (PBH only where the solve fails) or 'pbh' (at every decision).
         compiled: numba Riccati kernel (default when available).
         compiled_sdc: evaluate the factorization's probes with the dynamics package's compiled
@@ -131,7 +141,7 @@ class SDREController:
     """
 
     def __init__(self, task, alpha: float = 0.0, Q=None, R=None, n_gauss: int = 2,
-                 fd_step: float = 1e-5, feedforward: bool = True, check: str = "certificate",
+                 fd_step: float = 1e-5, feedforward="optimal", check: str = "certificate",
                  compiled: bool | None = None, compiled_sdc: bool | None = None):
         alpha = float(alpha)
         if not (np.isfinite(alpha) and alpha >= 0):
@@ -169,7 +179,13 @@ class SDREController:
         self.n_gauss = int(n_gauss)
         self.gs, self.gw = gauss_legendre_01(self.n_gauss)
         self.h = float(fd_step)
-        self.feedforward = bool(feedforward)
+        if feedforward is False or feedforward is None:
+            feedforward = "none"
+        if feedforward is True:
+            feedforward = "optimal"
+        if feedforward not in ("optimal", "cancel", "none"):
+            raise ValueError(f"feedforward = {feedforward!r} is not one of 'optimal', 'cancel', 'none'")
+        self.feedforward = feedforward
         self.check = check
         self.compiled = compiled
         from . import _sdc_fast
@@ -311,10 +327,15 @@ class SDREController:
             P = np.where(ok[:, None, None], P, self._P_prev)
         self._P_prev = P
         self._K_prev = Kg
-        a = -(Kg @ fac.e[:, :, None])[:, :, 0]
-        if self.feedforward and np.any(fac.d != 0):
-            a = a - (np.linalg.pinv(fac.B) @ np.asarray(fac.d)[:, :, None])[:, :, 0]
-        a = np.clip(a, -1.0, 1.0)
+        e = fac.e
+        a_ff = 0.0
+        if self.feedforward != "none" and np.any(fac.d != 0):
+            if self.feedforward == "cancel":
+                a_ff = -(np.linalg.pinv(fac.B) @ fac.d[:, :, None])[:, :, 0]
+            else:
+                e_st, a_ff = self._steady_state(fac.A, fac.B, fac.d)
+                e = e - e_st
+        a = np.clip(a_ff - (Kg @ e[:, :, None])[:, :, 0], -1.0, 1.0)
         if return_info:
             if fallback is None:
                 fallback = np.full(N, "", dtype=object)
@@ -322,6 +343,35 @@ class SDREController:
                                    residual=rinfo.residual, n_scipy=rinfo.n_scipy,
                                    stabilizable=stab), fac
         return a
+
+    def _steady_state(self, A, B, d):
+        """(e*, a*) minimising e'Qe + a'Ra subject to A e + B a + d = 0 (batched KKT); where the
+        KKT matrix is singular or the steady state leaves ``|e*| <= 1``, ``|a*| <= 1``, the
+        least-squares cancellation (e* = 0, a* = -B^+ d)."""
+        N, m, _ = A.shape
+        na = self.n_act
+        n = 2 * m + na
+        K = np.zeros((N, n, n))
+        K[:, :m, :m] = self.Q
+        K[:, m:m + na, m:m + na] = self.R
+        K[:, :m, m + na:] = np.swapaxes(A, 1, 2)
+        K[:, m:m + na, m + na:] = np.swapaxes(B, 1, 2)
+        K[:, m + na:, :m] = A
+        K[:, m + na:, m:m + na] = B
+        rhs = np.zeros((N, n))
+        rhs[:, m + na:] = -d
+        e_st = np.zeros((N, m))
+        a_st = -(np.linalg.pinv(B) @ d[:, :, None])[:, :, 0]
+        cond = np.linalg.cond(K)
+        good = np.isfinite(cond) & (cond < 1e12)
+        if np.any(good):
+            sol = np.linalg.solve(K[good], rhs[good][:, :, None])[:, :, 0]
+            # accept only a steady state inside the actuator box and within the cost's scale
+            # (|e*| <= 1: a slowly varying drift); otherwise the least-squares cancellation
+            inside = (np.abs(sol[:, :m]).max(axis=1) <= 1.0) & (np.abs(sol[:, m:m + na]).max(axis=1) <= 1.0)
+            g = np.nonzero(good)[0][inside]
+            e_st[g], a_st[g] = sol[inside, :m], sol[inside, m:m + na]
+        return e_st, a_st
 
     def physical_forces(self, a):
         """Generalized-force vectors (N, force_dim) of actions (N, n_act)."""

@@ -296,9 +296,12 @@ observation only.
   `x_ref -> x` plus a rank-one correction that makes the identity exact to rounding; `B(x) = df/dQ`
   (exact, the equations are affine in Q). All probes of a batch of decisions go through one batched
   `derivative` call. Near the target it is the LQR of the linearization. States with zero weight
-  (the full model's `r, nu, r_dot, nu_dot`) are not regulated: they enter as parameters; the known
-  drift `f(x_ref) - dx_ref/dt` (moving climber, holding force, non-circular orbit) is a feedforward
-  `-B^+ d`. `agents/sdre.py` documents the details.
+  (the full model's `r, nu, r_dot, nu_dot`) are not regulated: they enter as parameters. The known
+  drift `d = f(x_ref) - dx_ref/dt` (moving climber, holding force, non-circular orbit; zero on the
+  libration tasks) gets a feedforward: the frozen problem's LQ-optimal steady state `(e*, a*)`
+  (minimise `e'Qe + a'Ra` on `A e + B a + d = 0`), `a = a* - K(e - e*)`, or the least-squares
+  cancellation `-B^+ d` where that steady state leaves the cost's scale or the actuator box
+  (`feedforward='optimal' | 'cancel' | 'none'`). `agents/sdre.py` documents the details.
 - **Riccati.** `agents/riccati.py`: Newton-Kleinman warm-started from the previous decision's `P`,
   Lyapunov steps in Kronecker form (numba kernel; a batched numpy path), accepted only with a small
   backward residual and a certified Hurwitz closed loop `A + alpha I - BK`; otherwise scipy's

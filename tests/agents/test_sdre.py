@@ -215,3 +215,29 @@ def test_scipy_on_the_scaled_problem_meets_alpha():
     P = scipy.linalg.solve_continuous_are(fac.A[0] + ctrl.alpha_s * np.eye(4), fac.B[0], ctrl.Q, ctrl.R)
     K = fac.B[0].T @ P
     assert np.all(np.linalg.eigvals(fac.A[0] - fac.B[0] @ K).real < -ctrl.alpha_s)
+
+
+def test_drift_feedforward_steady_state():
+    """Where the climber moves, the drift d != 0; the 'optimal' feedforward's (e*, a*) satisfy
+    A e* + B a* + d = 0 and are stationary for e'Qe + a'Ra on that plane; 'cancel' removes the
+    part of d in the range of B."""
+    task, t, x, target = sampled_states("tss_gym/ClimberTransfer-A-v0", n=4)
+    ctrl = SDREController(task)
+    fac = ctrl.factorize(t, x, target)
+    assert np.abs(fac.d).max() > 1e-3
+    e_st, a_st = ctrl._steady_state(fac.A, fac.B, fac.d)
+    used = np.abs(e_st).max(axis=1) > 0
+    assert used.any()
+    for i in np.nonzero(used)[0]:
+        A, B, d = fac.A[i], fac.B[i], fac.d[i]
+        np.testing.assert_allclose(A @ e_st[i] + B @ a_st[i], -d, atol=1e-9 * (1 + np.abs(d).max()))
+        # stationarity: (Q e*, R a*) lies in the row space of [A B] (the constraint normals)
+        g = np.concatenate([ctrl.Q @ e_st[i], ctrl.R @ a_st[i]])
+        C = np.concatenate([A, B], axis=1)
+        lam = np.linalg.lstsq(C.T, g, rcond=None)[0]
+        np.testing.assert_allclose(C.T @ lam, g, atol=1e-8 * (1 + np.abs(g).max()))
+    a_c = -(np.linalg.pinv(fac.B) @ fac.d[:, :, None])[:, :, 0]
+    resid = fac.d + np.einsum("nij,nj->ni", fac.B, a_c)
+    assert np.abs(np.einsum("nij,ni->nj", fac.B, resid)).max() <= 1e-9 * np.abs(fac.d).max()
+    with pytest.raises(ValueError, match="feedforward"):
+        SDREController(task, feedforward="sometimes")
