@@ -8,14 +8,18 @@ from .sdre import SDREController
 
 
 def _task_of(env):
-    """The ``TaskSpec`` of an env (wrapped or not) or a TaskSpec itself."""
-    if hasattr(env, "decode") and hasattr(env, "model"):
-        return env
-    base = getattr(env, "unwrapped", env)
-    task = getattr(base, "task", None)
-    if task is None:
-        raise ValueError(f"{env!r} has no task (TaskSpec): not a tss-gym environment")
-    return task
+    """The ``TaskSpec`` of an env (Gymnasium-wrapped or not), of a ``TSSVectorEnv`` or its SB3
+    adapter (``.venv``), or a TaskSpec itself."""
+    seen = 0
+    while env is not None and seen < 8:
+        if hasattr(env, "decode") and hasattr(env, "model"):
+            return env
+        task = getattr(getattr(env, "unwrapped", env), "task", None)
+        if task is not None:
+            return task
+        env = getattr(env, "venv", None)
+        seen += 1
+    raise ValueError("no task (TaskSpec) found: not a tss-gym environment")
 
 
 class SDREPolicy:

@@ -241,3 +241,24 @@ def test_drift_feedforward_steady_state():
     assert np.abs(np.einsum("nij,ni->nj", fac.B, resid)).max() <= 1e-9 * np.abs(fac.d).max()
     with pytest.raises(ValueError, match="feedforward"):
         SDREController(task, feedforward="sometimes")
+
+
+def test_policy_on_vector_envs():
+    """Batched observations from tss-gym's vector env and its SB3 adapter (one task shared)."""
+    from tss_gym.envs.sb3_vec import SB3VecEnv
+    from tss_gym.envs.vector import make_vector
+    v = make_vector("tss_gym/ClimberTransfer-A-v0", num_envs=3, episode_steps=4)
+    pol = SDREPolicy(v, alpha=0.05 * W)
+    obs, _ = v.reset(seed=0)
+    start = np.ones(3, bool)
+    for _ in range(6):  # through an autoreset
+        a, _ = pol.predict(obs, episode_start=start)
+        assert a.shape == (3, 3) and np.all(np.abs(a) <= 1)
+        obs, r, te, tr, _ = v.step(a)
+        assert np.all(np.isfinite(r))
+        start = te | tr
+    s = SB3VecEnv(make_vector("tss_gym/Libration-C-v0", num_envs=2, episode_steps=3))
+    pol = SDREPolicy(s)
+    o = s.reset()
+    a, _ = pol.predict(o)
+    assert a.shape == (2, 2)
