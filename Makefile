@@ -16,8 +16,11 @@ $(STAMP): pyproject.toml
 
 install: $(STAMP)
 
-run: $(STAMP)   ## the main job: the paper's simulations, then the default training run
+run: $(STAMP)   ## the main job: the paper's simulations, the SDRE cases, then the default training run
 	$(PY) -m tss_gym.scenarios --out results/paper
+	@if [ -f agents/sdre_cases.py ]; then $(PY) -m agents.sdre_cases --out results/sdre; \
+	else echo "agents/sdre_cases.py not present: SDRE cases skipped"; fi
+	$(PY) train.py --out results/train
 
 paper: $(STAMP)
 	$(PY) -m tss_gym.scenarios --out results/paper

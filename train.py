@@ -16,7 +16,8 @@ by ``--hyperparams`` (``learning_rate=1e-3 policy_kwargs.net_arch=[64,64]``). Wr
 zero torque on the same held-out initial states; see ``agents/evaluate.py``).
 
 ``python train.py`` with no arguments is the embedded default: a short PPO run on
-tss_gym/Libration-A-v0 (``default_run`` in agents/hyperparams.yaml) that prints the comparison.
+tss_gym/Libration-A-v0 (``default_run`` in agents/hyperparams.yaml) that prints the comparison
+(the same defaults apply whenever ``--env`` is not given, e.g. ``python train.py --out DIR``).
 """
 from __future__ import annotations
 
@@ -51,8 +52,8 @@ def build_parser():
                          "the end)")
     ap.add_argument("--vec", choices=("dummy", "subproc", "native"), default="dummy",
                     help="vector env: DummyVecEnv, SubprocVecEnv, or tss_gym's batched env")
-    ap.add_argument("--eval-episodes", type=int, default=20,
-                    help="held-out episodes per policy in the final comparison")
+    ap.add_argument("--eval-episodes", type=int, default=None,
+                    help="held-out episodes per policy in the final comparison (default 20)")
     ap.add_argument("--no-compare", action="store_true", help="skip the final comparison")
     ap.add_argument("--threads", type=int, default=1,
                     help="torch threads (default 1: on small shared machines more is slower)")
@@ -71,20 +72,19 @@ def main(argv=None):
     from agents import evaluate as ev
 
     table = load_hyperparams_file()
-    default_run = not argv
-    dflt = table.get("default_run", {})
+    # the embedded default run: no --env given (so `python train.py`, or with only --out etc.)
+    default_run = args.env is None
+    dflt = table.get("default_run", {}) if default_run else {}
     env_id = args.env or dflt.get("env", "tss_gym/Libration-A-v0")
     algo = args.algo or dflt.get("algo", "ppo")
     timesteps = args.timesteps
     if timesteps is None and default_run:
         timesteps = int(dflt.get("timesteps", 50_000))
-    eval_episodes = args.eval_episodes
-    if default_run and "eval_episodes" in dflt:
-        eval_episodes = int(dflt["eval_episodes"])
+    eval_episodes = args.eval_episodes or int(dflt.get("eval_episodes", 20))
     task = env_id.split("/")[-1]
     out = args.out or f"runs/{algo}_{task}"
     env_kwargs = parse_kv(args.env_kwargs)
-    hyper = parse_kv(args.hyperparams)
+    hyper = {**(dflt.get("hyperparams") or {}), **parse_kv(args.hyperparams)}
     command = "python train.py " + " ".join(shlex.quote(a) for a in argv)
 
     print(f"training {algo.upper()} on {env_id} -> {out}  (torch threads {args.threads})",
@@ -94,14 +94,18 @@ def main(argv=None):
                         env_kwargs=env_kwargs, hyperparams=hyper, resume=args.resume,
                         checkpoint_freq=args.checkpoint_freq, vec=args.vec,
                         progress_bar=not args.no_progress, verbose=args.verbose, command=command)
-    print(f"trained {info['num_timesteps']} steps in {time.time() - t0:.0f} s "
-          f"(total {info['wall_s']:.0f} s) -> {out}/{info['model']}", flush=True)
+    print(f"trained to {info['num_timesteps']} steps: this invocation {time.time() - t0:.0f} s, "
+          f"learning over all invocations {info['wall_s']:.0f} s -> {out}/{info['model']}",
+          flush=True)
     if args.no_compare:
         return info
     policies = [(algo.upper(), model)]
-    policies += ev.reference_policies(env_id, info["env_kwargs"])
-    _, md, png = ev.compare(policies, env_id, out, eval_episodes, ev.EVAL_SEED,
-                            info["env_kwargs"], stem="comparison")
+    # evaluated on the task as the command line defines it (not the yaml's training-only
+    # env_kwargs such as shorter training episodes)
+    eval_kwargs = info["task_env_kwargs"]
+    policies += ev.reference_policies(env_id, eval_kwargs)
+    _, md, png = ev.compare(policies, env_id, out, eval_episodes, ev.EVAL_SEED, eval_kwargs,
+                            stem="comparison")
     print()
     print(f"## {env_id}: {algo.upper()} ({info['num_timesteps']} steps, seed {args.seed}) vs "
           "SDRE vs zero torque")

@@ -2,7 +2,8 @@
 #
 # Resolution: defaults[algo]  <-  tasks[<Task>][algo]  <-  train.py --hyperparams key=value.
 # Keys that are not SB3 constructor arguments: n_envs, n_timesteps, normalize, policy,
-# checkpoint_freq, env_kwargs (passed to gym.make), sdre_alpha (the SDRE baseline's alpha used in
+# checkpoint_freq, env_kwargs (training-only gym.make kwargs, e.g. shorter training episodes; the
+# evaluation always uses the task as train.py's --env-kwargs define it), sdre_alpha (the SDRE baseline's alpha used in
 # the comparison: SDREPolicy(env, alpha=sdre_alpha)).
 #
 # Time scales that fix gamma, the control interval and the episode length
@@ -31,7 +32,7 @@
 default_run:            # `python train.py` with no arguments (make run): a few minutes on 2 cores
   env: tss_gym/Libration-A-v0
   algo: ppo
-  timesteps: 40000
+  timesteps: 100000
   eval_episodes: 20
 
 defaults:
@@ -49,10 +50,15 @@ defaults:
     ent_coef: 0.0
     vf_coef: 0.5
     max_grad_norm: 0.5
+    normalize: reward         # VecNormalize(norm_obs=False): returns of ~1e3 -> order one
+    env_kwargs:               # training only: 180-step (0.5-orbit) episodes = 4x more initial
+      episode_steps: 180      # states per sample; the policy is time-invariant, and SB3
+                              # bootstraps the value at truncation
     policy_kwargs:
       net_arch: [64, 64]
-      activation_fn: tanh
-      log_std_init: -1.0      # initial exploration std 0.37 of the torque limit
+      activation_fn: relu     # the value is ~quadratic in the rates (up to ~30 in obs units):
+                              # tanh saturates (explained variance 0.65 vs 0.93 with relu)
+      log_std_init: -0.5      # initial exploration std 0.6 of the torque limit
     checkpoint_freq: 20000
   sac:
     policy: MlpPolicy

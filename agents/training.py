@@ -278,7 +278,10 @@ def train(env_id: str, algo: str, timesteps: int, seed: int, out_dir, n_envs: in
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     hp = get_hyperparams(env_id, algo, hyperparams)
-    env_kwargs = _merge(hp.get("env_kwargs", {}) or {}, env_kwargs or {})
+    # env_kwargs (the command line's) define the task and are used for evaluation too; the
+    # hyperparams' env_kwargs are training-only settings (e.g. shorter training episodes)
+    task_env_kwargs = dict(env_kwargs or {})
+    env_kwargs = _merge(hp.get("env_kwargs", {}) or {}, task_env_kwargs)
     n_envs = int(n_envs or hp.get("n_envs", 1))
     timesteps = int(timesteps if timesteps is not None else hp.get("n_timesteps", 100_000))
     if timesteps < 1:
@@ -314,9 +317,13 @@ def train(env_id: str, algo: str, timesteps: int, seed: int, out_dir, n_envs: in
         model = cls(hp.get("policy", "MlpPolicy"), venv, seed=seed, device="cpu",
                     tensorboard_log=tb, verbose=verbose, **sb3_kwargs(hp))
     t0 = time.time()
+    history = (list(state.get("command_history") or ([state["command"]] if state.get("command")
+                                                      else [])) if state else [])
+    history.append(command or f"train({env_id!r}, {algo!r}, {timesteps}, seed={seed})")
     settings = {"env_id": env_id, "algo": algo, "seed": int(seed), "timesteps": timesteps,
-                "n_envs": n_envs, "env_kwargs": env_kwargs, "vec": vec,
-                "hyperparams": _jsonable(hp), "command": command}
+                "n_envs": n_envs, "env_kwargs": env_kwargs, "task_env_kwargs": task_env_kwargs,
+                "vec": vec,
+                "hyperparams": _jsonable(hp), "command": command, "command_history": history}
     extra = lambda: {"wall_s": prior_wall + time.time() - t0, **settings}  # noqa: E731
     remaining = timesteps - model.num_timesteps
     if remaining > 0:
@@ -346,11 +353,55 @@ def _jsonable(o):
     return str(o)
 
 
-def ship(out_dir, dest_dir="agents/pretrained"):
-    """Copy DIR/<algo>_<task>.zip and its run.json (as <algo>_<task>.json) into dest_dir."""
-    out_dir, dest = Path(out_dir), Path(dest_dir)
-    info = json.loads((out_dir / "run.json").read_text())
+def _commit_before(when: str, cwd=None) -> str | None:
+    """The commit that was HEAD of the current branch at ISO time ``when`` (local clock)."""
+    try:
+        return subprocess.run(["git", "log", "-1", f"--before={when}", "--format=%H"],
+                              cwd=cwd or Path(__file__).parent, capture_output=True, text=True,
+                              timeout=10).stdout.strip() or None
+    except Exception:
+        return None
+
+
+def ship(out_dir, dest_dir=None, from_checkpoint: bool = False):
+    """Copy a run's agent into ``agents/pretrained/<algo>_<task>.zip`` with ``<algo>_<task>.json``.
+
+    ``from_checkpoint``: ship the last checkpoint of a run that did not finish (the JSON then
+    says ``complete: false`` and gives the steps reached and the steps asked for)."""
+    out_dir = Path(out_dir)
+    dest = Path(dest_dir) if dest_dir else Path(__file__).with_name("pretrained")
     dest.mkdir(parents=True, exist_ok=True)
-    shutil.copy2(out_dir / info["model"], dest / info["model"])
-    (dest / (Path(info["model"]).stem + ".json")).write_text(json.dumps(info, indent=1))
-    return dest / info["model"]
+    if not from_checkpoint and (out_dir / "run.json").exists():
+        info = json.loads((out_dir / "run.json").read_text())
+        src = out_dir / info["model"]
+        info["complete"] = info["num_timesteps"] >= info["timesteps"]
+    else:
+        st = read_checkpoint(out_dir)
+        if st is None:
+            raise FileNotFoundError(f"no checkpoint in {out_dir / 'checkpoints'}")
+        src = Path(st["model"])
+        start = time.strftime("%Y-%m-%dT%H:%M:%S", time.localtime(
+            time.mktime(time.strptime(st["saved_at"], "%Y-%m-%dT%H:%M:%S")) - st.get("wall_s", 0)))
+        info = {k: st.get(k) for k in ("env_id", "algo", "seed", "timesteps", "n_envs",
+                                        "env_kwargs", "task_env_kwargs", "vec", "hyperparams",
+                                        "command", "command_history")}
+        info.update(num_timesteps=int(st["num_timesteps"]), wall_s=round(st.get("wall_s", 0), 1),
+                    git_commit=_commit_before(start), git_commit_note="HEAD when the run started",
+                    finished_at=st["saved_at"], complete=False,
+                    model=f"{info['algo']}_{info['env_id'].split('/')[-1]}.zip")
+    name = f"{info['algo']}_{info['env_id'].split('/')[-1]}"
+    info["model"] = f"{name}.zip"
+    shutil.copy2(src, dest / f"{name}.zip")
+    (dest / f"{name}.json").write_text(json.dumps(info, indent=1))
+    return dest / f"{name}.zip"
+
+
+if __name__ == "__main__":  # python -m agents.training ship RUN_DIR [--from-checkpoint]
+    import argparse
+    ap = argparse.ArgumentParser(description="ship a trained run into agents/pretrained/")
+    ap.add_argument("action", choices=["ship"])
+    ap.add_argument("run_dirs", nargs="+")
+    ap.add_argument("--from-checkpoint", action="store_true")
+    a = ap.parse_args()
+    for d in a.run_dirs:
+        print(ship(d, from_checkpoint=a.from_checkpoint))

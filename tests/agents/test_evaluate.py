@@ -98,3 +98,54 @@ def test_sdre_on_same_cases_if_available():
     z = evaluate_policy_on(ZeroPolicy(env), ENV, 2, env_kwargs={"episode_steps": 20})
     assert [e["seed"] for e in sd["episodes"]] == [e["seed"] for e in z["episodes"]]
     assert sd["peak_torque"]["max"] > 0
+
+
+def test_readme_block_generated_in_place(tmp_path):
+    from agents.evaluate import update_readme
+    readme = tmp_path / "README.md"
+    readme.write_text("# x\n<!-- BEGIN agents -->\nprose\n<!-- END agents -->\ntail\n")
+    update_readme("tss_gym/Libration-A-v0", "| t1 |", "eval/a.png", "cmd1", readme=readme)
+    update_readme("tss_gym/Libration-C-v0", "| c |", "eval/c.png", "cmd2", readme=readme)
+    update_readme("tss_gym/Libration-A-v0", "| t2 |", "eval/a.png", "cmd3", readme=readme)
+    text = readme.read_text()
+    assert text.count("<!-- table tss_gym/Libration-A-v0 -->") == 1
+    assert "| t2 |" in text and "| t1 |" not in text and "| c |" in text and "prose" in text
+    assert text.index("| t2 |") < text.index("<!-- END agents -->") < text.index("tail")
+
+
+SHIPPED = [f"{algo}_{task}-{f}-v0" for task in ("Libration", "ClimberTransfer")
+           for f in ("A", "C") for algo in ("ppo", "sac")]
+
+
+@pytest.mark.parametrize("name", SHIPPED)
+def test_shipped_agent_loads_and_runs(name):
+    import json
+    from pathlib import Path
+
+    from stable_baselines3 import PPO, SAC
+    root = Path(__file__).resolve().parents[2] / "agents" / "pretrained"
+    path = root / f"{name}.zip"
+    if not path.exists():
+        pytest.skip(f"{path.relative_to(root.parents[1])} is not shipped (not trained yet)")
+    algo, task = name.split("_", 1)
+    model = (PPO if algo == "ppo" else SAC).load(path, device="cpu")
+    meta = json.loads((root / f"{name}.json").read_text())
+    for key in ("command", "seed", "num_timesteps", "wall_s", "git_commit"):
+        assert key in meta, key
+    assert model.num_timesteps == meta["num_timesteps"]
+    env_id = f"tss_gym/{task}"
+    env = make_env(env_id)  # the registered defaults: the agent acts on gym.make(ID)'s observations
+    assert model.observation_space.shape == env.observation_space.shape
+    obs, _ = env.reset(seed=EVAL_SEED_FOR_TEST)
+    done, ret, n = False, 0.0, 0
+    while not done:
+        a, _ = model.predict(obs, deterministic=True)
+        assert env.action_space.contains(np.asarray(a, dtype=np.float32))
+        obs, r, te, tr, _ = env.step(a)
+        ret += r
+        n += 1
+        done = te or tr
+    assert math.isfinite(ret) and n > 0
+
+
+EVAL_SEED_FOR_TEST = 10_000

@@ -3,12 +3,17 @@ from __future__ import annotations
 
 import json
 import math
+import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
 import torch
 
 torch.set_num_threads(1)
+ROOT = Path(__file__).resolve().parents[2]
+if str(ROOT) not in sys.path:  # train.py lives at the repository root
+    sys.path.insert(0, str(ROOT))
 
 from stable_baselines3 import PPO, SAC  # noqa: E402
 from stable_baselines3.common.callbacks import BaseCallback  # noqa: E402
@@ -22,14 +27,16 @@ ENV = "tss_gym/Libration-A-v0"
 SHORT = {"episode_steps": 50}  # 50 steps of 240 s: short episodes, so a few thousand steps see many
 SMALL = {
     "ppo": {"n_steps": 256, "batch_size": 128, "n_epochs": 2, "n_envs": 2},
-    "sac": {"learning_starts": 200, "buffer_size": 5000, "batch_size": 64, "n_envs": 1},
+    "sac": {"learning_starts": 600, "buffer_size": 5000, "batch_size": 32, "n_envs": 1,
+            "policy_kwargs": {"net_arch": [32, 32]}},
 }
 
 
 @pytest.mark.parametrize("algo", ["ppo", "sac"])
 def test_smoke_train_save_reload_evaluate(tmp_path, algo):
+    hp = {**SMALL[algo], **({"learning_starts": 1500} if algo == "sac" else {})}
     model, info = train(ENV, algo, 2000, seed=3, out_dir=tmp_path, env_kwargs=SHORT,
-                        hyperparams=SMALL[algo], checkpoint_freq=1000)
+                        hyperparams=hp, checkpoint_freq=1000)
     assert info["num_timesteps"] >= 2000 and model.num_timesteps == info["num_timesteps"]
     path = tmp_path / info["model"]
     assert path.exists() and path.name == f"{algo}_Libration-A-v0.zip"
@@ -66,7 +73,7 @@ class InterruptAt(BaseCallback):
 
 @pytest.mark.parametrize("algo", ["sac", "ppo"])
 def test_resume_reaches_same_counter_and_keeps_buffer(tmp_path, algo):
-    total = 1536 if algo == "ppo" else 1200
+    total = 1536 if algo == "ppo" else 1000
     hp = SMALL[algo]
     with pytest.raises(Interrupt):
         train(ENV, algo, total, seed=1, out_dir=tmp_path, env_kwargs=SHORT, hyperparams=hp,
