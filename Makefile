@@ -28,5 +28,8 @@ paper: $(STAMP)
 test: $(STAMP)
 	$(PY) -m pytest -q -n 2
 
+bench: $(STAMP)   ## speed benchmark (~5 min): benchmarks/results.md/.json and the README speed table
+	$(PY) benchmarks/run.py --readme
+
 clean:
 	rm -rf $(VENV) results .pytest_cache

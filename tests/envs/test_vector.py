@@ -223,3 +223,24 @@ def test_sb3_ppo_short_run():
     model.learn(total_timesteps=256)
     assert model.num_timesteps >= 256
     assert len(model.ep_info_buffer) > 0  # episodes ended and were reset in the same step
+
+
+def test_threaded_kernel_equals_serial(monkeypatch):
+    """The opt-in threaded kernel (TSS_GYM_NUMBA_PARALLEL=1) does each row's arithmetic as the
+    serial one: bitwise equal results."""
+    from tss_gym.dynamics import _fast
+    if not _fast.ENABLED:
+        pytest.skip("numba not available")
+    vec = make_vector("tss_gym/ClimberTransit-C-v0", 300)
+    vec.reset(seed=0)
+    x, t = vec._x.copy(), np.linspace(0.0, 9000.0, 300)
+    Q = np.random.default_rng(0).uniform(-1e5, 1e5, (300, 2))
+    from tss_gym.dynamics import rk4_step
+    monkeypatch.setattr(_fast, "PARALLEL_MIN_ROWS", None)
+    serial = rk4_step(vec.model, t, x, Q, 240.0, 2)
+    monkeypatch.setattr(_fast, "PARALLEL_MIN_ROWS", 1)
+    threaded = rk4_step(vec.model, t, x, Q, 240.0, 2)
+    np.testing.assert_array_equal(serial, threaded)
+    # per-row start times: row i equals a single call at t[i]
+    for i in (0, 150, 299):
+        np.testing.assert_array_equal(serial[i], rk4_step(vec.model, t[i], x[i], Q[i], 240.0, 2))

@@ -17,9 +17,12 @@ except ImportError:  # pragma: no cover - exercised only without numba
     numba = None
 
 ENABLED = numba is not None and os.environ.get("TSS_GYM_NUMBA", "1") != "0"
-#: Batches of at least this many rows run on numba's threads (``TSS_GYM_NUMBA_PARALLEL=0``: never);
-#: each row's arithmetic is the same either way.
-PARALLEL_MIN_ROWS = 256 if os.environ.get("TSS_GYM_NUMBA_PARALLEL", "1") != "0" else None
+#: With ``TSS_GYM_NUMBA_PARALLEL=1``, batches of at least this many rows run on numba's threads
+#: (each row's arithmetic is the same either way). Off by default: on a machine whose cores are
+#: busy with other work (the 2-core benchmark machine), a threaded call waits for its slowest,
+#: descheduled thread and runs several times slower than the serial kernel (benchmarks/run.py
+#: measures both).
+PARALLEL_MIN_ROWS = 256 if os.environ.get("TSS_GYM_NUMBA_PARALLEL", "0") == "1" else None
 
 if ENABLED:
     from . import _generated as _gen
@@ -30,14 +33,23 @@ if ENABLED:
     # the NaN/inf checks on the results stay valid. TSS_GYM_FASTMATH=0 turns it off, and with it
     # the on-disk cache (numba's cache key does not include the fast-math flags).
     FASTMATH = os.environ.get("TSS_GYM_FASTMATH", "1") != "0"
-    _flags = dict(cache=True, fastmath={"nsz", "reassoc", "contract", "arcp", "afn"}) if FASTMATH \
-        else dict(cache=False, fastmath=False)
+    # error_model='numpy': a division by zero (a singular mass matrix) gives inf/NaN, which the
+    # glue reports as a failed step, instead of raising ZeroDivisionError from inside the kernel.
+    _flags = dict(cache=True, error_model="numpy",
+                  fastmath={"nsz", "reassoc", "contract", "arcp", "afn"}) if FASTMATH \
+        else dict(cache=False, error_model="numpy", fastmath=False)
     _jit = numba.njit(**_flags)
     _pjit = numba.njit(parallel=True, **_flags)
+    # Threading layer of the threaded kernels, unless NUMBA_THREADING_LAYER chooses: numba's
+    # 'workqueue' (GNU OpenMP's spinning threads ran 5-8x slower than serial on the loaded 2-core
+    # machine; workqueue ran faster than serial there). Not safe for concurrent threaded calls from
+    # several Python threads; the threaded kernels are opt-in (TSS_GYM_NUMBA_PARALLEL=1).
+    if "NUMBA_THREADING_LAYER" not in os.environ and numba.config.THREADING_LAYER == "default":
+        numba.config.THREADING_LAYER = "workqueue"
     _full_a, _full_c = _jit(_gen.full_terms_a), _jit(_gen.full_terms_c)
     _reduced_a, _reduced_c = _jit(_gen.reduced_terms_a), _jit(_gen.reduced_terms_c)
     # Kinematics (info, rendering, energy checks): exact IEEE arithmetic, no fast-math.
-    _kjit = numba.njit(cache=True)
+    _kjit = numba.njit(cache=True, error_model="numpy")
     _kin_a, _kin_c = _kjit(_gen.kinematics_a), _kjit(_gen.kinematics_c)
     # Kernels pick the formulation by an integer (0: A, 1: C) rather than taking a function
     # argument: dispatcher arguments cost tens of microseconds per call from Python.
