@@ -109,3 +109,76 @@ def factorize_compiled(ctrl, t, x, xr):
     if not (np.isfinite(A).all() and np.isfinite(B).all()):
         raise FloatingPointError("the SDC factorization is not finite (singular configuration?)")
     return A, B, E, DF, FR
+
+
+if ENABLED:
+    from . import riccati as _ric
+
+    if _ric.HAVE_NUMBA:
+        _nk_kernel = _ric._nk_kernel
+
+        @numba.njit(cache=True)
+        def _decide_kernel(terms, free, pars, X, XR, clim, fidx, flim, S, scale, h, gs, gw, omega0,
+                           Qw, Rw, Rinv, alpha_s, P0, tol, max_iter,
+                           A, B, E, DF, FR, P, res, resq, cert, iters, K, act):
+            _sdc_kernel(terms, free, pars, X, XR, clim, fidx, flim, S, scale, h, gs, gw, omega0,
+                        A, B, E, DF, FR)
+            N, m = E.shape
+            na = fidx.shape[0]
+            Aa = A.copy()
+            Qn = np.empty((N, m, m))
+            Rn = np.empty((N, na, na))
+            for b in range(N):
+                for i in range(m):
+                    Aa[b, i, i] += alpha_s
+                Qn[b] = Qw
+                Rn[b] = Rw
+            _nk_kernel(Aa, B, Qn, Rn, P0, tol, max_iter, P, res, resq, cert, iters)
+            for b in range(N):
+                Kb = Rinv @ (B[b].T @ P[b])
+                K[b] = Kb
+                for j in range(na):
+                    v = 0.0
+                    for i in range(m):
+                        v -= Kb[j, i] * E[b, i]
+                    act[b, j] = min(1.0, max(-1.0, v))
+
+        FUSED = True
+    else:  # pragma: no cover
+        FUSED = False
+else:  # pragma: no cover
+    FUSED = False
+
+
+def decide_fused(ctrl, t, x, xr, P0, tol=1e-10, newton_tol=1e-13, max_iter=12):
+    """One compiled call for factorization + Riccati (warm-started Newton-Kleinman, Bass
+    restarts) + gain + saturation: the same arithmetic as the separate paths. Returns
+    (A, B, e, df, f(x_ref)[S], P, Q-relative residual, ok, K, a)."""
+    model = ctrl.model
+    N, n = x.shape
+    m, na = ctrl.m, ctrl.n_act
+    clim = np.zeros((N, 3))
+    if model.climber == "prescribed":
+        pos, vel, acc = model.profile(t)
+        clim[:, 0], clim[:, 1], clim[:, 2] = pos, vel, acc
+    elif model.climber == "fixed":
+        clim[:, 0] = model.l1_fixed
+    A = np.empty((N, m, m))
+    B = np.empty((N, m, na))
+    E = np.empty((N, m))
+    DF = np.empty((N, m))
+    FR = np.empty((N, m))
+    P = np.full((N, m, m), np.nan)
+    res = np.full(N, np.inf)
+    resq = np.full(N, np.inf)
+    cert = np.zeros(N, np.bool_)
+    iters = np.zeros(N, np.int64)
+    K = np.empty((N, na, m))
+    act = np.empty((N, na))
+    _decide_kernel(_fast.REDUCED_TERMS[model.formulation], model.climber == "free",
+                   model._kernel_pars, x, xr, clim, ctrl._fidx64, ctrl.force_limits, ctrl._S64, ctrl.scale, ctrl.h, ctrl.gs, ctrl.gw,
+                   ctrl.omega0, ctrl.Q, ctrl.R, ctrl._Rinv, ctrl.alpha_s,
+                   P0 if P0.flags.c_contiguous else np.ascontiguousarray(P0), newton_tol, max_iter,
+                   A, B, E, DF, FR, P, res, resq, cert, iters, K, act)
+    ok = cert & (res < tol)  # a non-finite A or B gives res = inf: not ok
+    return A, B, E, DF, FR, P, resq, ok, K, act

@@ -138,11 +138,14 @@ class SDREController:
         compiled_sdc: evaluate the factorization's probes with the dynamics package's compiled
             per-state kernel (circular-orbit models; default when available, see
             ``agents/_sdc_fast.py``); ``False``: one batched ``model.derivative`` call.
+        fused: with both compiled paths, do factorization + Riccati + gain in one compiled call
+            (default); a batch with any uncertified row is redone by the separate path.
     """
 
     def __init__(self, task, alpha: float = 0.0, Q=None, R=None, n_gauss: int = 2,
                  fd_step: float = 1e-5, feedforward="optimal", check: str = "certificate",
-                 compiled: bool | None = None, compiled_sdc: bool | None = None):
+                 compiled: bool | None = None, compiled_sdc: bool | None = None,
+                 fused: bool | None = None):
         alpha = float(alpha)
         if not (np.isfinite(alpha) and alpha >= 0):
             raise ValueError(f"alpha = {alpha!r} must lie in [0, inf) 1/s")
@@ -193,11 +196,17 @@ class SDREController:
         self.compiled_sdc = can if compiled_sdc is None else (bool(compiled_sdc) and can)
         self._P_prev = None
         self._K_prev = None
+        self._fidx64 = self.force_index.astype(np.int64)
+        self._S64 = self.S.astype(np.int64)
+        self._fused = (self.compiled_sdc and _sdc_fast.FUSED and compiled is not False
+                       and fused is not False)
         self._eye = np.eye(self.m)
         self._Rinv = np.linalg.inv(Rf)
         tt = np.array([0.0, 1.0, 123.4, 1.0e4, 1.0e6])
         refs = self._reference(tt, None)[:, self.S]
         self._static_ref = bool(np.all(refs == refs[0]))
+        self._xr0_S = refs[0].copy()
+        self._rs = 1.0 / (self.scale_S * self.omega0)
         # LQR at the reference (t = 0, the task's current target): warm start and fallback.
         t0 = np.zeros(1)
         x0 = self._reference(t0, None)
@@ -217,6 +226,25 @@ class SDREController:
             return np.broadcast_to(self.task.reference(t), t.shape + (self.task.state_dim,)).copy()
         return np.broadcast_to(self.task.reference(t, target),
                                t.shape + (self.task.state_dim,)).copy()
+
+    def _prepare(self, t, x, target):
+        """(t (N,), x (N, n), factorization point x_ref (N, n), reference rate on S)."""
+        x = np.atleast_2d(np.asarray(x, dtype=float))
+        N = x.shape[0]
+        t = np.broadcast_to(np.asarray(t, dtype=float), (N,))
+        if self._static_ref and target is None:  # regulated reference constant: no call needed
+            xr = x.copy()
+            xr[:, self.S] = self._xr0_S
+        else:
+            xr = self._reference(t, target)
+            xr[:, self.O] = x[:, self.O]
+        if self._static_ref:
+            rdot = 0.0
+        else:
+            ht = 1.0
+            rdot = (self._reference(t + ht, target)
+                    - self._reference(t - ht, target))[:, self.S] / (2 * ht)
+        return t, x, xr, rdot
 
     def factorize(self, t, x, target=None) -> Factorization:
         """Scaled SDC of the regulated error dynamics at times ``t`` (N,) and states ``x`` (N, n)."""
@@ -288,8 +316,44 @@ class SDREController:
             self._P_prev[mask] = self.P_ref
             self._K_prev[mask] = self.K_ref
 
+    def _decide_fused(self, t, x, target, return_info):
+        """The compiled one-call path (circular models); None where a row needs the full path."""
+        from ._sdc_fast import decide_fused
+        t, x, xr, rdot = self._prepare(t, x, target)
+        N = x.shape[0]
+        if self._P_prev is None or self._P_prev.shape[0] != N:
+            self.reset()
+            P0 = np.broadcast_to(self.P_ref, (N, self.m, self.m))
+        else:
+            P0 = self._P_prev
+        A, B, e, df, fr, P, resq, ok, Kg, a = decide_fused(self, t, x, xr, P0)
+        if not ok.all():
+            return None
+        d = (fr - rdot) * self._rs
+        fac = Factorization(A=A, B=B, d=d, e=e, df=df)
+        if self.feedforward != "none" and d.any():
+            a = self._apply_feedforward(fac, Kg)
+        self._P_prev, self._K_prev = P, Kg
+        if return_info:
+            return a, DecisionInfo(gains=Kg, P=P, solved=ok, fallback=np.full(N, "", dtype=object),
+                                   residual=resq, n_scipy=0, stabilizable=None), fac
+        return a
+
+    def _apply_feedforward(self, fac, Kg):
+        e = fac.e
+        if self.feedforward == "cancel":
+            a_ff = -(np.linalg.pinv(fac.B) @ fac.d[:, :, None])[:, :, 0]
+        else:
+            e_st, a_ff = self._steady_state(fac.A, fac.B, fac.d)
+            e = e - e_st
+        return np.clip(a_ff - (Kg @ e[:, :, None])[:, :, 0], -1.0, 1.0)
+
     def decide(self, t, x, target=None, return_info: bool = False):
         """Actions (N, n_act) in [-1, 1] at times ``t`` and physical states ``x`` (N, n)."""
+        if self._fused and self.check == "certificate":
+            out = self._decide_fused(t, x, target, return_info)
+            if out is not None:
+                return out
         x = np.atleast_2d(np.asarray(x, dtype=float))
         N = x.shape[0]
         fac = self.factorize(t, x, target)
@@ -327,15 +391,10 @@ class SDREController:
             P = np.where(ok[:, None, None], P, self._P_prev)
         self._P_prev = P
         self._K_prev = Kg
-        e = fac.e
-        a_ff = 0.0
         if self.feedforward != "none" and np.any(fac.d != 0):
-            if self.feedforward == "cancel":
-                a_ff = -(np.linalg.pinv(fac.B) @ fac.d[:, :, None])[:, :, 0]
-            else:
-                e_st, a_ff = self._steady_state(fac.A, fac.B, fac.d)
-                e = e - e_st
-        a = np.clip(a_ff - (Kg @ e[:, :, None])[:, :, 0], -1.0, 1.0)
+            a = self._apply_feedforward(fac, Kg)
+        else:
+            a = np.clip(-(Kg @ fac.e[:, :, None])[:, :, 0], -1.0, 1.0)
         if return_info:
             if fallback is None:
                 fallback = np.full(N, "", dtype=object)
@@ -361,16 +420,18 @@ class SDREController:
         rhs = np.zeros((N, n))
         rhs[:, m + na:] = -d
         e_st = np.zeros((N, m))
-        a_st = -(np.linalg.pinv(B) @ d[:, :, None])[:, :, 0]
-        cond = np.linalg.cond(K)
-        good = np.isfinite(cond) & (cond < 1e12)
-        if np.any(good):
-            sol = np.linalg.solve(K[good], rhs[good][:, :, None])[:, :, 0]
-            # accept only a steady state inside the actuator box and within the cost's scale
-            # (|e*| <= 1: a slowly varying drift); otherwise the least-squares cancellation
-            inside = (np.abs(sol[:, :m]).max(axis=1) <= 1.0) & (np.abs(sol[:, m:m + na]).max(axis=1) <= 1.0)
-            g = np.nonzero(good)[0][inside]
-            e_st[g], a_st[g] = sol[inside, :m], sol[inside, m:m + na]
+        a_st = np.zeros((N, na))
+        try:
+            sol = np.linalg.solve(K, rhs[:, :, None])[:, :, 0]
+        except np.linalg.LinAlgError:  # a singular KKT matrix somewhere: all by least squares
+            sol = np.full((N, n), np.inf)
+        # accept only a finite steady state inside the actuator box and within the cost's scale
+        # (|e*| <= 1: a slowly varying drift); otherwise the least-squares cancellation
+        inside = (np.abs(sol[:, :m]).max(axis=1) <= 1.0) & (np.abs(sol[:, m:m + na]).max(axis=1) <= 1.0)
+        e_st[inside], a_st[inside] = sol[inside, :m], sol[inside, m:m + na]
+        if not inside.all():
+            out = ~inside
+            a_st[out] = -(np.linalg.pinv(B[out]) @ d[out][:, :, None])[:, :, 0]
         return e_st, a_st
 
     def physical_forces(self, a):

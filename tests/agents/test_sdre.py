@@ -100,6 +100,19 @@ def test_closed_loop_degree_of_stability(env_id, alpha_w):
     np.testing.assert_allclose(res, info.residual, rtol=1e-3, atol=1e-15)
 
 
+def test_fused_path_equals_separate_path():
+    for env_id in ("tss_gym/Libration-C-v0", "tss_gym/ClimberTransit-A-v0", "tss_gym/ClimberTransfer-A-v0"):
+        task, t, x, target = sampled_states(env_id)
+        fused = SDREController(task, alpha=0.05 * W)
+        sep = SDREController(task, alpha=0.05 * W, fused=False)
+        assert fused._fused and not sep._fused
+        for _ in range(2):  # cold, then warm-started
+            a1, i1, f1 = fused.decide(t, x, target, return_info=True)
+            a0, i0, f0 = sep.decide(t, x, target, return_info=True)
+            np.testing.assert_allclose(a1, a0, rtol=1e-9, atol=1e-9)
+            np.testing.assert_allclose(i1.P, i0.P, rtol=1e-8, atol=1e-8 * np.abs(i0.P).max())
+
+
 def test_fast_solver_agrees_with_scipy_and_numpy_path():
     task, t, x, target = sampled_states("tss_gym/Libration-A-v0", n=8)
     ctrl = SDREController(task, alpha=0.05 * W)
@@ -138,9 +151,10 @@ def test_unstabilizable_detected():
 
 
 def test_fallback_when_no_solution(monkeypatch):
-    """If the Riccati solve fails at a state, the previous gain of that slot is used."""
+    """If the Riccati solve fails at a state, the previous gain of that slot is used (the
+    separate path; the fused compiled path hands any uncertified batch to it)."""
     task, t, x, target = sampled_states("tss_gym/Libration-A-v0", n=2)
-    ctrl = SDREController(task, alpha=0.05 * W)
+    ctrl = SDREController(task, alpha=0.05 * W, fused=False)
     a0, info0, _ = ctrl.decide(t, x, return_info=True)
     import agents.sdre as sdre_mod
 
