@@ -125,12 +125,10 @@ class CircularModel:
         x = np.asarray(x, dtype=float)
         l1, l1_dot, _ = self.climber_state(t, x)
         p = self.params
-        if x.ndim == 1 and np.ndim(t) == 0:  # one state (the env's info): plain assignments
-            out = np.zeros(10)
-            out[0], out[1], out[6] = p.orbit_radius, p.orbit_rate * t, p.orbit_rate
-            out[2:4], out[7:9] = x[0:2], x[2:4]
-            out[4], out[9] = l1, l1_dot
-            return out
+        if x.ndim == 1 and np.ndim(t) == 0:  # one state (the env's info): one array call
+            w = p.orbit_rate
+            return np.array([p.orbit_radius, w * t, x[0], x[1], l1, 0.0, w, x[2], x[3], l1_dot],
+                            dtype=float)
         out = np.zeros(x.shape[:-1] + (10,))
         out[..., 0] = p.orbit_radius
         out[..., 1] = p.orbit_rate * np.asarray(t, dtype=float)
