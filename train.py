@@ -90,10 +90,16 @@ def main(argv=None):
     print(f"training {algo.upper()} on {env_id} -> {out}  (torch threads {args.threads})",
           flush=True)
     t0 = time.time()
-    model, info = train(env_id, algo, timesteps, args.seed, out, n_envs=args.n_envs,
-                        env_kwargs=env_kwargs, hyperparams=hyper, resume=args.resume,
-                        checkpoint_freq=args.checkpoint_freq, vec=args.vec,
-                        progress_bar=not args.no_progress, verbose=args.verbose, command=command)
+    from agents.training import Interrupted
+    try:
+        model, info = train(env_id, algo, timesteps, args.seed, out, n_envs=args.n_envs,
+                            env_kwargs=env_kwargs, hyperparams=hyper, resume=args.resume,
+                            checkpoint_freq=args.checkpoint_freq, vec=args.vec,
+                            progress_bar=not args.no_progress, verbose=args.verbose,
+                            command=command)
+    except Interrupted as e:
+        print(e, flush=True)
+        raise SystemExit(130)
     print(f"trained to {info['num_timesteps']} steps: this invocation {time.time() - t0:.0f} s, "
           f"learning over all invocations {info['wall_s']:.0f} s -> {out}/{info['model']}",
           flush=True)

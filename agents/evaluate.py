@@ -287,8 +287,12 @@ def reference_policies(env_id: str, env_kwargs=None, sdre=True, zero=True, alpha
     env = make_env(env_id, env_kwargs)
     if sdre:
         if sdre_available():
-            a = sdre_alpha_for(env_id) if alpha is None else float(alpha)
-            out.append((f"SDRE (alpha={a:g})", make_sdre(env, alpha=a)))
+            alphas = [sdre_alpha_for(env_id)] if alpha is None else list(np.atleast_1d(alpha))
+            w = getattr(getattr(env.unwrapped, "params", None), "orbit_rate", None)
+            for a in alphas:
+                a = float(a)
+                lab = f"{a / w:.3g} omega0" if (w and a) else f"{a:g}"
+                out.append((f"SDRE (alpha={lab})", make_sdre(env, alpha=a)))
         else:
             print("warning: agents.SDREPolicy is not available; SDRE left out", file=sys.stderr)
     if zero:
@@ -468,8 +472,9 @@ def main(argv=None):
     ap.add_argument("--env", required=True, help="Gymnasium ID, e.g. tss_gym/Libration-A-v0")
     ap.add_argument("--agents", nargs="*", default=[], help="SB3 zip files (ppo_*/sac_*)")
     ap.add_argument("--sdre", action="store_true", help="include SDREPolicy")
-    ap.add_argument("--alpha", type=float, default=None,
-                    help="SDRE alpha (default: agents/hyperparams.yaml's sdre_alpha, else 0)")
+    ap.add_argument("--alpha", type=float, nargs="+", default=None,
+                    help="SDRE alpha(s), 1/s, one SDRE row each (default: agents/hyperparams."
+                         "yaml's sdre_alpha, else 0)")
     ap.add_argument("--zero", action="store_true", help="include zero torque")
     ap.add_argument("--episodes", type=int, default=20)
     ap.add_argument("--seed", type=int, default=EVAL_SEED, help="first held-out reset seed")

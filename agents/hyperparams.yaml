@@ -4,7 +4,11 @@
 # Keys that are not SB3 constructor arguments: n_envs, n_timesteps, normalize, policy,
 # checkpoint_freq, env_kwargs (training-only gym.make kwargs, e.g. shorter training episodes; the
 # evaluation always uses the task as train.py's --env-kwargs define it), sdre_alpha (the SDRE baseline's alpha used in
-# the comparison: SDREPolicy(env, alpha=sdre_alpha)).
+# the comparison: SDREPolicy(env, alpha=sdre_alpha), 1/s). sdre_alpha = 0 everywhere: plain SDRE
+# minimizes (locally, as the LQR of the linearization) the very cost the comparison ranks by, so
+# it is the strongest SDRE on that metric; alpha > 0 buys faster settling with more torque and a
+# higher quadratic cost (agents/sdre_cases.py). `python -m agents.evaluate --alpha 0 3.6e-6`
+# scores several alphas side by side.
 #
 # Time scales that fix gamma, the control interval and the episode length
 # ------------------------------------------------------------------------

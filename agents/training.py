@@ -228,17 +228,22 @@ def make_checkpoint_callback(out_dir, freq: int, extra_fn=None):
             super().__init__(verbose=0)
             self.freq = int(freq)
             self.last = None
+            self.stop_requested = False  # set by SIGINT / SIGTERM (see train())
+            self.stopped_at = None
 
         def _on_training_start(self):
             self.last = self.model.num_timesteps
 
         def _on_rollout_start(self):
-            if self.freq > 0 and self.model.num_timesteps - self.last >= self.freq:
+            due = self.freq > 0 and self.model.num_timesteps - self.last >= self.freq
+            if due or (self.stop_requested and self.stopped_at is None):
                 write_checkpoint(self.model, out_dir, extra_fn() if extra_fn else None)
                 self.last = self.model.num_timesteps
+                if self.stop_requested:
+                    self.stopped_at = self.model.num_timesteps
 
         def _on_step(self):
-            return True
+            return self.stopped_at is None  # False ends learn() right after the stop checkpoint
 
     return TSSCheckpoint()
 
@@ -257,7 +262,13 @@ def git_commit(cwd=None) -> str | None:
 
 
 # ----------------------------------------------------------------------------- training
-ALGO_CLASSES = {}
+class Interrupted(Exception):
+    """Training stopped by a signal after writing a checkpoint (continue with resume=True)."""
+
+    def __init__(self, out_dir, num_timesteps, timesteps):
+        super().__init__(f"stopped at {num_timesteps} of {timesteps} steps; checkpoint in "
+                         f"{Path(out_dir) / 'checkpoints'} (continue with --resume)")
+        self.num_timesteps = num_timesteps
 
 
 def algo_class(algo: str):
@@ -327,9 +338,32 @@ def train(env_id: str, algo: str, timesteps: int, seed: int, out_dir, n_envs: in
     extra = lambda: {"wall_s": prior_wall + time.time() - t0, **settings}  # noqa: E731
     remaining = timesteps - model.num_timesteps
     if remaining > 0:
-        cb = [make_checkpoint_callback(out_dir, checkpoint_freq, extra)] + list(callbacks or [])
-        model.learn(remaining, callback=cb, reset_num_timesteps=state is None,
-                    tb_log_name=algo, progress_bar=progress_bar)
+        ckpt = make_checkpoint_callback(out_dir, checkpoint_freq, extra)
+        cb = [ckpt] + list(callbacks or [])
+        # Ctrl-C / SIGTERM: checkpoint at the next consistent instant, then stop (resumable)
+        import signal
+
+        def _request_stop(signum, frame):
+            if ckpt.stop_requested:  # second signal: give up at once
+                raise KeyboardInterrupt
+            ckpt.stop_requested = True
+            print(f"\nsignal {signum}: checkpointing and stopping (resume with --resume)",
+                  flush=True)
+
+        old = {}
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            try:
+                old[sig] = signal.signal(sig, _request_stop)
+            except ValueError:  # not the main thread
+                pass
+        try:
+            model.learn(remaining, callback=cb, reset_num_timesteps=state is None,
+                        tb_log_name=algo, progress_bar=progress_bar)
+        finally:
+            for sig, h in old.items():
+                signal.signal(sig, h)
+        if ckpt.stopped_at is not None:
+            raise Interrupted(out_dir, ckpt.stopped_at, timesteps)
     wall = prior_wall + time.time() - t0
     final = out_dir / f"{algo}_{env_id.split('/')[-1]}.zip"
     model.save(final)

@@ -183,3 +183,33 @@ def test_vec_kinds():
         v = make_vec(ENV, 2, 0, SHORT, "native")
         assert v.num_envs == 2
         v.close()
+
+
+class SignalAt(BaseCallback):
+    """Send this process SIGINT (Ctrl-C) once the run has passed ``n`` steps."""
+
+    def __init__(self, n):
+        super().__init__()
+        self.n, self.sent = n, False
+
+    def _on_step(self):
+        if self.num_timesteps >= self.n and not self.sent:
+            import os
+            import signal
+            self.sent = True
+            os.kill(os.getpid(), signal.SIGINT)
+        return True
+
+
+def test_ctrl_c_checkpoints_then_resume_finishes(tmp_path):
+    from agents.training import Interrupted
+    hp = SMALL["ppo"]  # 2 envs x 256 steps = 512 per rollout
+    with pytest.raises(Interrupted) as exc:
+        train(ENV, "ppo", 2048, seed=4, out_dir=tmp_path, env_kwargs=SHORT, hyperparams=hp,
+              checkpoint_freq=0, callbacks=[SignalAt(600)])
+    st = read_checkpoint(tmp_path)
+    assert st["num_timesteps"] == exc.value.num_timesteps == 1024  # the next rollout boundary
+    assert not (tmp_path / "run.json").exists()  # not reported as finished
+    model, info = train(ENV, "ppo", 2048, seed=4, out_dir=tmp_path, env_kwargs=SHORT,
+                        hyperparams=hp, resume=True)
+    assert info["resumed_from"] == 1024 and info["num_timesteps"] == 2048
