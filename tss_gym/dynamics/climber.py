@@ -62,6 +62,9 @@ class ClimberProfile:
         """(position m, speed m/s, acceleration m/s^2) at time(s) ``t``, s."""
         if np.ndim(t) == 0:  # one time: memoized (an env asks for the same few times each step)
             return _at_time(self, float(t))
+        t = np.asarray(t, dtype=float)
+        if t.size and (t == t.flat[0]).all():  # a batch in lockstep: one memoized evaluation
+            return tuple(np.full(t.shape, v) for v in _at_time(self, float(t.flat[0])))
         return self._evaluate(t)
 
     def _evaluate(self, t):

@@ -100,15 +100,14 @@ class CircularModel:
         p = self.params
         if self.climber == "prescribed":
             if np.ndim(t) == 0:  # one start time: cached (an episode revisits the same times)
-                key = (float(t), float(dt), substeps)
-                prof = self._prof_cache.get(key)
-                if prof is None:
-                    if len(self._prof_cache) > 8192:
-                        self._prof_cache.clear()
-                    prof = self._prof_cache[key] = climber_samples(self.profile, t, dt, substeps)
-                    prof.flags.writeable = False
-            else:
-                prof = climber_samples(self.profile, t, dt, substeps)
+                prof = self._samples_at(float(t), dt, substeps)
+            else:  # per-row times: the cached samples of each distinct time
+                tt = np.asarray(t, dtype=float).reshape(-1)
+                if tt.size and (tt == tt[0]).all():
+                    prof = self._samples_at(float(tt[0]), dt, substeps)
+                else:
+                    u, inv = np.unique(tt, return_inverse=True)
+                    prof = np.concatenate([self._samples_at(float(v), dt, substeps) for v in u])[inv]
         else:  # constant: cached per number of substeps
             prof = self._constant_prof.get(substeps)
             if prof is None:
@@ -119,6 +118,17 @@ class CircularModel:
                           else None, x, Q, self.force_dim, prof, dt, substeps,
                           self.climber == "free", self._kernel_pars,
                           4 if self.climber == "free" else None, p, on_failure)
+
+    def _samples_at(self, t: float, dt: float, substeps: int) -> np.ndarray:
+        """Climber samples (1, substeps, 3, 3) of one start time (cached, read-only)."""
+        key = (t, float(dt), substeps)
+        prof = self._prof_cache.get(key)
+        if prof is None:
+            if len(self._prof_cache) > 8192:
+                self._prof_cache.clear()
+            prof = self._prof_cache[key] = climber_samples(self.profile, t, dt, substeps)
+            prof.flags.writeable = False
+        return prof
 
     def to_full_state(self, t, x):
         """The physical state in the full 10-coordinate form of the same formulation."""
