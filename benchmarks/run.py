@@ -310,7 +310,8 @@ def markdown(res: dict) -> str:
     sizes = sorted({r["N"] for r in res["vector"]})
     out += ["", "**Native vector env** (`gym.make_vec(ID, N, vectorization_mode='vector_entry_point')`, "
             "random actions, autoreset) env-steps/s, and the ratio to `CartPole-v1`'s vector entry "
-            "point at the same N:", "",
+            "point at the same N; the default kernel is serial, the threaded column is the same env "
+            "with `TSS_GYM_NUMBA_PARALLEL=1` (numba's workqueue threads, opt-in):", "",
             "| env | " + " | ".join(f"N = {n}" for n in sizes) + f" | N = {max(sizes)}, threaded kernel "
             "| target (N = 1024, best) |",
             "| --- | " + " | ".join("---:" for _ in sizes) + " | ---: | :---: |"]
@@ -385,6 +386,11 @@ def notes(res: dict) -> str:
                      "equations (formulation C's reduced terms are ~4x the operations of A's; the free "
                      "climber adds a 3x3 solve, the full model a 5x5 one), on the machine's cores shared "
                      "with the other processes of its load average.")
+    la, lb = res["load_before"][0], res["load_after"][0]
+    lines.append(f"Load: the machine's 1-minute load average was {la:.1f} before and {lb:.1f} after "
+                 f"the run on {res['machine']['usable_cpus']} CPUs (other processes running): every "
+                 "figure is a share of contended cores, and the threaded kernel gains only what the "
+                 "other processes leave of the second core.")
     miss_ppo = [r for r in res.get("ppo", []) if not r["met"]]
     if miss_ppo:
         lines.append("PPO 2x missed: " + ", ".join(f"n_envs {r['n_envs']}: {r['ratio']:.2f}x"
