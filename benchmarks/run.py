@@ -90,7 +90,21 @@ def vector_stepper(env_id: str, n: int, seed: int = 0, n_steps: int = 20, **kwar
     def run():
         for k in range(n_steps):
             env.step(acts[k % 8])
+    run.env = env
     return run, n_steps * n
+
+
+def kernel_stepper(venv, n_steps: int):
+    """The bare ``rk4_step`` of the vector env's own batch (its states, times and forces)."""
+    u = venv.unwrapped
+    task = u.task
+    x, t = u._x.copy(), u._t.copy()
+    Qf = task.forces(np.clip(venv.action_space.sample(), -1, 1))
+
+    def run():
+        for _ in range(n_steps):
+            rk4_step(task.model, t, x, Qf, task.dt, task.substeps, None, "nan")
+    return run, n_steps * len(x)
 
 
 # ---- sections --------------------------------------------------------------------------------
@@ -181,6 +195,9 @@ def bench_vector(ids, sizes, min_time):
             c = (c0 + c1) / 2
             row = {"env": env_id, "N": n, "env_steps_per_s": r, "cartpole_env_steps_per_s": c,
                    "ratio": r / c}
+            if n >= 256:  # its bare kernel, timed beside it: the ceiling
+                kr, kn = kernel_stepper(run.env, 10)
+                row["kernel_steps_per_s"] = rate(kr, min_time) * kn
             if n >= 256:  # the same env with the kernel on numba's threads (TSS_GYM_NUMBA_PARALLEL=1)
                 saved, _fast.PARALLEL_MIN_ROWS = _fast.PARALLEL_MIN_ROWS, 256
                 row["threaded_env_steps_per_s"] = rate(run, min_time) * k
@@ -312,9 +329,9 @@ def markdown(res: dict) -> str:
             "random actions, autoreset) env-steps/s, and the ratio to `CartPole-v1`'s vector entry "
             "point at the same N; the default kernel is serial, the threaded column is the same env "
             "with `TSS_GYM_NUMBA_PARALLEL=1` (numba's workqueue threads, opt-in):", "",
-            "| env | " + " | ".join(f"N = {n}" for n in sizes) + f" | N = {max(sizes)}, threaded kernel "
-            "| target (N = 1024, best) |",
-            "| --- | " + " | ".join("---:" for _ in sizes) + " | ---: | :---: |"]
+            "| env | " + " | ".join(f"N = {n}" for n in sizes) + f" | bare kernel, N = {max(sizes)} "
+            f"| N = {max(sizes)}, threaded kernel | target (N = 1024, best) |",
+            "| --- | " + " | ".join("---:" for _ in sizes) + " | ---: | ---: | :---: |"]
     by = {}
     for r in res["vector"]:
         by.setdefault(r["env"], {})[r["N"]] = r
@@ -324,14 +341,16 @@ def markdown(res: dict) -> str:
         tgt = (("met" if big["met"] else f"missed ({big['best_env_steps_per_s'] / TARGET_VEC:.0%})")
                if "target" in big else "-")
         thr = fmt(big["threaded_env_steps_per_s"]) if "threaded_env_steps_per_s" in big else ""
-        out.append(f"| {short(env_id)} | " + " | ".join(cells) + f" | {thr} | {tgt} |")
+        ker = fmt(big["kernel_steps_per_s"]) if "kernel_steps_per_s" in big else ""
+        out.append(f"| {short(env_id)} | " + " | ".join(cells) + f" | {ker} | {thr} | {tgt} |")
     cart = {}
     for r in res["vector"]:
         cart.setdefault(r["N"], r["cartpole_env_steps_per_s"])
-    out.append("| *CartPole-v1 (yardstick)* | " + " | ".join(fmt(cart[n]) for n in sizes) + " | | |")
+    out.append("| *CartPole-v1 (yardstick)* | " + " | ".join(fmt(cart[n]) for n in sizes) + " | | | |")
     if res.get("ppo"):
-        out += ["", "**PPO** (`model.learn`, the project's PPO hyperparameters but n_steps as shown, "
-                "torch 1 thread) timesteps/s:", "",
+        out += ["", "**PPO** (`model.learn`, the project's PPO hyperparameters (4 envs x 512 steps, "
+                "batch 256, 10 epochs); other rows keep 2,048 steps per update with more envs; torch 1 "
+                "thread) timesteps/s:", "",
                 "| env | n_envs x n_steps | DummyVecEnv | native | ratio | target 2x |",
                 "| --- | --- | ---: | ---: | ---: | :---: |"]
         for r in res["ppo"]:
@@ -374,18 +393,27 @@ def notes(res: dict) -> str:
     k = {r["model"]: r for r in res.get("kernel", [])}
     miss_vec = [r for r in res["vector"] if r.get("target") and not r["met"]]
     if miss_vec:
+        import inspect
+
+        from tss_gym.dynamics import _generated as gen
+        ratio_c = (len(inspect.getsource(gen.reduced_terms_c).splitlines())
+                   / len(inspect.getsource(gen.reduced_terms_a).splitlines()))
+        lib_a = next((r.get("kernel_steps_per_s", 0.0) for r in res["vector"]
+                      if r["env"] == "tss_gym/Libration-A-v0" and r["N"] == 1024), 0.0)
         parts = []
         for r in miss_vec:
-            name = short(r["env"]).split("-")
-            ceiling = next((max(v["serial"], v["threaded"]) for lab, v in k.items()
-                            if lab.startswith("-".join(name))), None)
-            parts.append(f"{short(r['env'])} {r['best_env_steps_per_s'] / 1e6:.2f}M"
-                         + (f" (kernel ceiling {ceiling / 1e6:.2f}M)" if ceiling else ""))
+            parts.append(f"{short(r['env'])} {r['best_env_steps_per_s'] / 1e6:.2f}M (its bare serial "
+                         f"kernel beside it: {r['kernel_steps_per_s'] / 1e6:.2f}M, the env's share "
+                         f"{r['env_steps_per_s'] / r['kernel_steps_per_s']:.0%})")
         lines.append("Vector env at N = 1024, 1M env-steps/s missed: " + "; ".join(parts)
-                     + ". The kernel is the ceiling: per state and step 8 evaluations of the generated "
-                     "equations (formulation C's reduced terms are ~4x the operations of A's; the free "
-                     "climber adds a 3x3 solve, the full model a 5x5 one), on the machine's cores shared "
-                     "with the other processes of its load average.")
+                     + ". The RK4 kernel is most of a batched step (the rest -- cost, termination, "
+                     "observation, info over 1,024 rows -- is a few dozen numpy calls): per state and "
+                     "step 8 evaluations of the generated equations with their sines, cosines and "
+                     f"r^-3 terms (formulation C's reduced terms are {ratio_c:.1f}x the source lines of "
+                     "A's; the free climber adds a 3x3 solve, the full model a 5x5 one). "
+                     f"The formulation-A libration kernel ran at {lib_a / 1e6:.2f}M states/s beside its "
+                     "env: one core, shared; the target needs the second core, which the machine's "
+                     "other processes hold most of the time.")
     la, lb = res["load_before"][0], res["load_after"][0]
     lines.append(f"Load: the machine's 1-minute load average was {la:.1f} before and {lb:.1f} after "
                  f"the run on {res['machine']['usable_cpus']} CPUs (other processes running): every "
@@ -431,7 +459,8 @@ def main(argv=None):
     res["single"] = bench_single(sel, min_time)
     res["kernel"] = bench_kernel(min_time) if not args.quick else []
     res["vector"] = bench_vector(sel, (1, 64, 1024), min_time)
-    res["ppo"] = bench_ppo("tss_gym/Libration-A-v0", [(4, 512), (16, 128)] if not args.quick else [(4, 64)],
+    res["ppo"] = bench_ppo("tss_gym/Libration-A-v0",
+                           [(4, 512), (16, 128), (64, 32)] if not args.quick else [(4, 64)],
                            updates=1 if args.quick else 2)
     res["sdre"] = bench_sdre(["Libration-A-v0"] if args.quick else ["Libration-A-v0", "ClimberTransfer-A-v0"],
                              steps=5 if args.quick else 20, batch=64)
