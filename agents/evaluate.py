@@ -365,10 +365,12 @@ def plot_traces(results: list[tuple[str, dict]], path, title: str = ""):
         t = np.asarray(tr["t_orbits"])
         th = np.asarray(tr["theta_deg"])
         tq = np.asarray(tr["torque_MNm"])
+        style = ({"color": "0.55", "ls": "--", "lw": 0.9, "zorder": 1} if "zero" in label
+                 else {"lw": 1.1, "alpha": 0.9, "zorder": 2})
         for k in range(2):
-            axes[0, k].plot(t, th[:, k], label=label, lw=1.2)
+            axes[0, k].plot(t, th[:, k], label=label, **style)
             if tq.size:
-                axes[1, k].step(t[1:], tq[:, k], where="pre", label=label, lw=1.0)
+                axes[1, k].step(t[1:], tq[:, k], where="pre", label=label, **style)
     for k in range(2):
         axes[0, k].set_ylabel(f"theta{k + 1} (deg)")
         axes[1, k].set_ylabel(f"Q_theta{k + 1} (MN*m)")
