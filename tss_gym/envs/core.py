@@ -380,7 +380,7 @@ class TSSEnv(gym.Env):
             return np.ones(np.shape(x)[:-1], dtype=bool)
         i, j = self.angle_index
         b = self.angle_bound
-        return (np.abs(x[..., i]) <= b) & (np.abs(x[..., j]) <= b)
+        return (abs(x[..., i]) <= b) & (abs(x[..., j]) <= b)  # builtin abs: cheap on scalars
 
     # ---- the step's rules (batched; TSSEnv.step and the vector env both use them) --------
     def _termination_code(self, t0, x0, t1, x1, failed):
