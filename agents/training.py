@@ -328,13 +328,15 @@ def train(env_id: str, algo: str, timesteps: int, seed: int, out_dir, n_envs: in
         model = cls(hp.get("policy", "MlpPolicy"), venv, seed=seed, device="cpu",
                     tensorboard_log=tb, verbose=verbose, **sb3_kwargs(hp))
     t0 = time.time()
+    commit_at_start = (state or {}).get("git_commit_at_start") or git_commit()
     history = (list(state.get("command_history") or ([state["command"]] if state.get("command")
                                                       else [])) if state else [])
     history.append(command or f"train({env_id!r}, {algo!r}, {timesteps}, seed={seed})")
     settings = {"env_id": env_id, "algo": algo, "seed": int(seed), "timesteps": timesteps,
                 "n_envs": n_envs, "env_kwargs": env_kwargs, "task_env_kwargs": task_env_kwargs,
                 "vec": vec,
-                "hyperparams": _jsonable(hp), "command": command, "command_history": history}
+                "hyperparams": _jsonable(hp), "command": command, "command_history": history,
+                "git_commit_at_start": commit_at_start}
     extra = lambda: {"wall_s": prior_wall + time.time() - t0, **settings}  # noqa: E731
     remaining = timesteps - model.num_timesteps
     if remaining > 0:
@@ -397,6 +399,11 @@ def _commit_before(when: str, cwd=None) -> str | None:
         return None
 
 
+def _iso_minus(when: str, seconds: float) -> str:
+    t = time.mktime(time.strptime(when, "%Y-%m-%dT%H:%M:%S")) - float(seconds)
+    return time.strftime("%Y-%m-%dT%H:%M:%S", time.localtime(t))
+
+
 def ship(out_dir, dest_dir=None, from_checkpoint: bool = False):
     """Copy a run's agent into ``agents/pretrained/<algo>_<task>.zip`` with ``<algo>_<task>.json``.
 
@@ -409,13 +416,16 @@ def ship(out_dir, dest_dir=None, from_checkpoint: bool = False):
         info = json.loads((out_dir / "run.json").read_text())
         src = out_dir / info["model"]
         info["complete"] = info["num_timesteps"] >= info["timesteps"]
+        info.setdefault("git_commit_at_end", info.get("git_commit"))
+        info["git_commit"] = info.get("git_commit_at_start") or _commit_before(_iso_minus(
+            info["finished_at"], info.get("wall_s", 0)))
+        info["git_commit_note"] = "HEAD when the run started (files may have had local edits)"
     else:
         st = read_checkpoint(out_dir)
         if st is None:
             raise FileNotFoundError(f"no checkpoint in {out_dir / 'checkpoints'}")
         src = Path(st["model"])
-        start = time.strftime("%Y-%m-%dT%H:%M:%S", time.localtime(
-            time.mktime(time.strptime(st["saved_at"], "%Y-%m-%dT%H:%M:%S")) - st.get("wall_s", 0)))
+        start = _iso_minus(st["saved_at"], st.get("wall_s", 0))
         info = {k: st.get(k) for k in ("env_id", "algo", "seed", "timesteps", "n_envs",
                                         "env_kwargs", "task_env_kwargs", "vec", "hyperparams",
                                         "command", "command_history")}
@@ -423,6 +433,8 @@ def ship(out_dir, dest_dir=None, from_checkpoint: bool = False):
                     git_commit=_commit_before(start), git_commit_note="HEAD when the run started",
                     finished_at=st["saved_at"], complete=False,
                     model=f"{info['algo']}_{info['env_id'].split('/')[-1]}.zip")
+        if st.get("git_commit_at_start"):
+            info["git_commit"] = st["git_commit_at_start"]
     name = f"{info['algo']}_{info['env_id'].split('/')[-1]}"
     info["model"] = f"{name}.zip"
     shutil.copy2(src, dest / f"{name}.zip")
