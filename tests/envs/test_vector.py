@@ -116,6 +116,9 @@ def test_compiled_equals_numpy(env_id):
     """The compiled kernel path and the pure-numpy path of the vector env agree to rounding
     (the compiled kernel uses fast-math: reassociation/FMA; 1e-9 relative over 25 steps of
     chaotic libration is rounding amplified, far below any physical difference)."""
+    from tss_gym.dynamics import _fast
+    if not _fast.ENABLED:
+        pytest.skip("numba not available (or TSS_GYM_NUMBA=0)")
     N, kw = 5, short_kwargs(env_id)
     fast = make_vector(env_id, N, compiled=True, **kw)
     slow = make_vector(env_id, N, compiled=False, **kw)
