@@ -60,7 +60,7 @@ class ClimberProfile:
 
     def __call__(self, t):
         """(position m, speed m/s, acceleration m/s^2) at time(s) ``t``, s."""
-        if np.ndim(t) == 0:  # one time: memoized (an env asks for the same few times each step)
+        if isinstance(t, (float, int, np.generic)) or np.ndim(t) == 0:  # one time: memoized
             return _at_time(self, float(t))
         t = np.asarray(t, dtype=float)
         if t.size and (t == t.flat[0]).all():  # a batch in lockstep: one memoized evaluation

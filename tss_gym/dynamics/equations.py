@@ -24,6 +24,8 @@ class SingularConfigurationError(ValueError):
 
 def check_configuration(l1, params: TSSParams, *, what: str = "l1"):
     """Raise :class:`SingularConfigurationError` unless every ``0 < l1 < L`` and finite."""
+    if isinstance(l1, (float, np.floating)) and 0.0 < l1 < params.tether_length:
+        return  # one valid value (the env's step): no array work; NaN fails the comparison
     l1 = np.asarray(l1)
     bad = ~((l1 > 0.0) & (l1 < params.tether_length))
     if np.any(bad):

@@ -99,7 +99,7 @@ class CircularModel:
         one start time per state."""
         p = self.params
         if self.climber == "prescribed":
-            if np.ndim(t) == 0:  # one start time: cached (an episode revisits the same times)
+            if isinstance(t, (float, int, np.generic)) or np.ndim(t) == 0:  # one start time: cached
                 prof = self._samples_at(float(t), dt, substeps)
             else:  # per-row times: the cached samples of each distinct time
                 tt = np.asarray(t, dtype=float).reshape(-1)
@@ -135,7 +135,7 @@ class CircularModel:
         x = np.asarray(x, dtype=float)
         l1, l1_dot, _ = self.climber_state(t, x)
         p = self.params
-        if x.ndim == 1 and np.ndim(t) == 0:  # one state (the env's info): one array call
+        if x.ndim == 1 and isinstance(t, (float, int, np.generic)):  # one state: one array call
             w = p.orbit_rate
             return np.array([p.orbit_radius, w * t, x[0], x[1], l1, 0.0, w, x[2], x[3], l1_dot],
                             dtype=float)

@@ -75,6 +75,14 @@ def _as_weight_matrix(name: str, value, n: int, default, positive: bool) -> np.n
     return w
 
 
+def _scalar(v) -> bool:
+    """Whether ``v`` is one value (None, a Python/numpy scalar or a 0-d array); cheap for the
+    common cases (``np.ndim`` costs a microsecond)."""
+    if v is None or isinstance(v, (float, int, bool, np.generic)):
+        return True
+    return np.ndim(v) == 0
+
+
 def _as_slice(index):
     """``index`` (int array) as an equivalent slice when it is a contiguous run, else itself."""
     index = np.asarray(index, dtype=int)
@@ -170,7 +178,7 @@ class TaskSpec:
         broadcast). Angles and their rates: 0; climber: ``target`` (default ``self.target``) at
         rest; full model: ``r0, omega0 t, r_dot = 0, nu_dot = omega0`` (weight 0, see ``Q``)."""
         target = self.target if target is None else target
-        if np.ndim(t) == 0 and np.ndim(target) == 0:  # one state: no broadcasting
+        if _scalar(t) and _scalar(target):  # one state: no broadcasting
             ref = self._ref0.copy()
             if self.target_index is not None and target is not None:
                 ref[self.target_index] = target
@@ -225,7 +233,7 @@ class TaskSpec:
         parts = [(x[..., self._obs_sel] - self.obs_offset) / self.obs_scale]
         batch = x.shape[:-1]
         L = self.params.tether_length
-        if batch == () and np.ndim(t) == 0 and np.ndim(target) == 0:  # one state: no broadcasting
+        if batch == () and _scalar(t) and _scalar(target):  # one state: no broadcasting
             extra = []
             if self.time_horizon is not None:  # prescribed climber: l1, l1_dot, phase, clock
                 l1, l1d, _ = self.model.climber_state(t, x)
@@ -377,7 +385,7 @@ class TSSEnv(gym.Env):
     def _angles_ok(self, x):
         """Whether both angles lie in ``+-angle_bound`` (batched: (..., n) -> bool (...))."""
         if self.angle_bound is None:
-            return np.ones(np.shape(x)[:-1], dtype=bool)
+            return np.True_ if np.ndim(x) == 1 else np.ones(np.shape(x)[:-1], dtype=bool)
         i, j = self.angle_index
         b = self.angle_bound
         return (abs(x[..., i]) <= b) & (abs(x[..., j]) <= b)  # builtin abs: cheap on scalars
@@ -392,7 +400,7 @@ class TSSEnv(gym.Env):
         if self._climber_is_state:
             ok = self._l1_ok(t1, x1)
             code = ok * code + ~ok
-        if (failed if np.ndim(failed) == 0 else failed.any()):
+        if (failed if _scalar(failed) else failed.any()):
             leaves = self._climber_leaves(t0, x0)
             code = np.where(failed, np.where(leaves, 1, 3), code)
         return code
@@ -405,7 +413,7 @@ class TSSEnv(gym.Env):
         # The end state may be near-singular (huge rates): charge the bound instead.
         c_end = self._c_bound
         left = self.episode_steps - steps
-        if np.ndim(ended):  # a batch
+        if not _scalar(ended):  # a batch
             cs_end = np.where(ended, c_end - ca, cs1)
             left = np.maximum(left, 0)
         else:
