@@ -222,20 +222,24 @@ def bench_ppo(env_id, configs, updates):
     rows = []
     hp = get_hyperparams(env_id, "ppo")
     for n_envs, n_steps in configs:
-        res = {}
+        res = {"dummy": 0.0, "native": 0.0}
+        models = {}
         for vec in ("dummy", "native"):
             kw = sb3_kwargs(hp)
             kw.update(n_steps=n_steps, device="cpu", seed=0, verbose=0)
             kw.setdefault("batch_size", 256)
             kw["batch_size"] = min(kw["batch_size"], n_steps * n_envs)
             venv = make_vec(env_id, n_envs, 0, {}, vec=vec)
-            model = PPO(hp.get("policy", "MlpPolicy"), venv, **kw)
-            model.learn(total_timesteps=n_steps * n_envs)  # warm-up update (compiles, caches)
-            total = updates * n_steps * n_envs
-            t0 = time.perf_counter()
-            model.learn(total_timesteps=total, reset_num_timesteps=False)
-            res[vec] = total / (time.perf_counter() - t0)
-            venv.close()
+            models[vec] = PPO(hp.get("policy", "MlpPolicy"), venv, **kw)
+            models[vec].learn(total_timesteps=n_steps * n_envs)  # warm-up update (compiles, caches)
+        total = updates * n_steps * n_envs
+        for _ in range(2):  # interleaved, best of two: the load of the machine varies
+            for vec, model in models.items():
+                t0 = time.perf_counter()
+                model.learn(total_timesteps=total, reset_num_timesteps=False)
+                res[vec] = max(res[vec], total / (time.perf_counter() - t0))
+        for model in models.values():
+            model.get_env().close()
         ratio = res["native"] / res["dummy"]
         rows.append({"env": env_id, "n_envs": n_envs, "n_steps": n_steps,
                      "batch_size": min(hp.get("batch_size", 256), n_steps * n_envs),
@@ -350,7 +354,7 @@ def markdown(res: dict) -> str:
     if res.get("ppo"):
         out += ["", "**PPO** (`model.learn`, the project's PPO hyperparameters (4 envs x 512 steps, "
                 "batch 256, 10 epochs); other rows keep 2,048 steps per update with more envs; torch 1 "
-                "thread) timesteps/s:", "",
+                "thread; 2 updates, best of 2 interleaved runs) timesteps/s:", "",
                 "| env | n_envs x n_steps | DummyVecEnv | native | ratio | target 2x |",
                 "| --- | --- | ---: | ---: | ---: | :---: |"]
         for r in res["ppo"]:
