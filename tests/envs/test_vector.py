@@ -46,9 +46,9 @@ def assert_same(step_v, step_s, where):
     for key in ("state", "cost_state", "cost_action", "penalty", "time"):
         # Rounding is relative to each component's magnitude across the batch (a rate passing
         # through zero in one copy differs in its last bits of the others' scale, not of itself).
-        mag = np.max(np.abs(np.asarray(info_s[key], dtype=float)), axis=0, keepdims=True)
-        np.testing.assert_allclose(info_v[key], info_s[key], rtol=RTOL, atol=RTOL * mag + 1e-300,
-                                   err_msg=f"{where} {key}")
+        v, s = np.asarray(info_v[key], dtype=float), np.asarray(info_s[key], dtype=float)
+        tol = RTOL * (np.abs(s) + np.max(np.abs(s), axis=0, keepdims=True))
+        assert np.all(np.abs(v - s) <= tol), f"{where} {key}: {v} != {s}"
     if "final_obs" in info_s:
         np.testing.assert_array_equal(info_v["_final_obs"], info_s["_final_obs"], err_msg=where)
         for i in np.flatnonzero(info_s["_final_obs"]):
