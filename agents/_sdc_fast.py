@@ -86,17 +86,23 @@ def supports(model) -> bool:
     return ENABLED and type(model).__name__ == "CircularModel" and hasattr(model, "_kernel_pars")
 
 
-def factorize_compiled(ctrl, t, x, xr):
-    """(A, B, e, df, f(x_ref)[S]) exactly as the numpy path of ``ctrl.factorize`` computes them."""
-    model = ctrl.model
-    N, n = x.shape
-    m, na = ctrl.m, ctrl.n_act
+def _climber_columns(model, t, N):
+    """(N, 3) climber (l1, l1_dot, l1_ddot) per row for the kernels (zeros when it is a state)."""
     clim = np.zeros((N, 3))
     if model.climber == "prescribed":
         pos, vel, acc = model.profile(t)
         clim[:, 0], clim[:, 1], clim[:, 2] = pos, vel, acc
     elif model.climber == "fixed":
         clim[:, 0] = model.l1_fixed
+    return clim
+
+
+def factorize_compiled(ctrl, t, x, xr):
+    """(A, B, e, df, f(x_ref)[S]) exactly as the numpy path of ``ctrl.factorize`` computes them."""
+    model = ctrl.model
+    N, n = x.shape
+    m, na = ctrl.m, ctrl.n_act
+    clim = _climber_columns(model, t, N)
     A = np.empty((N, m, m))
     B = np.empty((N, m, na))
     E = np.empty((N, m))
@@ -157,12 +163,7 @@ def decide_fused(ctrl, t, x, xr, P0, tol=1e-10, newton_tol=1e-13, max_iter=12):
     model = ctrl.model
     N, n = x.shape
     m, na = ctrl.m, ctrl.n_act
-    clim = np.zeros((N, 3))
-    if model.climber == "prescribed":
-        pos, vel, acc = model.profile(t)
-        clim[:, 0], clim[:, 1], clim[:, 2] = pos, vel, acc
-    elif model.climber == "fixed":
-        clim[:, 0] = model.l1_fixed
+    clim = _climber_columns(model, t, N)
     A = np.empty((N, m, m))
     B = np.empty((N, m, na))
     E = np.empty((N, m))

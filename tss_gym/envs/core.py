@@ -355,8 +355,15 @@ class TSSEnv(gym.Env):
         """Random start state (reduced-model or full state, SI)."""
         raise NotImplementedError
 
+    #: (low, high) fractions of L of the climber target, for tasks that have one
+    target_range: tuple[float, float] | None = None
+
     def _sample_target(self):
-        return None
+        """Climber target, m, uniform in ``target_range`` (None for tasks without a target)."""
+        if self.target_range is None:
+            return None
+        lo, hi = self.target_range
+        return float(self.np_random.uniform(lo, hi) * self.params.tether_length)
 
     def _angle_rate_noise(self, x: np.ndarray) -> np.ndarray:
         rng = self.np_random
