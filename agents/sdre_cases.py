@@ -31,6 +31,8 @@ import numpy as np
 
 from tss_gym.dynamics import rk4_step
 
+from tss_gym.readme_blocks import read_block, replace_block
+
 from .riccati import solve_care
 from .sdre import SDREController
 
@@ -393,17 +395,13 @@ def main(argv=None):
                              readme_facts(results, args.orbits))
         readme = root / "README.md"
         text = readme.read_text()
-        b, e = "<!-- BEGIN sdre -->", "<!-- END sdre -->"
-        i, k = text.index(b) + len(b), text.index(e)
         # keep the speed table that benchmarks/sdre_speed.py --readme writes inside this section
-        sb, se = "<!-- BEGIN sdre-speed -->", "<!-- END sdre-speed -->"
-        old = text[i:k]
-        if sb in old and se in old:
-            speed = old[old.index(sb):old.index(se) + len(se)]
-        else:
-            speed = sb + "\n(run `python benchmarks/sdre_speed.py --readme`)\n" + se
+        speed = read_block(text, "sdre-speed")
+        if speed is None:
+            speed = "(run `python benchmarks/sdre_speed.py --readme`)"
+        speed = f"<!-- BEGIN sdre-speed -->\n{speed.strip()}\n<!-- END sdre-speed -->"
         block = block.strip() + "\n\n**Speed** (`python benchmarks/sdre_speed.py --readme`):\n\n" + speed
-        readme.write_text(text[:i] + "\n" + block + "\n" + text[k:])
+        readme.write_text(replace_block(text, "sdre", block))
         print(f"README.md sdre section and {figdir} updated")
 
 

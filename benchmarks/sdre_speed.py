@@ -161,13 +161,13 @@ def main(argv=None):
 
 def write_readme(lines, notes, args):
     from pathlib import Path
+
+    from tss_gym.readme_blocks import read_block, replace_block
     readme = Path(__file__).resolve().parents[1] / "README.md"
     text = readme.read_text()
-    sb, se = "<!-- BEGIN sdre-speed -->", "<!-- END sdre-speed -->"
-    if sb not in text:
+    if read_block(text, "sdre-speed") is None:  # the block lives inside the sdre section
         end = text.index("<!-- END sdre -->")
-        text = text[:end] + sb + "\n" + se + "\n" + text[end:]
-    i, k = text.index(sb) + len(sb), text.index(se)
+        text = text[:end] + "<!-- BEGIN sdre-speed -->\n<!-- END sdre-speed -->\n" + text[end:]
     body = ("\n" + "\n".join(lines) + "\n\n"
             + f"Decisions per second, best of repeated runs, {args.batch} trajectories x {args.steps} "
             f"decisions of the closed loop from the env's random start states, alpha = 0.05 omega0, "
@@ -176,7 +176,7 @@ def write_readme(lines, notes, args):
             f"decision*: SDC factorization + Riccati + gain, ours vs the same factorization + scipy. "
             f"Single = one state per call along a trajectory; batched = {args.batch} states per call.\n\n"
             + "\n".join("- " + n for n in notes) + "\n")
-    readme.write_text(text[:i] + body + text[k:])
+    readme.write_text(replace_block(text, "sdre-speed", body))
     print("README.md sdre-speed block updated")
 
 

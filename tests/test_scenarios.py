@@ -87,7 +87,7 @@ def test_readme_sections_only(quick, tmp_path):
         assert (tmp_path / "docs" / "figures" / f).is_file()
         assert f"docs/figures/{f}" in after
     with pytest.raises(ValueError, match="speed"):
-        scenarios.replace_section(after, "speed", "x")
+        scenarios.replace_block(after, "speed", "x")
 
 
 def test_readme_refuses_quick_runs():

@@ -24,7 +24,6 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import json
-import re
 import shutil
 import sys
 import time
@@ -35,6 +34,7 @@ import numpy as np
 from .dynamics import (CircularModel, ClimberProfile, FullModel, SimResult, convert_state,
                        inertial_kinematics, mass_center, simulate, state_scale)
 from .params import TSSParams
+from .readme_blocks import replace_block
 
 HOUR = 3600.0
 THETA0_DEG = 1.0  # section 4.3 second case: initial angles (paper's value lost), deg
@@ -558,16 +558,6 @@ def table_rows(r41: FullRun, r42: FullRun, r43: dict, profile: ClimberProfile,
 
 # ----------------------------------------------------------------------------- README
 
-def replace_section(text: str, name: str, content: str) -> str:
-    """``text`` with everything between ``<!-- BEGIN name -->`` and ``<!-- END name -->``
-    replaced by ``content``."""
-    pat = re.compile(rf"(<!-- BEGIN {re.escape(name)} -->\n).*?(<!-- END {re.escape(name)} -->)",
-                     re.S)
-    if not pat.search(text):
-        raise ValueError(f"README has no <!-- BEGIN {name} --> ... <!-- END {name} --> markers")
-    return pat.sub(lambda m: m.group(1) + content.rstrip("\n") + "\n" + m.group(2), text, count=1)
-
-
 def model_section() -> str:
     p = TSSParams()
     prof = ClimberProfile()
@@ -699,8 +689,8 @@ def write_readme(result: dict, repo_root: Path) -> None:
         shutil.copyfile(result["out"] / f, fig_dir / f)
     readme = repo_root / "README.md"
     text = readme.read_text()
-    text = replace_section(text, "model", model_section())
-    text = replace_section(text, "paper", paper_section(result))
+    text = replace_block(text, "model", model_section())
+    text = replace_block(text, "paper", paper_section(result))
     readme.write_text(text)
 
 
