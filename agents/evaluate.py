@@ -406,7 +406,9 @@ def compare(policies: list[tuple[str, object]], env_id: str, out_dir, n_episodes
     plot_traces(results, png, title=env_id)
     (out_dir / f"{stem}.md").write_text(f"### {env_id}\n\n{table}\n\n![{stem}]({png.name})\n")
     write_json(out_dir / f"{stem}.json", {"env_id": env_id, "results": [
-        {"policy": lab, **{k: v for k, v in r.items()}} for lab, r in results]})
+        {"policy": lab, **{k: v for k, v in r.items() if k != "episodes"},
+         "episodes": [{k: v for k, v in e.items() if k != "trace"} for e in r["episodes"]]}
+        for lab, r in results]})  # traces only in the plot: keeps the file small
     return results, table, png
 
 

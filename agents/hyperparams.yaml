@@ -36,7 +36,7 @@
 default_run:            # `python train.py` with no arguments (make run): a few minutes on 2 cores
   env: tss_gym/Libration-A-v0
   algo: ppo
-  timesteps: 100000
+  timesteps: 250000
   eval_episodes: 20
 
 defaults:
