@@ -248,6 +248,8 @@ def test_threaded_kernel_equals_serial(monkeypatch):
     monkeypatch.setattr(_fast, "PARALLEL_MIN_ROWS", 1)
     threaded = rk4_step(vec.model, t, x, Q, 240.0, 2)
     np.testing.assert_array_equal(serial, threaded)
-    # per-row start times: row i equals a single call at t[i]
+    # per-row start times: row i equals a single call at t[i] (to rounding: the one-state call
+    # samples the climber profile through its scalar path, and fast-math may reassociate)
     for i in (0, 150, 299):
-        np.testing.assert_array_equal(serial[i], rk4_step(vec.model, t[i], x[i], Q[i], 240.0, 2))
+        np.testing.assert_allclose(serial[i], rk4_step(vec.model, t[i], x[i], Q[i], 240.0, 2),
+                                   rtol=1e-12, atol=1e-12 * np.max(np.abs(serial[i])))
