@@ -18,8 +18,7 @@ install: $(STAMP)
 
 run: $(STAMP)   ## the main job: the paper's simulations, the SDRE cases, then the default training run
 	$(PY) -m tss_gym.scenarios --out results/paper
-	@if [ -f agents/sdre_cases.py ]; then $(PY) -m agents.sdre_cases --out results/sdre; \
-	else echo "agents/sdre_cases.py not present: SDRE cases skipped"; fi
+	$(PY) -m agents.sdre_cases --out results/sdre
 	$(PY) train.py --out results/train
 
 paper: $(STAMP)
