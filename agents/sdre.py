@@ -238,13 +238,16 @@ class SDREController:
         else:
             xr = self._reference(t, target)
             xr[:, self.O] = x[:, self.O]
+        return t, x, xr, self._reference_rate(t, target)
+
+    def _reference_rate(self, t, target=None):
+        """Rate of the regulated reference components, by central differences in t (0 where the
+        regulated reference was found constant in time at construction)."""
         if self._static_ref:
-            rdot = 0.0
-        else:
-            ht = 1.0
-            rdot = (self._reference(t + ht, target)
-                    - self._reference(t - ht, target))[:, self.S] / (2 * ht)
-        return t, x, xr, rdot
+            return 0.0
+        ht = 1.0
+        return (self._reference(t + ht, target)
+                - self._reference(t - ht, target))[:, self.S] / (2 * ht)
 
     def factorize(self, t, x, target=None) -> Factorization:
         """Scaled SDC of the regulated error dynamics at times ``t`` (N,) and states ``x`` (N, n)."""
@@ -254,14 +257,7 @@ class SDREController:
         S, m, na = self.S, self.m, self.n_act
         xr = self._reference(t, target)
         xr[:, self.O] = x[:, self.O]
-        # reference rate (regulated components), by central differences in t (skipped where
-        # the regulated reference was found constant in time at construction)
-        if self._static_ref:
-            rdot = 0.0
-        else:
-            ht = 1.0
-            rdot = (self._reference(t + ht, target)
-                    - self._reference(t - ht, target))[:, S] / (2 * ht)
+        rdot = self._reference_rate(t, target)
         dx = x - xr
         rs = 1.0 / (self.scale_S * self.omega0)  # row scaling: SI rate -> d e / d tau
         if self.compiled_sdc:
