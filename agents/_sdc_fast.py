@@ -97,17 +97,18 @@ def _climber_columns(model, t, N):
     return clim
 
 
+def _kernel_inputs(ctrl, t, N):
+    """Climber columns and the output arrays (A, B, e, df, f(x_ref)[S]) of the SDC kernels."""
+    m, na = ctrl.m, ctrl.n_act
+    return (_climber_columns(ctrl.model, t, N), np.empty((N, m, m)), np.empty((N, m, na)),
+            np.empty((N, m)), np.empty((N, m)), np.empty((N, m)))
+
+
 def factorize_compiled(ctrl, t, x, xr):
     """(A, B, e, df, f(x_ref)[S]) exactly as the numpy path of ``ctrl.factorize`` computes them."""
     model = ctrl.model
-    N, n = x.shape
-    m, na = ctrl.m, ctrl.n_act
-    clim = _climber_columns(model, t, N)
-    A = np.empty((N, m, m))
-    B = np.empty((N, m, na))
-    E = np.empty((N, m))
-    DF = np.empty((N, m))
-    FR = np.empty((N, m))
+    N = x.shape[0]
+    clim, A, B, E, DF, FR = _kernel_inputs(ctrl, t, N)
     _sdc_kernel(_fast.REDUCED_TERMS[model.formulation], model.climber == "free",
                 model._kernel_pars, np.ascontiguousarray(x), np.ascontiguousarray(xr), clim,
                 ctrl.force_index.astype(np.int64), ctrl.force_limits, ctrl.S.astype(np.int64),
@@ -161,14 +162,9 @@ def decide_fused(ctrl, t, x, xr, P0, tol=1e-10, newton_tol=1e-13, max_iter=12):
     restarts) + gain + saturation: the same arithmetic as the separate paths. Returns
     (A, B, e, df, f(x_ref)[S], P, Q-relative residual, ok, K, a)."""
     model = ctrl.model
-    N, n = x.shape
+    N = x.shape[0]
     m, na = ctrl.m, ctrl.n_act
-    clim = _climber_columns(model, t, N)
-    A = np.empty((N, m, m))
-    B = np.empty((N, m, na))
-    E = np.empty((N, m))
-    DF = np.empty((N, m))
-    FR = np.empty((N, m))
+    clim, A, B, E, DF, FR = _kernel_inputs(ctrl, t, N)
     P = np.full((N, m, m), np.nan)
     res = np.full(N, np.inf)
     resq = np.full(N, np.inf)
