@@ -19,6 +19,13 @@ def _rotate(v, angle):
     return np.stack([c * x - s * y, s * x + c * y], axis=-1)
 
 
+def kinematics_pars(params: TSSParams) -> tuple:
+    """Parameter tail of the generated kinematics (``_fast.kinematics``): m_A, m_B, m_D, L,
+    ratio_B, ratio_D."""
+    _, ratio_B, ratio_D = params.mass_ratios
+    return (params.m_A, params.m_B, params.m_D, params.tether_length, ratio_B, ratio_D)
+
+
 def inertial_kinematics(formulation: str, x, params: TSSParams, compiled: bool | None = None):
     """Positions (..., 3, 2), m, and velocities (..., 3, 2), m/s, of A, B, D in the inertial
     frame (X, Y) centred on the Earth.
@@ -27,10 +34,9 @@ def inertial_kinematics(formulation: str, x, params: TSSParams, compiled: bool |
     expressions (default: when numba is available, as ``rk4_step``); ``False``: numpy."""
     x = np.asarray(x, dtype=float)
     if x.ndim == 1 and (_fast.ENABLED if compiled is None else compiled):
-        args = params.symbolic_args()
         out = np.empty((2, 3, 2))
         _fast.kinematics(_fast.FULL_TERMS[check_formulation(formulation)], x,
-                         (args[0], args[1], args[2], args[3], args[5], args[6]), out)
+                         kinematics_pars(params), out)
         return out[0], out[1]
     R, V = rotating_kinematics(formulation, x, params)
     nu = x[..., 1][..., None]

@@ -34,6 +34,7 @@ from gymnasium import spaces
 
 from ..dynamics import SingularConfigurationError, inertial_kinematics, rk4_step
 from ..params import TSSParams, check_formulation, check_range
+from ._fused_step import FusedStep, supports
 
 ANGLE_SCALE = 0.1  #: rad, scale of the libration angles in the cost and the observation
 RATE_SCALE = 0.1  #: times omega0, rad/s: scale of the libration rates
@@ -318,6 +319,8 @@ class TSSEnv(gym.Env):
     """
 
     metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 15}
+    #: Step by one compiled call (``_fused_step``) where numba is enabled; False: the numpy route.
+    fused_step = True
 
     def __init__(self, task: TaskSpec, *, episode_steps: int, angle_bound: float | None,
                  init_angle: float, init_rate: float, render_mode: str | None = None):
@@ -349,6 +352,7 @@ class TSSEnv(gym.Env):
         self._steps = 0
         self._last_info = None
         self._trace: list[np.ndarray] = []
+        self._fused = None  # the compiled step (built at the first step), or False
 
     # ---- hooks ---------------------------------------------------------------------------
     def _sample_state(self) -> np.ndarray:
@@ -517,6 +521,50 @@ class TSSEnv(gym.Env):
     def step(self, action):
         if self._x is None:
             raise RuntimeError("call reset() before step()")
+        if self._fused is None:
+            self._fused = FusedStep(self) if self.fused_step and supports(self.model) else False
+        if self._fused:
+            return self._step_fused(action)
+        return self._step_reference(action)
+
+    def _step_fused(self, action):
+        """:meth:`step` in one compiled call (``_fused_step``; the same rules as
+        :meth:`_step_reference`, which the tests compare it with)."""
+        a = np.asarray(action, dtype=float)
+        if a.shape != (self.task.n_act,):
+            self._check_action(a)  # raises the shape error
+        t0 = self._t
+        self._steps += 1
+        code, failed, cs1, cost_state, cost_action, penalty, x1, forces, obs, kin = self._fused(
+            self._x, t0, self._cs, self._steps, self.task.target, a)
+        if code < 0:
+            self._steps -= 1
+            self._check_action(a)  # raises the non-finite error
+        termination = TERMINATION_REASONS[code - 1] if code else None
+        if failed:  # keep the last finite state (time stays at the step's start)
+            obs = self._obs()
+            full = self.model.to_full_state(t0, self._x)
+            positions, velocities = inertial_kinematics(self.model.formulation, full, self.params)
+        else:
+            self._x, self._t, self._cs = x1, t0 + self.dt, cs1
+            positions, velocities = kin[0], kin[1]
+        info = {"state": self._x.copy(), "time": self._t, "positions": positions,
+                "velocities": velocities, "forces": forces, "cost_state": cost_state,
+                "cost_action": cost_action, "penalty": penalty, "termination": termination,
+                "step": self._steps}
+        if self.task.target is not None:
+            info["target"] = self.task.target
+        self._last_info = info
+        if self.render_mode is not None:
+            self._trace.append(self._mass_centre(info))
+            if self.render_mode == "human":
+                self.render()
+        truncated = termination is None and self._steps >= self.episode_steps
+        return obs, -(cost_state + cost_action + penalty), termination is not None, truncated, info
+
+    def _step_reference(self, action):
+        """:meth:`step` by the batched numpy rules (the route when the fused kernel does not
+        apply: numba disabled, or a model it does not cover)."""
         task = self.task
         a = self._check_action(action)
         Qf = task.forces(a)

@@ -1,0 +1,148 @@
+"""The compiled single-env step (``tss_gym/envs/_fused_step.py``) against the numpy route
+(``TSSEnv._step_reference``): same observations, rewards, ends and info on every registered ID,
+through episode ends, failed integrations and bad actions."""
+import gymnasium as gym
+import numpy as np
+import pytest
+
+from tss_gym.dynamics import _fast
+
+pytestmark = pytest.mark.skipif(not _fast.ENABLED, reason="the fused step needs numba")
+
+RTOL = 1e-12  # rounding: the two routes sum the same terms in different orders
+
+
+def _pair(env_id, **kw):
+    fused, ref = gym.make(env_id, **kw), gym.make(env_id, **kw)
+    ref.unwrapped.fused_step = False
+    return fused, ref
+
+
+def _assert_same_step(s1, s2, where):
+    obs1, r1, te1, tr1, info1 = s1
+    obs2, r2, te2, tr2, info2 = s2
+    assert obs1.dtype == obs2.dtype == np.float32, where
+    np.testing.assert_allclose(obs1, obs2, rtol=1e-6, atol=1e-6, err_msg=where)  # float32
+    assert type(r1) is float and r1 == pytest.approx(r2, rel=RTOL, abs=1e-12), where
+    assert (te1, tr1) == (te2, tr2), where
+    assert set(info1) == set(info2), where
+    for key, v2 in info2.items():
+        v1 = info1[key]
+        if isinstance(v2, np.ndarray):
+            np.testing.assert_allclose(v1, v2, rtol=RTOL, atol=0, err_msg=f"{where}: {key}")
+        elif isinstance(v2, float):
+            assert v1 == pytest.approx(v2, rel=RTOL, abs=1e-12), f"{where}: {key}"
+        else:
+            assert v1 == v2, f"{where}: {key}"
+
+
+def test_fused_route_is_taken(env_id):
+    env = gym.make(env_id)
+    env.reset(seed=0)
+    env.step(env.action_space.sample())
+    assert env.unwrapped._fused  # every registered task is covered
+
+
+def test_random_episodes_match(env_id):
+    """Random actions, some beyond [-1, 1] (clipped), over enough steps that episodes end (a
+    tight angle bound on the circular tasks) and restart."""
+    kw = {"episode_steps": 100}
+    if "FullOrbit" not in env_id:
+        kw.update(angle_bound=0.03, init_angle=0.029)
+    fused, ref = _pair(env_id, **kw)
+    rng = np.random.default_rng(1)
+    o1, _ = fused.reset(seed=5)
+    o2, _ = ref.reset(seed=5)
+    np.testing.assert_array_equal(o1, o2)
+    ends = set()
+    for k in range(300):
+        a = rng.uniform(-1.5, 1.5, fused.action_space.shape).astype(np.float32)
+        s1, s2 = fused.step(a), ref.step(a)
+        _assert_same_step(s1, s2, f"{env_id} step {k}")
+        if s1[2] or s1[3]:
+            ends.add(s1[4]["termination"] or "truncated")
+            fused.reset(seed=k)
+            ref.reset(seed=k)
+    assert ("truncated" if "FullOrbit" in env_id else "angle_bound") in ends
+
+
+@pytest.mark.parametrize("env_id", ["tss_gym/ClimberTransfer-A-v0", "tss_gym/ClimberTransfer-C-v0",
+                                    "tss_gym/FullOrbit-A-v0", "tss_gym/FullOrbit-C-v0"])
+@pytest.mark.parametrize("speed, reason", [(20.0, "climber_limit"), (800.0, "climber_limit")])
+def test_climber_limit_and_failed_step_match(env_id, speed, reason):
+    """Near the tether end: at 20 m/s the step ends inside the margin (climber_limit on a finite
+    state); at 800 m/s the step carries the climber past the end (a failed integration classed
+    as climber_limit, the last finite state kept)."""
+    fused, ref = _pair(env_id, angle_bound=None)
+    u = fused.unwrapped
+    x = u.model.initial_state().copy()
+    i, j = u.task.climber_index
+    x[i], x[j] = u.params.tether_length - u.params.l_min - 1e3, speed
+    fused.reset(seed=0, options={"state": x})
+    ref.reset(seed=0, options={"state": x})
+    a = np.zeros(fused.action_space.shape)
+    s1, s2 = fused.step(a), ref.step(a)
+    _assert_same_step(s1, s2, env_id)
+    assert s1[2] and s1[4]["termination"] == reason
+    if speed > 100:  # failed: the state and time are those before the step
+        np.testing.assert_array_equal(s1[4]["state"], x)
+        assert s1[4]["time"] == 0.0
+
+
+def test_integration_failure_matches():
+    """Absurd rates overflow the step (non-finite state): integration_failure, the last finite
+    state kept, in both routes."""
+    env_id = "tss_gym/Libration-A-v0"
+    fused, ref = _pair(env_id, angle_bound=None)
+    x = np.array([0.1, -0.1, 1e100, 1e100])
+    fused.reset(seed=0, options={"state": x})
+    ref.reset(seed=0, options={"state": x})
+    a = np.ones(2)
+    s1, s2 = fused.step(a), ref.step(a)
+    assert s2[4]["termination"] == "integration_failure"
+    _assert_same_step(s1, s2, env_id)
+    np.testing.assert_array_equal(s1[4]["state"], x)
+
+
+@pytest.mark.parametrize("bad", [[np.nan, 0.0], [0.0, np.inf]])
+def test_non_finite_action_raises_and_leaves_the_env_unchanged(bad):
+    env = gym.make("tss_gym/Libration-C-v0")
+    env.reset(seed=0)
+    u = env.unwrapped
+    x, steps = u._x.copy(), u._steps
+    with pytest.raises(ValueError, match="action .* must be finite"):
+        env.step(np.array(bad))
+    np.testing.assert_array_equal(u._x, x)
+    assert u._steps == steps
+    env.step(np.zeros(2))  # still usable
+    assert u._steps == steps + 1
+
+
+def test_wrong_action_shape_raises():
+    env = gym.make("tss_gym/ClimberTransfer-A-v0")
+    env.reset(seed=0)
+    with pytest.raises(ValueError, match=r"action has shape \(2,\); expected \(3,\)"):
+        env.step(np.zeros(2))
+
+
+def test_list_and_float32_actions():
+    fused, ref = _pair("tss_gym/ClimberTransit-A-v0")
+    fused.reset(seed=2)
+    ref.reset(seed=2)
+    _assert_same_step(fused.step([0.3, -0.2]), ref.step(np.array([0.3, -0.2])), "list")
+    _assert_same_step(fused.step(np.array([0.3, -0.2], np.float32)),
+                      ref.step(np.array([0.3, -0.2], np.float32)), "float32")
+
+
+def test_info_arrays_are_fresh_each_step():
+    """The info of a step is not overwritten by the next (each step writes new arrays)."""
+    env = gym.make("tss_gym/Libration-A-v0")
+    env.reset(seed=0)
+    info = env.step(np.ones(2))[4]
+    kept = {k: v.copy() for k, v in info.items() if isinstance(v, np.ndarray)}
+    info["state"][0] = 123.0  # the caller may write into it
+    env.step(-np.ones(2))
+    for k, v in kept.items():
+        if k != "state":
+            np.testing.assert_array_equal(info[k], v)
+    assert env.unwrapped._x[0] != 123.0

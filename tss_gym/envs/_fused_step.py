@@ -1,0 +1,261 @@
+"""One compiled call per single-env step: RK4 + the step's rules (the env's fast path).
+
+:meth:`TSSEnv.step <tss_gym.envs.core.TSSEnv.step>` spends most of its time in the dozens of
+small numpy calls around the RK4 kernel (action check, forces, termination, cost, observation,
+info kinematics), each about a microsecond. :class:`FusedStep` does all of them in one numba call:
+the RK4 is the dynamics package's own compiled per-state integrator
+(``tss_gym.dynamics._fast._reduced_row`` / ``_full_row``, the same generated equations), and the
+rules are the batched ones of :class:`~tss_gym.envs.core.TaskSpec` and
+:class:`~tss_gym.envs.core.TSSEnv` for one state. ``TSSEnv._step_reference`` keeps the numpy
+route; ``tests/envs/test_fused_step.py`` checks that both give the same observations, rewards,
+terminations and info (to rounding) on every registered ID, failures and ends included.
+
+Used when numba is enabled (``TSS_GYM_NUMBA`` not ``0``) for the circular-orbit models and the
+full model with a free climber (every registered task); anything else takes the numpy route.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..dynamics import _fast
+from ..dynamics.kinematics import kinematics_pars
+
+if _fast.ENABLED:
+    import numba
+
+    _reduced_row, _full_row, _kinematics = _fast._reduced_row, _fast._full_row, _fast.kinematics
+
+    _njit = numba.njit(cache=True, error_model="numpy")
+
+    @_njit
+    def _action_forces(action, force_index, limits, a, forces):
+        """Clip the action into ``a`` and set ``forces``; False if the action is not finite."""
+        for i in range(force_index.shape[0]):
+            if not np.isfinite(action[i]):
+                return False
+            a[i] = min(max(action[i], -1.0), 1.0)
+        for i in range(forces.shape[0]):
+            forces[i] = 0.0
+        for i in range(force_index.shape[0]):
+            forces[force_index[i]] = limits[i] * a[i]
+        return True
+
+    @_njit
+    def _rules(ints, floats, obs_index, vecs, Q, R, x0, t0, cs0, steps, target, clim1, a, x1, obs):
+        """Failure check, termination, costs and observation of a step from ``x0`` to ``x1``
+        (TSSEnv._termination_code, TaskSpec.state_cost/action_cost, TSSEnv._step_costs and
+        TaskSpec.encode for one state)."""
+        climber_state = ints[4]
+        i_angle, j_angle, i_l1, i_l1d = ints[5], ints[6], ints[7], ints[8]
+        prescribed_obs, target_obs, nu_index, target_index = ints[9], ints[10], ints[11], ints[12]
+        dt, omega0, angle_bound = floats[0], floats[2], floats[3]
+        l_min, L, c_bound, episode_steps = floats[4], floats[5], floats[6], floats[7]
+        duration, time_horizon, climber_scale = floats[9], floats[10], floats[11]
+        n = x0.shape[0]
+        failed = False
+        for i in range(n):
+            if not np.isfinite(x1[i]):
+                failed = True
+        if i_l1 >= 0 and (x1[i_l1] <= 0.0 or x1[i_l1] >= L):
+            failed = True
+        xe = x0 if failed else x1
+        code = 0
+        if not (abs(xe[i_angle]) <= angle_bound and abs(xe[j_angle]) <= angle_bound):
+            code = 2
+        if climber_state and not (l_min <= xe[i_l1] <= L - l_min):
+            code = 1
+        if failed:
+            code = 3
+            if climber_state:
+                ahead = x0[i_l1] + dt * x0[i_l1d]
+                if not (l_min <= ahead <= L - l_min):
+                    code = 1
+        n_act = a.shape[0]
+        ca = 0.0
+        for i in range(n_act):
+            s = 0.0
+            for j in range(n_act):
+                s += a[j] * R[j, i]
+            ca += s * a[i]
+        t1 = t0 + dt
+        cs1 = cs0
+        if not failed:
+            cs1 = 0.0
+            e = np.empty(n)
+            for i in range(n):
+                ref = vecs[1, i]
+                if i == target_index and not np.isnan(target):
+                    ref = target
+                if i == nu_index:
+                    ref = omega0 * t1
+                e[i] = (x1[i] - ref) / vecs[0, i]
+            for i in range(n):
+                s = 0.0
+                for j in range(n):
+                    s += e[j] * Q[j, i]
+                cs1 += s * e[i]
+        k = omega0 * dt / 2.0
+        ended = code != 0
+        cs_end = c_bound - ca if ended else cs1
+        left = max(episode_steps - steps, 0.0)
+        cost_state = k * (cs0 + cs_end)
+        cost_action = 2.0 * k * ca
+        penalty = left * 2.0 * k * c_bound if ended else 0.0
+        if not failed:
+            m = obs_index.shape[0]
+            o = np.empty(obs.shape[0])
+            for i in range(m):
+                o[i] = (x1[obs_index[i]] - vecs[3, i]) / vecs[4, i]
+            if prescribed_obs:
+                o[m] = 2.0 * clim1[0] / L - 1.0
+                o[m + 1] = clim1[1] / (omega0 * climber_scale)
+                o[m + 2] = min(max(t1 / duration, 0.0), 1.0)
+                o[m + 3] = t1 / time_horizon
+                m += 4
+            if target_obs:
+                o[m] = 2.0 * target / L - 1.0
+            for i in range(obs.shape[0]):
+                v = o[i]
+                if np.isnan(v):
+                    v = 0.0
+                obs[i] = np.float32(min(max(v, vecs[5, i]), vecs[6, i]))
+        return code, failed, cs1, cost_state, cost_action, penalty
+
+    @_njit
+    def fused_reduced(ints, floats, force_index, obs_index, vecs, Q, R, pars, kin_pars, prof, x0,
+                      t0, cs0, steps, target, clim1, action, x1, forces, obs, kin):
+        """One env step of the circular-orbit model from ``x0`` at ``t0`` under ``action`` (the
+        constants packed by :class:`FusedStep`). Writes ``x1``, ``forces``, ``obs`` (float32) and
+        ``kin`` (inertial positions then velocities of A, B, D, (2, 3, 2)); returns ``(code,
+        failed, cs1, cost_state, cost_action, penalty)``: ``code`` -1 for a non-finite action,
+        else 0 (running) or ``1 + TERMINATION_REASONS.index(reason)``; on a failed step ``obs``
+        and ``kin`` are not set."""
+        n = x0.shape[0]
+        a = np.empty(force_index.shape[0])
+        if not _action_forces(action, force_index, vecs[2], a, forces):
+            return -1, False, cs0, 0.0, 0.0, 0.0
+        for i in range(n):
+            x1[i] = x0[i]
+        w = np.empty((5, n))
+        _reduced_row(ints[1], x1, forces, prof[0], floats[1], ints[2], ints[3], pars,
+                     w[0], w[1], w[2], w[3], w[4])
+        res = _rules(ints, floats, obs_index, vecs, Q, R, x0, t0, cs0, steps, target, clim1, a,
+                     x1, obs)
+        if not res[1]:  # the reduced state in the full 10-coordinate form, then kinematics
+            omega0 = floats[2]
+            l1, l1d = clim1[0], clim1[1]
+            if ints[4]:
+                l1, l1d = x1[ints[7]], x1[ints[8]]
+            fs = np.empty(10)
+            fs[0], fs[1], fs[2], fs[3], fs[4] = floats[8], omega0 * (t0 + floats[0]), x1[0], x1[1], l1
+            fs[5], fs[6], fs[7], fs[8], fs[9] = 0.0, omega0, x1[2], x1[3], l1d
+            _kinematics(ints[1], fs, kin_pars, kin)
+        return res
+
+    @_njit
+    def fused_full(ints, floats, force_index, obs_index, vecs, Q, R, pars, kin_pars, prof, x0,
+                   t0, cs0, steps, target, clim1, action, x1, forces, obs, kin):
+        """:func:`fused_reduced` for the full model (free climber)."""
+        n = x0.shape[0]
+        a = np.empty(force_index.shape[0])
+        if not _action_forces(action, force_index, vecs[2], a, forces):
+            return -1, False, cs0, 0.0, 0.0, 0.0
+        for i in range(n):
+            x1[i] = x0[i]
+        w = np.empty((5, n))
+        _full_row(ints[1], x1, forces, prof[0], floats[1], ints[2], ints[3], pars,
+                  w[0], w[1], w[2], w[3], w[4])
+        res = _rules(ints, floats, obs_index, vecs, Q, R, x0, t0, cs0, steps, target, clim1, a,
+                     x1, obs)
+        if not res[1]:
+            _kinematics(ints[1], x1, kin_pars, kin)
+        return res
+
+
+def supports(model) -> bool:
+    """Whether :class:`FusedStep` covers this model (numba enabled; circular-orbit models, and
+    the full model with a free climber)."""
+    if not _fast.ENABLED:
+        return False
+    kind = type(model).__name__
+    return kind == "CircularModel" or (kind == "FullModel" and model.climber is None)
+
+
+class FusedStep:
+    """The packed constants of one env's task for :func:`fused_reduced` / :func:`fused_full`, and the call.
+
+    Built once per env (the task's arrays do not change after construction; the climber target
+    of an episode is passed at each call)."""
+
+    def __init__(self, env):
+        from .core import CLIMBER_SCALE  # core imports this module lazily
+
+        task, model, p = env.task, env.model, env.params
+        self.task, self.model, self.env = task, model, env
+        full = type(model).__name__ == "FullModel"
+        climber_state = task.climber_index is not None
+        i_l1, i_l1d = task.climber_index if climber_state else (-1, -1)
+        if full:
+            flag = 0  # free climber (supports() excludes a prescribed one)
+        else:
+            flag = int(model.climber == "free")
+        nu_index = -1 if task.nu_index is None else task.nu_index
+        target_index = -1 if task.target_index is None else task.target_index
+        terms = (_fast.FULL_TERMS if full else _fast.REDUCED_TERMS)[model.formulation]
+        self.ints = np.array([int(full), terms, task.substeps, flag,
+                              int(climber_state), task.angle_index[0], task.angle_index[1], i_l1,
+                              i_l1d, int(task.time_horizon is not None),
+                              int(task.target_index is not None), nu_index, target_index],
+                             dtype=np.int64)
+        bound = math.inf if env.angle_bound is None else env.angle_bound
+        duration = model.profile.duration if getattr(model, "profile", None) is not None else 1.0
+        self.floats = np.array([task.dt, task.dt / task.substeps, task.omega0, bound, p.l_min,
+                                p.tether_length, env._c_bound, float(env.episode_steps),
+                                p.orbit_radius, duration, task.time_horizon or 1.0, CLIMBER_SCALE])
+        n, k = task.state_dim, task.obs_dim
+        width = max(n, k)
+        vecs = np.zeros((7, width))
+        vecs[0, :n], vecs[1, :n] = task.scale, task._ref0
+        vecs[2, :task.n_act] = task.force_limits
+        m = len(task.obs_index)
+        vecs[3, :m], vecs[4, :m] = task.obs_offset, task.obs_scale
+        vecs[5, :k] = task.obs_low.astype(float)
+        vecs[6, :k] = task.obs_high.astype(float)
+        self.vecs = vecs
+        self.force_index = np.ascontiguousarray(task.force_index, dtype=np.int64)
+        self.obs_index = np.ascontiguousarray(task.obs_index, dtype=np.int64)
+        self.Q = np.ascontiguousarray(task.Q, dtype=float)
+        self.R = np.ascontiguousarray(task.R, dtype=float)
+        self.pars = model._kernel_pars
+        self.kin_pars = kinematics_pars(p)
+        self._kernel = fused_full if full else fused_reduced
+        self.prescribed = not full and model.climber == "prescribed"
+        self.fixed = not full and model.climber == "fixed"
+        self._zero_prof = np.zeros((1, task.substeps, 3, 3))
+        if self.fixed:
+            self._fixed_prof = np.zeros((1, task.substeps, 3, 3))
+            self._fixed_prof[..., 0] = model.l1_fixed
+            self._fixed_clim = np.array([model.l1_fixed, 0.0])
+        self._no_clim = np.zeros(2)
+
+    def __call__(self, x0, t0, cs0, steps, target, action):
+        """``(code, failed, cs1, cost_state, cost_action, penalty, x1, forces, obs, kin)``."""
+        task = self.task
+        if self.prescribed:
+            prof = self.model._samples_at(t0, task.dt, task.substeps)
+            clim1 = np.array(self.model.profile(t0 + task.dt)[:2])
+        elif self.fixed:
+            prof, clim1 = self._fixed_prof, self._fixed_clim
+        else:
+            prof, clim1 = self._zero_prof, self._no_clim
+        x1 = np.empty(task.state_dim)
+        forces = np.empty(task.force_dim)
+        obs = np.empty(task.obs_dim, dtype=np.float32)
+        kin = np.empty((2, 3, 2))
+        res = self._kernel(self.ints, self.floats, self.force_index, self.obs_index, self.vecs,
+                         self.Q, self.R, self.pars, self.kin_pars, prof, x0, t0, cs0,
+                         float(steps), math.nan if target is None else target, clim1, action,
+                         x1, forces, obs, kin)
+        return res + (x1, forces, obs, kin)
