@@ -122,12 +122,61 @@ if ENABLED:
     from . import riccati as _ric
 
     if _ric.HAVE_NUMBA:
-        _nk_kernel = _ric._nk_kernel
+        _care_kernel = _ric._care_kernel
+        _lu_solve = _ric._lu_solve
 
         @numba.njit(cache=True)
-        def _decide_kernel(terms, free, pars, X, XR, clim, fidx, flim, S, scale, h, gs, gw, omega0,
-                           Qw, Rw, Rinv, alpha_s, P0, tol, max_iter,
-                           A, B, E, DF, FR, P, res, resq, cert, iters, K, act):
+        def _feedforward(ff, A, B, d, Qw, Rw, e_st, a_st, Mk, rhs):
+            """The drift treatment of ``SDREController._apply_feedforward`` for one row: ``ff`` 1
+            cancel (``a* = -B^+ d``, ``e* = 0``), 2 optimal (the KKT steady state if it is finite,
+            ``|e*| <= 1`` and ``|a*| <= 1``, else the cancellation). Writes ``e_st``, ``a_st``."""
+            m, na = B.shape
+            nk = 2 * m + na
+            use_kkt = False
+            if ff == 2:
+                for i in range(nk):
+                    rhs[i] = 0.0
+                    for j in range(nk):
+                        Mk[i, j] = 0.0
+                for i in range(m):
+                    for j in range(m):
+                        Mk[i, j] = Qw[i, j]
+                        Mk[i, m + na + j] = A[j, i]
+                        Mk[m + na + i, j] = A[i, j]
+                    for j in range(na):
+                        Mk[m + j, m + na + i] = B[i, j]
+                        Mk[m + na + i, m + j] = B[i, j]
+                    rhs[m + na + i] = -d[i]
+                for i in range(na):
+                    for j in range(na):
+                        Mk[m + i, m + j] = Rw[i, j]
+                if _lu_solve(Mk, rhs, nk):
+                    big_e = 0.0
+                    big_a = 0.0
+                    for i in range(m):
+                        big_e = max(big_e, abs(rhs[i]))
+                    for i in range(na):
+                        big_a = max(big_a, abs(rhs[m + i]))
+                    use_kkt = big_e <= 1.0 and big_a <= 1.0  # False for nan
+            if use_kkt:
+                for i in range(m):
+                    e_st[i] = rhs[i]
+                for i in range(na):
+                    a_st[i] = rhs[m + i]
+            else:
+                Bp = np.linalg.pinv(B)
+                for i in range(m):
+                    e_st[i] = 0.0
+                for i in range(na):
+                    s = 0.0
+                    for j in range(m):
+                        s -= Bp[i, j] * d[j]
+                    a_st[i] = s
+
+        @numba.njit(cache=True)
+        def _decide_kernel(terms, free, pars, X, XR, RD, clim, fidx, flim, S, scale, h, gs, gw,
+                           omega0, Qw, Rw, Rinv, alpha_s, P0, warm, ff, tol, max_iter,
+                           A, B, E, DF, FR, D, P, res, resq, cert, iters, method, K, act):
             _sdc_kernel(terms, free, pars, X, XR, clim, fidx, flim, S, scale, h, gs, gw, omega0,
                         A, B, E, DF, FR)
             N, m = E.shape
@@ -140,14 +189,36 @@ if ENABLED:
                     Aa[b, i, i] += alpha_s
                 Qn[b] = Qw
                 Rn[b] = Rw
-            _nk_kernel(Aa, B, Qn, Rn, P0, tol, max_iter, P, res, resq, cert, iters)
+            _care_kernel(Aa, B, Qn, Rn, P0, True, warm, tol, max_iter,
+                         P, res, resq, cert, iters, method)
+            nk = 2 * m + na
+            Mk = np.empty((nk, nk))
+            rhs = np.empty(nk)
+            e_st = np.zeros(m)
+            a_st = np.zeros(na)
             for b in range(N):
-                Kb = Rinv @ (B[b].T @ P[b])
-                K[b] = Kb
+                nz = False
+                for i in range(m):
+                    D[b, i] = (FR[b, i] - RD[b, i]) / (scale[S[i]] * omega0)
+                    nz = nz or D[b, i] != 0.0
+                if ff != 0 and nz:
+                    _feedforward(ff, A[b], B[b], D[b], Qw, Rw, e_st, a_st, Mk, rhs)
+                else:
+                    e_st[:] = 0.0
+                    a_st[:] = 0.0
                 for j in range(na):
-                    v = 0.0
                     for i in range(m):
-                        v -= Kb[j, i] * E[b, i]
+                        s = 0.0
+                        for k in range(na):
+                            t = 0.0
+                            for l in range(m):
+                                t += B[b, l, k] * P[b, l, i]
+                            s += Rinv[j, k] * t
+                        K[b, j, i] = s
+                for j in range(na):
+                    v = a_st[j]
+                    for i in range(m):
+                        v -= K[b, j, i] * (E[b, i] - e_st[i])
                     act[b, j] = min(1.0, max(-1.0, v))
 
         FUSED = True
@@ -156,26 +227,37 @@ if ENABLED:
 else:  # pragma: no cover
     FUSED = False
 
+_FF_CODE = {"none": 0, "cancel": 1, "optimal": 2}
 
-def decide_fused(ctrl, t, x, xr, P0, tol=1e-10, newton_tol=1e-13, max_iter=12):
-    """One compiled call for factorization + Riccati (warm-started Newton-Kleinman, Bass
-    restarts) + gain + saturation: the same arithmetic as the separate paths. Returns
-    (A, B, e, df, f(x_ref)[S], P, Q-relative residual, ok, K, a)."""
+
+def decide_fused(ctrl, t, x, xr, rdot, P0, tol=1e-10, newton_tol=1e-13, max_iter=12):
+    """One compiled call for factorization + Riccati (sign function from scratch + Newton polish,
+    then the warm start ``P0`` and Bass restarts where that is not certified) + gain + drift
+    feedforward + saturation: the same arithmetic as the separate paths, to rounding. Returns
+    (A, B, e, df, f(x_ref)[S], d, P, Q-relative residual, ok, K, a)."""
     model = ctrl.model
     N = x.shape[0]
     m, na = ctrl.m, ctrl.n_act
     clim, A, B, E, DF, FR = _kernel_inputs(ctrl, t, N)
-    P = np.full((N, m, m), np.nan)
-    res = np.full(N, np.inf)
-    resq = np.full(N, np.inf)
-    cert = np.zeros(N, np.bool_)
-    iters = np.zeros(N, np.int64)
+    RD = np.zeros((N, m)) if np.ndim(rdot) == 0 else np.ascontiguousarray(rdot, dtype=float)
+    warm = P0 is not None
+    if warm and not P0.flags.c_contiguous:
+        P0 = np.ascontiguousarray(P0)
+    elif not warm:
+        P0 = np.empty((N, 0, 0))
+    D = np.empty((N, m))
+    P = np.empty((N, m, m))
+    res = np.empty(N)
+    resq = np.empty(N)
+    cert = np.empty(N, np.bool_)
+    iters = np.empty(N, np.int64)
+    method = np.empty(N, np.int64)
     K = np.empty((N, na, m))
     act = np.empty((N, na))
     _decide_kernel(_fast.REDUCED_TERMS[model.formulation], model.climber == "free",
-                   model._kernel_pars, x, xr, clim, ctrl._fidx64, ctrl.force_limits, ctrl._S64, ctrl.scale, ctrl.h, ctrl.gs, ctrl.gw,
-                   ctrl.omega0, ctrl.Q, ctrl.R, ctrl._Rinv, ctrl.alpha_s,
-                   P0 if P0.flags.c_contiguous else np.ascontiguousarray(P0), newton_tol, max_iter,
-                   A, B, E, DF, FR, P, res, resq, cert, iters, K, act)
+                   model._kernel_pars, x, xr, RD, clim, ctrl._fidx64, ctrl.force_limits, ctrl._S64,
+                   ctrl.scale, ctrl.h, ctrl.gs, ctrl.gw, ctrl.omega0, ctrl.Q, ctrl.R, ctrl._Rinv,
+                   ctrl.alpha_s, P0, warm, _FF_CODE[ctrl.feedforward], newton_tol, max_iter,
+                   A, B, E, DF, FR, D, P, res, resq, cert, iters, method, K, act)
     ok = cert & (res < tol)  # a non-finite A or B gives res = inf: not ok
-    return A, B, E, DF, FR, P, resq, ok, K, act
+    return A, B, E, DF, FR, D, P, resq, ok, K, act

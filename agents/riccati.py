@@ -34,12 +34,16 @@ class RiccatiInfo:
         residual: (N,) relative residual ``||A'P+PA-PSP+Q||_F / max(||Q||_F, tiny)``.
         newton_iterations: Newton-Kleinman steps taken by the batch (0 if not tried).
         n_scipy: number of elements re-solved by scipy.
+        method: (N,) int, what produced an element before any scipy re-solve: 0 the sign
+            function (+ Newton polish), 1 Newton-Kleinman from the warm start, 2/3 from Bass's
+            gains, -1 nothing acceptable.
     """
 
     ok: np.ndarray
     residual: np.ndarray
     newton_iterations: int = 0
     n_scipy: int = 0
+    method: np.ndarray | None = None
 
 
 def _sym(P):
@@ -217,93 +221,428 @@ def _nk_run_py(Ab, Bb, Qb, Rb, RBt, S, P0, tol, max_iter, M, rhs, Pbest):
     return best, bestq, best_it
 
 
-def _nk_kernel_py(A, B, Q, R, P0, tol, max_iter, P, res, resq, cert, iters):
-    """Newton-Kleinman for each element in plain loops (compiled by numba when available).
+# ---------------------------------------------------------------------------------------------
+# From-scratch solver: matrix sign function of the Hamiltonian + Newton polish (compiled)
+# ---------------------------------------------------------------------------------------------
+def _gj_inverse_py(Z, Zi, W, n):
+    """``Zi = Z^-1`` (Gauss-Jordan, partial pivoting; ``W`` workspace). Returns ``log|det Z|``
+    (nan if a pivot is exactly zero or not finite)."""
+    for i in range(n):
+        for j in range(n):
+            W[i, j] = Z[i, j]
+            Zi[i, j] = 0.0
+        Zi[i, i] = 1.0
+    logdet = 0.0
+    for k in range(n):
+        p = k
+        big = abs(W[k, k])
+        for i in range(k + 1, n):
+            v = abs(W[i, k])
+            if v > big:
+                big, p = v, i
+        if not (big > 0.0 and big < np.inf):
+            return np.nan
+        if p != k:
+            for j in range(k, n):
+                W[k, j], W[p, j] = W[p, j], W[k, j]
+            for j in range(n):
+                Zi[k, j], Zi[p, j] = Zi[p, j], Zi[k, j]
+        logdet += np.log(big)
+        inv = 1.0 / W[k, k]
+        for j in range(k, n):
+            W[k, j] *= inv
+        for j in range(n):
+            Zi[k, j] *= inv
+        for i in range(n):
+            if i != k:
+                f = W[i, k]
+                if f != 0.0:
+                    for j in range(k, n):
+                        W[i, j] -= f * W[k, j]
+                    for j in range(n):
+                        Zi[i, j] -= f * Zi[k, j]
+    return logdet
 
-    From the warm start ``P0``; if that does not end in a certified stabilizing solution (the
-    previous gain need not stabilize the new pair), again from Bass's stabilizing gain
-    ``K0 = R^-1 B' Z^-1``, ``(A + beta I) Z + Z (A + beta I)' = 2 B R^-1 B'``, with
-    ``beta = 1 + max |Re lambda(A)|`` (a small shift: ~10 Newton steps), then ``1 + ||A||_F``.
-    Writes the best iterate into ``P``, its backward residual into ``res`` (Q-relative into
-    ``resq``) and into ``cert`` whether it certifies a Hurwitz closed loop (``P`` and
-    ``Q + K'RK`` positive definite: ``V = e'Pe`` is then a Lyapunov function of ``A - BK``).
-    """
+
+def _lu_solve_py(M, b, n):
+    """Solve ``M y = b`` in place (``M`` destroyed, ``b`` becomes ``y``; partial pivoting).
+    Returns False if a pivot is exactly zero (the LAPACK ``gesv`` criterion) or not finite."""
+    for k in range(n):
+        p = k
+        big = abs(M[k, k])
+        for i in range(k + 1, n):
+            v = abs(M[i, k])
+            if v > big:
+                big, p = v, i
+        if not (big > 0.0 and big < np.inf):
+            return False
+        if p != k:
+            for j in range(k, n):
+                M[k, j], M[p, j] = M[p, j], M[k, j]
+            b[k], b[p] = b[p], b[k]
+        inv = 1.0 / M[k, k]
+        for i in range(k + 1, n):
+            f = M[i, k] * inv
+            if f != 0.0:
+                for j in range(k + 1, n):
+                    M[i, j] -= f * M[k, j]
+                b[i] -= f * b[k]
+    for i in range(n - 1, -1, -1):
+        s = b[i]
+        for j in range(i + 1, n):
+            s -= M[i, j] * b[j]
+        b[i] = s / M[i, i]
+    return True
+
+
+def _care_residual_py(A, S, Q, P, Res, T1, T2):
+    """``Res = A'P + PA - PSP + Q`` (``T1``, ``T2`` workspaces). Returns (backward residual
+    ``||Res|| / (||Q|| + 2||A'P|| + ||PSP||)``, Q-relative residual), Frobenius norms."""
+    n = A.shape[0]
+    for i in range(n):
+        for j in range(n):
+            s = 0.0
+            t = 0.0
+            for k in range(n):
+                s += A[k, i] * P[k, j]
+                t += S[i, k] * P[k, j]
+            T1[i, j] = s  # A'P
+            T2[i, j] = t  # SP
+    rr = qq = aa = pp = 0.0
+    for i in range(n):
+        for j in range(n):
+            s = 0.0
+            for k in range(n):
+                s += P[i, k] * T2[k, j]
+            r = T1[i, j] + T1[j, i] - s + Q[i, j]
+            Res[i, j] = r
+            rr += r * r
+            qq += Q[i, j] * Q[i, j]
+            aa += T1[i, j] * T1[i, j]
+            pp += s * s
+    rn, qn = np.sqrt(rr), np.sqrt(qq)
+    return rn / (qn + 2.0 * np.sqrt(aa) + np.sqrt(pp) + 1e-300), rn / max(qn, 1e-300)
+
+
+def _sign_care_py(A, S, Q, Z, Zn, Zi, W, M, Y, v, P, max_it):
+    """Stabilizing CARE solution by the matrix sign function of the Hamiltonian
+    ``H = [[A, -S], [-Q, -A']]`` (Newton iteration ``Z <- (c Z + (c Z)^-1) / 2`` with determinant
+    scaling ``c = |det Z|^(-1/2n)`` until the relative change is below 1e-2, then unscaled until
+    it is below 1e-7), then ``P`` from the least-squares problem
+    ``[W12; W22 + I] P = -[W11 + I; W21]`` (``W = sign(H)``; Householder QR). Writes ``P`` and
+    returns the iterations, or -1 if the iteration failed (singular or not converged)."""
+    n = A.shape[0]
+    nn = 2 * n
+    for i in range(n):
+        for j in range(n):
+            Z[i, j] = A[i, j]
+            Z[i, n + j] = -S[i, j]
+            Z[n + i, j] = -Q[i, j]
+            Z[n + i, n + j] = -A[j, i]
+    scaled = True
+    done = False
+    it = 0
+    while it < max_it and not done:
+        ld = _gj_inverse(Z, Zi, W, nn)
+        if not np.isfinite(ld):
+            return -1
+        c = np.exp(-ld / nn) if scaled else 1.0
+        ci = 1.0 / c
+        diff = 0.0
+        nrm = 0.0
+        for i in range(nn):
+            for j in range(nn):
+                z = 0.5 * (c * Z[i, j] + ci * Zi[i, j])
+                d = z - Z[i, j]
+                diff += d * d
+                nrm += z * z
+                Zn[i, j] = z
+        for i in range(nn):
+            for j in range(nn):
+                Z[i, j] = Zn[i, j]
+        it += 1
+        if not np.isfinite(nrm):
+            return -1
+        if diff <= 1e-4 * nrm:
+            scaled = False
+        if diff <= 1e-14 * nrm:
+            done = True
+    if not done:
+        return -1
+    # least squares: M = [W12; W22 + I] (2n x n), Y = -[W11 + I; W21] (2n x n)
+    for i in range(nn):
+        for j in range(n):
+            M[i, j] = Z[i, n + j]
+            Y[i, j] = -Z[i, j]
+    for j in range(n):
+        M[n + j, j] += 1.0
+        Y[j, j] -= 1.0
+    rmax = 0.0
+    for k in range(n):
+        s = 0.0
+        for i in range(k, nn):
+            s += M[i, k] * M[i, k]
+        s = np.sqrt(s)
+        if not s > 0.0:
+            return -1
+        alpha = -s if M[k, k] >= 0.0 else s
+        vv = 0.0
+        for i in range(k, nn):
+            v[i] = M[i, k]
+        v[k] -= alpha
+        for i in range(k, nn):
+            vv += v[i] * v[i]
+        if vv > 0.0:
+            for j in range(k + 1, n):
+                t = 0.0
+                for i in range(k, nn):
+                    t += v[i] * M[i, j]
+                t *= 2.0 / vv
+                for i in range(k, nn):
+                    M[i, j] -= t * v[i]
+            for j in range(n):
+                t = 0.0
+                for i in range(k, nn):
+                    t += v[i] * Y[i, j]
+                t *= 2.0 / vv
+                for i in range(k, nn):
+                    Y[i, j] -= t * v[i]
+        M[k, k] = alpha
+        rmax = max(rmax, abs(alpha))
+    for k in range(n):
+        if not abs(M[k, k]) > 1e-12 * rmax:
+            return -1
+    for j in range(n):
+        for i in range(n - 1, -1, -1):
+            s = Y[i, j]
+            for k in range(i + 1, n):
+                s -= M[i, k] * Y[k, j]
+            Y[i, j] = s / M[i, i]
+    for i in range(n):
+        for j in range(n):
+            P[i, j] = 0.5 * (Y[i, j] + Y[j, i])
+    return it
+
+
+def _vech_index_py(n, Idx):
+    k = 0
+    for i in range(n):
+        for j in range(i, n):
+            Idx[i, j] = k
+            Idx[j, i] = k
+            k += 1
+
+
+def _newton_polish_py(A, S, Q, P, tol, max_it, Idx, Acl, Res, T1, T2, Mv, rv, Pt):
+    """Newton-Kleinman in correction form from ``P`` (in place: the best iterate):
+    ``(A - SP)' D + D (A - SP) = -Res(P)``, ``P <- P + D``, the Lyapunov equation solved for the
+    ``n(n+1)/2`` unknowns of the symmetric ``D``. Stops at ``tol`` (backward residual), at the
+    rounding floor (no halving once below 1e-11) or after ``max_it`` steps.
+    Returns (backward residual, Q-relative residual, steps)."""
+    n = A.shape[0]
+    nv = n * (n + 1) // 2
+    for i in range(n):
+        for j in range(n):
+            Pt[i, j] = P[i, j]
+    r, rq = _care_residual(A, S, Q, Pt, Res, T1, T2)
+    if not np.isfinite(r):
+        return np.inf, np.inf, 0
+    best, bestq = r, rq
+    steps = 0
+    it = 0
+    while it < max_it and r > tol:
+        it += 1
+        for i in range(n):  # Acl = A - S P
+            for j in range(n):
+                s = A[i, j]
+                for k in range(n):
+                    s -= S[i, k] * Pt[k, j]
+                Acl[i, j] = s
+        for i in range(nv):
+            for j in range(nv):
+                Mv[i, j] = 0.0
+        for i in range(n):
+            for j in range(i, n):
+                row = Idx[i, j]
+                rv[row] = -Res[i, j]
+                for k in range(n):
+                    Mv[row, Idx[k, j]] += Acl[k, i]
+                    Mv[row, Idx[i, k]] += Acl[k, j]
+        if not _lu_solve(Mv, rv, nv):
+            break
+        for i in range(n):
+            for j in range(n):
+                Pt[i, j] += rv[Idx[i, j]]
+        rn, rqn = _care_residual(A, S, Q, Pt, Res, T1, T2)
+        if not np.isfinite(rn):
+            break
+        if rn < best:
+            best, bestq, steps = rn, rqn, it
+            for i in range(n):
+                for j in range(n):
+                    P[i, j] = Pt[i, j]
+        if rn < 1e-11 and rn > 0.5 * r:  # stagnating at the rounding floor
+            break
+        r = rn
+    return best, bestq, steps
+
+
+def _certify_py(P, Q, S, r, Tc, T2):
+    """``P`` and ``Q + P S P`` (= ``Q + K'RK``) positive definite and ``r < 1e-10``: then
+    ``V = e'Pe`` is a Lyapunov function of ``A - BK`` (a Hurwitz certificate)."""
+    if not r < 1e-10:
+        return False
+    n = P.shape[0]
+    for i in range(n):
+        for j in range(n):
+            s = 0.0
+            for k in range(n):
+                s += S[i, k] * P[k, j]
+            T2[i, j] = s
+    for i in range(n):
+        for j in range(n):
+            s = Q[i, j]
+            for k in range(n):
+                s += P[i, k] * T2[k, j]
+            Tc[i, j] = s
+    for i in range(n):
+        for j in range(i + 1, n):
+            m = 0.5 * (Tc[i, j] + Tc[j, i])
+            Tc[i, j] = m
+            Tc[j, i] = m
+    return _is_pd(P) and _is_pd(Tc)
+
+
+def _care_kernel_py(A, B, Q, R, P0, use_sign, use_warm, tol, max_iter,
+                    P, res, resq, cert, iters, method):
+    """Per element: (0) the sign function from scratch + Newton polish (``use_sign``), then, until
+    one is certified, (1) Newton-Kleinman from the warm start ``P0`` (``use_warm``), (2, 3) from
+    Bass's stabilizing gains (see :func:`_nk_kernel_py`). Writes the best iterate into ``P``, its
+    backward / Q-relative residuals, the certificate (:func:`_certify_py`), the Newton steps and
+    the attempt that produced it (``method``, -1: none finite)."""
     N, n = A.shape[0], A.shape[1]
-    nn = n * n
-    M = np.empty((nn, nn))
-    rhs = np.empty(nn)
+    nn = 2 * n
+    nv = n * (n + 1) // 2
+    Z = np.empty((nn, nn))
+    Zn = np.empty((nn, nn))
+    Zi = np.empty((nn, nn))
+    W = np.empty((nn, nn))
+    Mls = np.empty((nn, n))
+    Y = np.empty((nn, n))
+    v = np.empty(nn)
+    Idx = np.empty((n, n), np.int64)
+    _vech_index(n, Idx)
+    Acl = np.empty((n, n))
+    Res = np.empty((n, n))
+    T1 = np.empty((n, n))
+    T2 = np.empty((n, n))
+    Pt = np.empty((n, n))
     Pb = np.empty((n, n))
+    Mv = np.empty((nv, nv))
+    rv = np.empty(nv)
+    Mk = np.empty((n * n, n * n))
+    rk = np.empty(n * n)
     for b in range(N):
         Ab, Bb, Qb, Rb = A[b], B[b], Q[b], R[b]
+        P[b] = np.nan
+        res[b] = np.inf
+        resq[b] = np.inf
+        cert[b] = False
+        iters[b] = 0
+        method[b] = -1
+        if not (np.all(np.isfinite(Ab)) and np.all(np.isfinite(Bb))):
+            continue
         RBt = np.linalg.solve(Rb, Bb.T.copy())
         S = Bb @ RBt
         ok = False
         best = np.inf
-        for attempt in range(3):
+        for attempt in range(4):
             if attempt == 0:
-                start = P0[b].copy()
-                if not np.all(np.isfinite(start)):
+                if not use_sign:
                     continue
+                if _sign_care(Ab, S, Qb, Z, Zn, Zi, W, Mls, Y, v, Pb, 60) < 0:
+                    continue
+                r, rq, it = _newton_polish(Ab, S, Qb, Pb, tol, max_iter, Idx, Acl, Res, T1, T2,
+                                           Mv, rv, Pt)
             else:
-                if attempt == 1:  # the tightest safe shift: -(A + beta I) Hurwitz
-                    ev = np.linalg.eigvals(Ab.astype(np.complex128))
-                    beta = 1.0 + np.max(np.abs(ev.real))
+                if attempt == 1:
+                    if not use_warm:
+                        continue
+                    start = P0[b].copy()
+                    if not np.all(np.isfinite(start)):
+                        continue
                 else:
-                    beta = 1.0 + np.sqrt(np.sum(Ab * Ab))
-                At = Ab.T.copy()
-                for k in range(n):
-                    At[k, k] += beta
-                Z = np.empty((n, n))
-                _lyap_kron(At, -2.0 * S, M, rhs, Z)  # At' Z + Z At = 2 S
-                if not _is_pd(Z):
-                    continue
-                start = np.linalg.inv(Z)
-                start = 0.5 * (start + start.T)
-            r, rq, it = _nk_run(Ab, Bb, Qb, Rb, RBt, S, start, tol, max_iter * (1 + 3 * attempt),
-                                M, rhs, Pb)
+                    if attempt == 2:  # the tightest safe shift: -(A + beta I) Hurwitz
+                        ev = np.linalg.eigvals(Ab.astype(np.complex128))
+                        beta = 1.0 + np.max(np.abs(ev.real))
+                    else:
+                        beta = 1.0 + np.sqrt(np.sum(Ab * Ab))
+                    At = Ab.T.copy()
+                    for k in range(n):
+                        At[k, k] += beta
+                    Zb = np.empty((n, n))
+                    _lyap_kron(At, -2.0 * S, Mk, rk, Zb)  # At' Z + Z At = 2 S
+                    if not _is_pd(Zb):
+                        continue
+                    start = np.linalg.inv(Zb)
+                    start = 0.5 * (start + start.T)
+                r, rq, it = _nk_run(Ab, Bb, Qb, Rb, RBt, S, start, tol,
+                                    max_iter * (1 + 3 * (attempt - 1)), Mk, rk, Pb)
             if np.isfinite(r):
-                K = RBt @ Pb
-                C = Qb + K.T @ (Rb @ K)
-                ok = _is_pd(Pb) and _is_pd(C) and r < 1e-10
+                ok = _certify(Pb, Qb, S, r, Acl, T2)
             if ok or r < best:
                 best = r
                 P[b] = Pb
                 res[b] = r
                 resq[b] = rq
-                iters[b] = it + attempt * 1000
+                iters[b] = it
+                method[b] = attempt
             if ok:
                 break
         cert[b] = ok
 
 
-if _numba is not None:
-    _lyap_kron = _numba.njit(cache=True)(_lyap_kron_py)
-    _nk_run = _numba.njit(cache=True)(_nk_run_py)
-    _nk_kernel = _numba.njit(cache=True)(_nk_kernel_py)
-else:  # pragma: no cover
-    _lyap_kron = _lyap_kron_py
-    _nk_run = _nk_run_py
-    _nk_kernel = _nk_kernel_py
+_KERNELS = ("_lyap_kron", "_nk_run", "_gj_inverse", "_lu_solve", "_care_residual", "_sign_care",
+            "_vech_index", "_newton_polish", "_certify", "_care_kernel")
+for _name in _KERNELS:  # compiled twins (numba resolves the module globals at compile time)
+    _f = globals()[_name + "_py"]
+    globals()[_name] = _numba.njit(cache=True)(_f) if _numba is not None else _f
+del _name, _f
 
 HAVE_NUMBA = _numba is not None
 
 
+def care_compiled(A, B, Q, R, P0=None, tol=1e-13, max_iter=12, sign=True):
+    """Compiled (numba) solve of each element: the sign function from scratch + Newton polish
+    (``sign``), then Newton-Kleinman from ``P0`` (if given), then from Bass's gains, until one is
+    certified (see :func:`_care_kernel_py`).
+
+    Returns (P, backward residual (N,), Hurwitz certificate (N,) bool, Newton steps (N,),
+    residual relative to ``||Q||`` (N,), method (N,): 0 sign, 1 warm start, 2/3 Bass, -1 none).
+    """
+    A, B, Q, R = (np.ascontiguousarray(v, dtype=float) for v in (A, B, Q, R))
+    N = A.shape[0]
+    warm = P0 is not None
+    P0 = np.ascontiguousarray(P0, dtype=float) if warm else np.empty((N, 0, 0))
+    P = np.empty(A.shape)
+    res = np.empty(N)
+    resq = np.empty(N)
+    cert = np.empty(N, np.bool_)
+    iters = np.empty(N, np.int64)
+    method = np.empty(N, np.int64)
+    _care_kernel(A, B, Q, R, P0, bool(sign), warm, float(tol), int(max_iter),
+                 P, res, resq, cert, iters, method)
+    return P, res, cert, iters, resq, method
+
+
 def newton_kleinman_compiled(A, B, Q, R, P0, tol=1e-13, max_iter=12):
-    """Same iteration as :func:`newton_kleinman`, element by element in compiled code (numba).
+    """Same iteration as :func:`newton_kleinman`, element by element in compiled code (numba),
+    with Bass restarts where the warm start does not end certified (no sign function).
 
     Returns (P, backward residual (N,), Hurwitz certificate (N,) bool, iterations (N,),
     residual relative to ``||Q||`` (N,)).
     """
-    A, B, Q, R = (np.ascontiguousarray(v, dtype=float) for v in (A, B, Q, R))
-    P0 = np.ascontiguousarray(P0, dtype=float)
-    N = A.shape[0]
-    P = np.full(A.shape, np.nan)
-    res = np.full(N, np.inf)
-    resq = np.full(N, np.inf)
-    cert = np.zeros(N, np.bool_)
-    iters = np.zeros(N, np.int64)
-    _nk_kernel(A, B, Q, R, P0, float(tol), int(max_iter), P, res, resq, cert, iters)
-    return P, res, cert, iters, resq
+    return care_compiled(A, B, Q, R, P0, tol, max_iter, sign=False)[:5]
 
 
 def care_scipy(A, B, Q, R):
@@ -332,14 +671,17 @@ def _broadcast(A, B, Q, R):
 
 
 def solve_care(A, B, Q, R, P0=None, tol=1e-10, newton_tol=1e-13, max_iter=12,
-               compiled=None):
+               compiled=None, sign=True):
     """Stabilizing solutions of a batch of CAREs; see the module docstring.
 
     Args:
         A: (N, n, n) or (n, n); B: (N, n, m); Q: (n, n) or (N, n, n); R: (m, m) or (N, m, m).
-        P0: warm start (N, n, n) or None (then every element goes to scipy).
+        P0: warm start (N, n, n) or None.
         tol: acceptance threshold on the backward residual (``relative_to="terms"``).
-        compiled: use the numba kernel (default: when numba is installed).
+        compiled: use the numba kernel (default: when numba is installed); without it, the
+            numpy Newton-Kleinman from ``P0`` (if given), and scipy for the rest.
+        sign: with ``compiled``, start from the sign-function solution (from scratch); ``False``:
+            from ``P0`` and Bass's gains only.
 
     Returns:
         P (N, n, n) (nan where no acceptable solution exists) and a :class:`RiccatiInfo`
@@ -349,20 +691,23 @@ def solve_care(A, B, Q, R, P0=None, tol=1e-10, newton_tol=1e-13, max_iter=12,
     N = A.shape[0]
     compiled = HAVE_NUMBA if compiled is None else (compiled and HAVE_NUMBA)
     its = 0
+    method = np.full(N, -1)
     if P0 is not None:
         P0 = np.broadcast_to(np.asarray(P0, dtype=float), A.shape)
-        if compiled:
-            P, res, ok, it_each, resQ = newton_kleinman_compiled(A, B, Q, R, P0, newton_tol,
-                                                                 max_iter)
-            its = int(it_each.max() % 1000) if N else 0
-            ok &= res < tol
-            if ok.all():
-                return P, RiccatiInfo(ok=ok, residual=resQ, newton_iterations=its, n_scipy=0)
-        else:
-            P, res, its = newton_kleinman(A, B, Q, R, P0, tol=newton_tol, max_iter=max_iter)
-            ok = res < tol
-            if np.any(ok):
-                ok[ok] = _hurwitz(A[ok], B[ok], R[ok], P[ok])
+    if compiled:
+        P, res, ok, it_each, resQ, method = care_compiled(A, B, Q, R, P0, newton_tol, max_iter,
+                                                          sign=sign)
+        its = int(it_each.max()) if N else 0
+        ok &= res < tol
+        if ok.all():
+            return P, RiccatiInfo(ok=ok, residual=resQ, newton_iterations=its, n_scipy=0,
+                                  method=method)
+    elif P0 is not None:
+        P, res, its = newton_kleinman(A, B, Q, R, P0, tol=newton_tol, max_iter=max_iter)
+        ok = res < tol
+        if np.any(ok):
+            ok[ok] = _hurwitz(A[ok], B[ok], R[ok], P[ok])
+        method = np.where(ok, 1, -1)
     else:
         P = np.full(A.shape, np.nan)
         ok = np.zeros(N, bool)
@@ -388,4 +733,5 @@ def solve_care(A, B, Q, R, P0=None, tol=1e-10, newton_tol=1e-13, max_iter=12,
     resQ = np.full(N, np.inf)
     if np.any(ok):
         resQ[ok] = riccati_residual(A[ok], B[ok], Q[ok], R[ok], P[ok])
-    return P, RiccatiInfo(ok=ok, residual=resQ, newton_iterations=its, n_scipy=len(bad))
+    return P, RiccatiInfo(ok=ok, residual=resQ, newton_iterations=its, n_scipy=len(bad),
+                          method=method)

@@ -322,15 +322,12 @@ class SDREController:
             P0 = np.broadcast_to(self.P_ref, (N, self.m, self.m))
         else:
             P0 = self._P_prev
-        A, B, e, df, fr, P, resq, ok, Kg, a = decide_fused(self, t, x, xr, P0)
+        A, B, e, df, fr, d, P, resq, ok, Kg, a = decide_fused(self, t, x, xr, rdot, P0)
         if not ok.all():
             return None
-        d = (fr - rdot) * self._rs
-        fac = Factorization(A=A, B=B, d=d, e=e, df=df)
-        if self.feedforward != "none" and d.any():
-            a = self._apply_feedforward(fac, Kg)
         self._P_prev, self._K_prev = P, Kg
         if return_info:
+            fac = Factorization(A=A, B=B, d=d, e=e, df=df)
             return a, DecisionInfo(gains=Kg, P=P, solved=ok, fallback=np.full(N, "", dtype=object),
                                    residual=resq, n_scipy=0, stabilizable=None), fac
         return a

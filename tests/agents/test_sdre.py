@@ -96,8 +96,10 @@ def test_closed_loop_degree_of_stability(env_id, alpha_w):
     # Riccati residual small relative to ||Q||: the floor is ~eps ||A|| ||P|| / ||Q||
     bound = 1e-6 if alpha_w <= 0.1 else 1e-4
     assert np.all(info.residual < bound)
+    # an independent evaluation (numpy) is below the bound too (the reported value's agreement
+    # off the rounding floor is tests/agents/test_riccati.py::test_reported_residual)
     res = riccati.riccati_residual(fac.A + ctrl.alpha_s * np.eye(ctrl.m), fac.B, ctrl.Q, ctrl.R, info.P)
-    np.testing.assert_allclose(res, info.residual, rtol=1e-3, atol=1e-15)
+    assert np.all(res < bound)
 
 
 def test_fused_path_equals_separate_path():
