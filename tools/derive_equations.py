@@ -14,6 +14,20 @@ The Lagrangian is evaluated in the frame that rotates with the reference point
 d/dt R' + nu_dot * perp(R'). This is the same Lagrangian (|v| is frame-free) but
 the generated code is free of nu, which is cyclic.
 
+How the terms are written, for a cheap evaluation per state:
+
+- The angles enter only through c_k = cos(theta_k), s_k = sin(theta_k), taken as
+  polynomial variables with s_k^2 = 1 - c_k^2; the segment lengths through l1 and
+  l2 = L - l1 (L itself never multiplies a state). Everything except gravity is then a
+  polynomial in (l1, l2, c_k, s_k, rates), reduced to a canonical form.
+- Gravity: with d_i = |R_i|^2 (a polynomial of the same kind) and g_i = d_i^(-3/2),
+  dV/dq = mu/2 sum m_i g_i dd_i/dq; each g_i is evaluated once per state.
+- Formulation C writes the masses as m_A = M (1 - ratio_B - ratio_D), m_B = M ratio_B,
+  m_D = M ratio_D, so the mass-centre identities cancel exactly in the algebra.
+- Each output is collected as sum_j k_j * monomial_j: the coefficients k_j depend on the
+  parameters only (masses, mu, and r0, omega0 of the reduced models) and are computed once per
+  parameter set by ``derived_parameters``; the per-state functions take them as the array ``k``.
+
 Run ``python tools/derive_equations.py`` to regenerate; the test suite checks
 that the committed file equals a fresh generation.
 """
@@ -27,18 +41,51 @@ import sympy as sp
 
 OUT = pathlib.Path(__file__).resolve().parents[1] / "tss_gym" / "dynamics" / "_generated.py"
 
-r, l1 = sp.symbols("r l1", positive=True)  # r > 0: |R_A| = r
-nu, th1, th2 = sp.symbols("nu theta1 theta2", real=True)
+r, l1, l2 = sp.symbols("r l1 l2", positive=True)  # r > 0: |R_A| (A) or |R_C| (C)
+th1, th2 = sp.symbols("theta1 theta2", real=True)
+c1, s1, c2, s2 = sp.symbols("c1 s1 c2 s2", real=True)  # cos/sin of theta1, theta2
 rd, nud, th1d, th2d, l1d = sp.symbols("r_dot nu_dot theta1_dot theta2_dot l1_dot", real=True)
 mA, mB, mD, L, mu = sp.symbols("m_A m_B m_D L mu", positive=True)
 r0, w0 = sp.symbols("r0 omega0", positive=True)
-# Mass ratios m_B/M and m_D/M of formulation C, kept as symbols: sympy simplifies the
-# mass-centre geometry far faster than with the rational functions of the masses.
-ratio_B, ratio_D = sp.symbols("ratio_B ratio_D", positive=True)
+# Mass ratios m_B/M and m_D/M of formulation C and the total mass M = m_A + m_B + m_D.
+ratio_B, ratio_D, Mtot = sp.symbols("ratio_B ratio_D M", positive=True)
+G = sp.symbols("g_A g_B g_D", positive=True)  # |R_i|^-3 of A, B, D
 
-Q_COORDS = [r, nu, th1, th2, l1]
+COORDS = ["r", "nu", "theta1", "theta2", "l1"]
 QD_COORDS = [rd, nud, th1d, th2d, l1d]
-MASSES = [mA, mB, mD]
+PARAMS = [mA, mB, mD, L, mu, ratio_B, ratio_D, r0, w0]
+KVEC = sp.IndexedBase("k")
+
+
+def masses(formulation: str):
+    if formulation == "a":
+        return [mA, mB, mD]
+    return [Mtot * (1 - ratio_B - ratio_D), Mtot * ratio_B, Mtot * ratio_D]
+
+
+def d_dq(f, q: str):
+    """Partial derivative along a generalized coordinate (chain rule through c, s, l2)."""
+    if q == "r":
+        return f.diff(r)
+    if q == "nu":  # cyclic
+        return sp.S(0)
+    if q == "theta1":
+        return c1 * f.diff(s1) - s1 * f.diff(c1)
+    if q == "theta2":
+        return c2 * f.diff(s2) - s2 * f.diff(c2)
+    if q == "l1":
+        return f.diff(l1) - f.diff(l2)
+    raise ValueError(q)
+
+
+def trig_reduce(e):
+    """Expanded canonical form of a polynomial in (c_k, s_k) modulo s_k^2 + c_k^2 = 1."""
+    p = sp.Poly(sp.expand(e), s1, s2)
+    out = sp.S(0)
+    for (a, b), coeff in p.terms():
+        out += (coeff * (1 - c1**2)**(a // 2) * s1**(a % 2)
+                * (1 - c2**2)**(b // 2) * s2**(b % 2))
+    return sp.expand(out)
 
 
 def perp(v):
@@ -46,104 +93,189 @@ def perp(v):
     return sp.Matrix([-v[1], v[0]])
 
 
-def rotating_frame_positions(formulation: str):
+def rotating_frame_positions(formulation: str, cs=(c1, s1, c2, s2), seg2=l2):
     """Positions of A, B, D in the frame rotated by nu (reference point on the x axis)."""
-    u1 = sp.Matrix([sp.cos(th1), sp.sin(th1)])
-    u2 = sp.Matrix([sp.cos(th2), sp.sin(th2)])
-    l2 = L - l1
+    u1 = sp.Matrix([cs[0], cs[1]])
+    u2 = sp.Matrix([cs[2], cs[3]])
     ref = sp.Matrix([r, 0])
     if formulation == "a":
         R_A = ref
     elif formulation == "c":
-        R_A = ref - (ratio_B + ratio_D) * l1 * u1 - ratio_D * l2 * u2
+        R_A = ref - (ratio_B + ratio_D) * l1 * u1 - ratio_D * seg2 * u2
     else:
         raise ValueError(formulation)
     R_B = R_A + l1 * u1
-    R_D = R_B + l2 * u2
+    R_D = R_B + seg2 * u2
     return [R_A, R_B, R_D]
 
 
-def velocities(positions):
+def velocities(positions, deriv):
     """Inertial velocities expressed in the rotating frame."""
-    free = [r, th1, th2, l1]
-    free_d = [rd, th1d, th2d, l1d]
     out = []
     for R in positions:
         v = sp.zeros(2, 1)
-        for qi, qdi in zip(free, free_d):
-            v += R.diff(qi) * qdi
+        for q, qd in zip(["r", "theta1", "theta2", "l1"], [rd, th1d, th2d, l1d]):
+            v += R.applyfunc(lambda e: deriv(e, q)) * qd
         v += nud * perp(R)
         out.append(v)
     return out
 
 
 def lagrange_terms(formulation: str):
-    """Mass matrix M (5x5) and bias h (5) with M q_ddot + h = Q."""
+    """Mass matrix M (5x5), bias h (5) with M q_ddot + h = Q, and the squared distances d_i
+    of A, B, D from O, as canonical polynomials (gravity through the symbols g_i = d_i^-3/2)."""
+    ms = masses(formulation)
     pos = rotating_frame_positions(formulation)
-    vel = velocities(pos)
-    T = sum((m * (v.T * v)[0] for m, v in zip(MASSES, vel)), sp.S(0)) / 2
-    V = -mu * sum((m / sp.sqrt((R.T * R)[0]) for m, R in zip(MASSES, pos)), sp.S(0))
-    n = len(Q_COORDS)
+    vel = velocities(pos, d_dq)
+    T = trig_reduce(sum((m * (v.T * v)[0] for m, v in zip(ms, vel)), sp.S(0)) / 2)
+    n = len(COORDS)
     # T is a pure quadratic form in q_dot (no explicit time): T = 1/2 q_dot' M q_dot.
     M = sp.Matrix(n, n, lambda i, j: sp.expand(T.diff(QD_COORDS[i]).diff(QD_COORDS[j])))
-    M = M.applyfunc(lambda e: sp.trigsimp(sp.factor_terms(e)))
-    qd = sp.Matrix(QD_COORDS)
-    p = M * qd  # dT/dq_dot
+    p = M * sp.Matrix(QD_COORDS)  # dT/dq_dot
+    d = [trig_reduce((R.T * R)[0]) for R in pos]
     h = []
     for i in range(n):
-        dpdt_no_acc = sum((p[i].diff(q) * qdk for q, qdk in zip(Q_COORDS, QD_COORDS)), sp.S(0))
-        dTdq = (qd.T * M.diff(Q_COORDS[i]) * qd)[0] / 2
-        h.append(sp.expand(dpdt_no_acc - dTdq) + V.diff(Q_COORDS[i]))
-    return M, h, pos, vel
+        e = sum((d_dq(p[i], q) * qdk for q, qdk in zip(COORDS, QD_COORDS)), sp.S(0))
+        e -= d_dq(T, COORDS[i])
+        e += mu / 2 * sum((m * g * d_dq(di, COORDS[i]) for m, g, di in zip(ms, G, d)), sp.S(0))
+        h.append(trig_reduce(e))
+    return M, h, d
 
 
-def emit(name, args, outputs, doc):
+class Coefficients:
+    """Parameter-only coefficients, shared by all generated functions: k[0] = L, then k[j]."""
+
+    def __init__(self):
+        self.exprs = [L]
+        self.index = {L: 0}
+
+    def symbol(self, expr):
+        """k[j] (or -k[j]) standing for the parameter expression ``expr``."""
+        expr = sp.factor(expr)
+        if expr.is_Number:  # a plain number stays a literal
+            return expr
+        if expr in self.index:
+            return KVEC[self.index[expr]]
+        if -expr in self.index:
+            return -KVEC[self.index[-expr]]
+        self.index[expr] = len(self.exprs)
+        self.exprs.append(expr)
+        return KVEC[self.index[expr]]
+
+
+def collect(e, gens, coeffs: Coefficients, param_sub):
+    """``e`` as sum_j k[j] * monomial_j in ``gens`` (the state variables)."""
+    out = sp.S(0)
+    for monom, c in sp.Poly(e, *gens).terms():
+        if c.subs(param_sub) == 0:
+            continue
+        out += coeffs.symbol(c.subs(param_sub)) * sp.Mul(*(g**p for g, p in zip(gens, monom)))
+    return out
+
+
+def _code(e):
+    return sp.pycode(e, fully_qualified_modules=False)
+
+
+def emit_state_function(name, args, header, gravity, outputs, gens, coeffs, param_sub, doc):
+    """Source of a per-state function: trig and l2 lines, the gravity factors, then the outputs
+    (common subexpressions shared), every parameter combination read from ``k``."""
+    lines = [f"def {name}({', '.join(str(a) for a in args)}, k):", f'    """{doc}"""']
+    lines += [f"    {lhs} = {rhs}" for lhs, rhs in header]
+    if gravity:
+        gd = [collect(dv, gens, coeffs, param_sub) for _, dv in gravity]
+        repl, red = sp.cse(gd, symbols=sp.numbered_symbols("y"), optimizations="basic")
+        lines += [f"    {s} = {_code(v)}" for s, v in repl]
+        for (g, _), dv in zip(gravity, red):
+            dname = "d" + str(g)[1:]
+            lines.append(f"    {dname} = {_code(dv)}")
+            lines.append(f"    {g} = 1/({dname}*sqrt({dname}))")
+    col = [collect(e, gens, coeffs, param_sub) for e in outputs]
+    repl, red = sp.cse(col, symbols=sp.numbered_symbols("x"), optimizations="basic")
+    lines += [f"    {s} = {_code(v)}" for s, v in repl]
+    lines.append(f"    return ({', '.join(_code(e) for e in red)},)")
+    return "\n".join(lines) + "\n"
+
+
+def emit_plain(name, args, outputs, doc):
     """Python source of a function computing ``outputs`` with common subexpressions."""
     repl, reduced = sp.cse(outputs, symbols=sp.numbered_symbols("x"), optimizations="basic")
     lines = [f"def {name}({', '.join(str(a) for a in args)}):", f'    """{doc}"""']
     for sym, expr in repl:
-        lines.append(f"    {sym} = {sp.pycode(expr, fully_qualified_modules=False)}")
-    body = ", ".join(sp.pycode(e, fully_qualified_modules=False) for e in reduced)
-    lines.append(f"    return ({body},)")
+        lines.append(f"    {sym} = {_code(expr)}")
+    lines.append(f"    return ({', '.join(_code(e) for e in reduced)},)")
     return "\n".join(lines) + "\n"
+
+
+def emit_derived(coeffs: Coefficients):
+    """``derived_parameters``: the array k of every per-state function, from the parameters."""
+    repl, red = sp.cse(coeffs.exprs, symbols=sp.numbered_symbols("x"), optimizations="basic")
+    lines = [f"def derived_parameters({', '.join(str(a) for a in PARAMS)}):",
+             '    """Parameter combinations k of the per-state functions (k[0] = L), computed once per\n'
+             '    parameter set; r0, omega0: the reduced models\' reference circle."""',
+             f"    {Mtot} = {mA} + {mB} + {mD}"]
+    lines += [f"    {s} = {_code(v)}" for s, v in repl]
+    lines.append(f"    return ({', '.join(_code(e) for e in red)},)")
+    return "\n".join(lines) + "\n"
+
+
+def kinematics_outputs(f):
+    """Rotating-frame positions and inertial velocities (x, y per mass), in the angles."""
+    cs = (sp.cos(th1), sp.sin(th1), sp.cos(th2), sp.sin(th2))
+    pos = rotating_frame_positions(f, cs, L - l1)
+
+    def deriv(e, q):
+        return {"r": e.diff(r), "theta1": e.diff(th1), "theta2": e.diff(th2),
+                "l1": e.diff(l1)}[q]
+    vel = velocities(pos, deriv)
+    return [c for R in pos for c in R] + [c for v in vel for c in v]
 
 
 def generate() -> str:
     """The full text of ``_generated.py``."""
-    parts = [
-        '"""GENERATED by tools/derive_equations.py from the Lagrangian: do not edit.\n\n'
-        "Every function works elementwise on floats or numpy arrays of one shape (a batch).\n"
-        "Mass matrices are returned as their upper triangle, row by row.\n"
-        '"""\n'
-        "from numpy import cos, sin, sqrt  # noqa: F401\n\n"
-    ]
-    params = [mA, mB, mD, L, mu, ratio_B, ratio_D]
-    state_args = [r, th1, th2, l1, rd, nud, th1d, th2d, l1d]
+    parts = []
+    coeffs = Coefficients()
     free = [2, 3, 4]  # theta1, theta2, l1 rows/cols of the reduced models
+    trig = [("c1", "cos(theta1)"), ("s1", "sin(theta1)"), ("c2", "cos(theta2)"),
+            ("s2", "sin(theta2)"), ("l2", "k[0] - l1")]
+    rates = [th1d, th2d, l1d]
     for f in ("a", "c"):
-        M, h, pos, vel = lagrange_terms(f)
+        M, h, d = lagrange_terms(f)
         upper = [M[i, j] for i in range(5) for j in range(i, 5)]
-        parts.append("\n" + emit(
-            f"full_terms_{f}", state_args + params, upper + h,
+        gens = [r, rd, nud, l1, l2, c1, s1, c2, s2] + rates + list(G)
+        gravity = [(g, dv) for g, dv in zip(G, d)]
+        parts.append("\n" + emit_state_function(
+            f"full_terms_{f}", [r, th1, th2, l1, rd, nud, th1d, th2d, l1d],
+            trig, gravity, upper + h, gens, coeffs, {},
             f"Formulation {f.upper()}: upper triangle of M (15) then h (5); nu is cyclic."))
         sub = {r: r0, rd: 0, nud: w0}
         upper_red = [M[i, j].subs(sub) for a, i in enumerate(free) for j in free[a:]]
-        # h is already expanded in the velocities; substituting into that sum (no second
-        # sp.expand, which took minutes for formulation C) leaves fewer, shorter terms for cse.
-        h_red = [h[i].subs(sub) for i in free]
-        parts.append("\n" + emit(
-            f"reduced_terms_{f}", [th1, th2, l1, th1d, th2d, l1d, r0, w0] + params,
-            upper_red + h_red,
+        h_red = [sp.expand(h[i].subs(sub)) for i in free]
+        d_red = [sp.expand(dv.subs(sub)) for dv in d]
+        # A distance that is a parameter (|R_A| = r0 in formulation A) is folded into k.
+        gconst = {g: dv**sp.Rational(-3, 2) for g, dv in zip(G, d_red) if not dv.free_symbols - set(PARAMS)}
+        gravity = [(g, dv) for g, dv in zip(G, d_red) if g not in gconst]
+        gens = [l1, l2, c1, s1, c2, s2] + rates + [g for g, _ in gravity]
+        parts.append("\n" + emit_state_function(
+            f"reduced_terms_{f}", [th1, th2, l1, th1d, th2d, l1d],
+            trig, gravity, upper_red + h_red, gens, coeffs, gconst,
             f"Formulation {f.upper()} on the circle r = r0, nu = omega0 t: rows/cols "
             "(theta1, theta2, l1) of M (upper 6) then h (3)."))
-        # Rotating-frame positions and inertial velocities (x, y per mass).
-        kin = [c for R in pos for c in R] + [c for v in vel for c in v]
-        parts.append("\n" + emit(
+        parts.append("\n" + emit_plain(
             f"kinematics_{f}", [r, th1, th2, l1, rd, nud, th1d, th2d, l1d, mA, mB, mD, L, ratio_B, ratio_D],
-            kin,
+            kinematics_outputs(f),
             f"Formulation {f.upper()}: positions of A, B, D (x, y each) then velocities, "
             "in the frame rotated by nu."))
-    return "".join(parts)
+    head = (
+        '"""GENERATED by tools/derive_equations.py from the Lagrangian: do not edit.\n\n'
+        "Every function works elementwise on floats or numpy arrays of one shape (a batch).\n"
+        "Mass matrices are returned as their upper triangle, row by row. The ``full_terms_*`` and\n"
+        "``reduced_terms_*`` functions take ``k = derived_parameters(...)`` (an array or tuple) after\n"
+        "the state.\n"
+        '"""\n'
+        "from numpy import cos, sin, sqrt  # noqa: F401\n\n"
+        f"#: Length of ``derived_parameters``'s tuple.\nN_DERIVED = {len(coeffs.exprs)}\n\n")
+    return head + "\n" + emit_derived(coeffs) + "".join(parts)
 
 
 def main(argv=None):

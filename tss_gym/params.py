@@ -5,7 +5,10 @@ Defaults are the paper's section 4.1 values (see ``../shared/MODEL.md``).
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
+
+import numpy as np
 
 EARTH_MU = 3.986004418e14  # m^3/s^2
 EARTH_RATE = 7.2921e-5  # rad/s, the paper's lost omega0 (MODEL.md)
@@ -85,10 +88,23 @@ class TSSParams:
         """Validate a climber position 0 < l1 < L."""
         return check_range(name, l1, 0.0, self.tether_length)
 
-    def symbolic_args(self) -> tuple[float, ...]:
-        """Parameter tail of the generated functions: m_A, m_B, m_D, L, mu, ratio_B, ratio_D."""
+    def symbolic_args(self) -> tuple:
+        """Parameter tail of the generated functions: m_A, m_B, m_D, L, mu, ratio_B, ratio_D,
+        then ``k``, the read-only float array of the parameter combinations that the generated
+        per-state equations take (``_generated.derived_parameters``, computed once per
+        parameter set, with r0 = orbit_radius and omega0 = orbit_rate)."""
+        return self._symbolic_args
+
+    @functools.cached_property
+    def _symbolic_args(self) -> tuple:
+        from .dynamics import _generated  # lazy: the dynamics package imports this module
+
         _, rb, rd = self.mass_ratios
-        return (self.m_A, self.m_B, self.m_D, self.tether_length, self.mu, rb, rd)
+        head = (self.m_A, self.m_B, self.m_D, self.tether_length, self.mu, rb, rd)
+        k = np.array(_generated.derived_parameters(*head, self.orbit_radius, self.orbit_rate),
+                     dtype=float)
+        k.flags.writeable = False
+        return head + (k,)
 
 
 def check_formulation(formulation: str) -> str:

@@ -1,5 +1,5 @@
 """The committed ``tss_gym/dynamics/_generated.py`` is exactly what ``tools/derive_equations.py``
-generates from the Lagrangian now (about 20 s of sympy on one core)."""
+generates from the Lagrangian now (a few seconds of sympy on one core)."""
 import importlib.util
 import pathlib
 

@@ -102,44 +102,105 @@ if ENABLED:
         return z0, z1, z2
 
     @_jit
+    def _reduced_acc(terms, th1, th2, th1d, th2d, l1, l1d, l1dd, q0, q1, q2, free, k):
+        """Accelerations (theta1_ddot, theta2_ddot, l1_ddot) of one reduced state (scalars):
+        l1_ddot from the 3x3 solve if ``free``, else the prescribed ``l1dd`` (q2 unused)."""
+        if terms == 0:
+            v = _reduced_a(th1, th2, l1, th1d, th2d, l1d, k)
+        else:
+            v = _reduced_c(th1, th2, l1, th1d, th2d, l1d, k)
+        if free:
+            return _solve3(v[0], v[1], v[2], v[3], v[4], v[5], q0 - v[6], q1 - v[7], q2 - v[8])
+        b0 = q0 - v[6] - v[2] * l1dd
+        b1 = q1 - v[7] - v[4] * l1dd
+        det = v[0] * v[3] - v[1] * v[1]
+        return (v[3] * b0 - v[1] * b1) / det, (v[0] * b1 - v[1] * b0) / det, l1dd
+
+    @_jit
     def _reduced_deriv(terms, x, Q, l1, l1d, l1dd, free, pars, out):
-        r0, w0, mA, mB, mD, L, mu, rB, rD = pars
+        """Derivative ``out`` of one reduced state ``x`` under forces ``Q``; the climber at
+        (l1, l1d, l1dd) unless ``free`` (then from x). ``pars``: ``CircularModel._kernel_pars``."""
+        k = pars[9]  # (r0, omega0) + TSSParams.symbolic_args(): the derived parameters
+        q2 = 0.0
         if free:
             l1, l1d = x[4], x[5]
-        if terms == 0:
-            v = _reduced_a(x[0], x[1], l1, x[2], x[3], l1d, r0, w0, mA, mB, mD, L, mu, rB, rD)
-        else:
-            v = _reduced_c(x[0], x[1], l1, x[2], x[3], l1d, r0, w0, mA, mB, mD, L, mu, rB, rD)
-        out[0], out[1] = x[2], x[3]
+            q2 = Q[2]
+        a0, a1, a2 = _reduced_acc(terms, x[0], x[1], x[2], x[3], l1, l1d, l1dd,
+                                  Q[0], Q[1], q2, free, k)
+        out[0], out[1], out[2], out[3] = x[2], x[3], a0, a1
         if free:
-            a0, a1, a2 = _solve3(v[0], v[1], v[2], v[3], v[4], v[5],
-                                 Q[0] - v[6], Q[1] - v[7], Q[2] - v[8])
-            out[2], out[3], out[4], out[5] = a0, a1, l1d, a2
-        else:
-            b0 = Q[0] - v[6] - v[2] * l1dd
-            b1 = Q[1] - v[7] - v[4] * l1dd
-            det = v[0] * v[3] - v[1] * v[1]
-            out[2] = (v[3] * b0 - v[1] * b1) / det
-            out[3] = (v[0] * b1 - v[1] * b0) / det
+            out[4], out[5] = l1d, a2
+
+    @_jit
+    def _reduced_rk4_state(terms, t1, t2, w1, w2, l, ld, q0, q1, q2, prof, p, h, substeps, free, k):
+        """RK4 of one reduced state given as scalars (l, ld, q2 used only if ``free``); prof
+        (P, substeps, 3, 3), row ``p``. Returns the new (theta1, theta2, theta1_dot, theta2_dot,
+        l1, l1_dot). The stages live in scalars, each the arithmetic of :func:`_reduced_deriv`
+        and ``x + h/2 k`` etc., so every caller gets the same numbers."""
+        for s in range(substeps):
+            if free:
+                l_1, ld_1, ldd_1 = l, ld, 0.0
+            else:
+                l_1, ld_1, ldd_1 = prof[p, s, 0, 0], prof[p, s, 0, 1], prof[p, s, 0, 2]
+            a_1, b_1, c_1 = _reduced_acc(terms, t1, t2, w1, w2, l_1, ld_1, ldd_1, q0, q1, q2, free, k)
+            T1, T2 = t1 + h / 2 * w1, t2 + h / 2 * w2
+            W1_2, W2_2 = w1 + h / 2 * a_1, w2 + h / 2 * b_1
+            if free:
+                l_2, ld_2, ldd_2 = l + h / 2 * ld, ld + h / 2 * c_1, 0.0
+            else:
+                l_2, ld_2, ldd_2 = prof[p, s, 1, 0], prof[p, s, 1, 1], prof[p, s, 1, 2]
+            a_2, b_2, c_2 = _reduced_acc(terms, T1, T2, W1_2, W2_2, l_2, ld_2, ldd_2, q0, q1, q2, free, k)
+            T1, T2 = t1 + h / 2 * W1_2, t2 + h / 2 * W2_2
+            W1_3, W2_3 = w1 + h / 2 * a_2, w2 + h / 2 * b_2
+            if free:
+                l_3, ld_3 = l + h / 2 * ld_2, ld + h / 2 * c_2
+            else:
+                l_3, ld_3 = l_2, ld_2
+            a_3, b_3, c_3 = _reduced_acc(terms, T1, T2, W1_3, W2_3, l_3, ld_3, ldd_2, q0, q1, q2, free, k)
+            T1, T2 = t1 + h * W1_3, t2 + h * W2_3
+            W1_4, W2_4 = w1 + h * a_3, w2 + h * b_3
+            if free:
+                l_4, ld_4, ldd_4 = l + h * ld_3, ld + h * c_3, 0.0
+            else:
+                l_4, ld_4, ldd_4 = prof[p, s, 2, 0], prof[p, s, 2, 1], prof[p, s, 2, 2]
+            a_4, b_4, c_4 = _reduced_acc(terms, T1, T2, W1_4, W2_4, l_4, ld_4, ldd_4, q0, q1, q2, free, k)
+            t1 = t1 + h / 6 * (w1 + 2 * W1_2 + 2 * W1_3 + W1_4)
+            t2 = t2 + h / 6 * (w2 + 2 * W2_2 + 2 * W2_3 + W2_4)
+            w1 = w1 + h / 6 * (a_1 + 2 * a_2 + 2 * a_3 + a_4)
+            w2 = w2 + h / 6 * (b_1 + 2 * b_2 + 2 * b_3 + b_4)
+            if free:
+                l, ld = (l + h / 6 * (ld + 2 * ld_2 + 2 * ld_3 + ld_4),
+                         ld + h / 6 * (c_1 + 2 * c_2 + 2 * c_3 + c_4))
+        return t1, t2, w1, w2, l, ld
 
     @_jit
     def _reduced_row(terms, x, Q, prof, h, substeps, free, pars, k1, k2, k3, k4, xs):
-        """RK4 of one reduced state ``x`` (n,), in place; prof (substeps, 3, 3)."""
-        n = x.shape[0]
-        for s in range(substeps):
-            p0, pm, p1 = prof[s, 0], prof[s, 1], prof[s, 2]
-            _reduced_deriv(terms, x, Q, p0[0], p0[1], p0[2], free, pars, k1)
-            for j in range(n):
-                xs[j] = x[j] + h / 2 * k1[j]
-            _reduced_deriv(terms, xs, Q, pm[0], pm[1], pm[2], free, pars, k2)
-            for j in range(n):
-                xs[j] = x[j] + h / 2 * k2[j]
-            _reduced_deriv(terms, xs, Q, pm[0], pm[1], pm[2], free, pars, k3)
-            for j in range(n):
-                xs[j] = x[j] + h * k3[j]
-            _reduced_deriv(terms, xs, Q, p1[0], p1[1], p1[2], free, pars, k4)
-            for j in range(n):
-                x[j] = x[j] + h / 6 * (k1[j] + 2 * k2[j] + 2 * k3[j] + k4[j])
+        """RK4 of one reduced state ``x`` (n,), in place; prof (substeps, 3, 3). k1..k4, xs:
+        workspaces (n,) of the former array form, unused (the stages live in scalars)."""
+        p4 = np.ascontiguousarray(prof).reshape((1, prof.shape[0], 3, 3))
+        q2, l, ld = 0.0, 0.0, 0.0
+        if free:
+            q2, l, ld = Q[2], x[4], x[5]
+        r = _reduced_rk4_state(terms, x[0], x[1], x[2], x[3], l, ld, Q[0], Q[1], q2, p4, 0,
+                               h, substeps, free, pars[9])
+        x[0], x[1], x[2], x[3] = r[0], r[1], r[2], r[3]
+        if free:
+            x[4], x[5] = r[4], r[5]
+
+    @_jit
+    def _reduced_rows(terms, X, Qs, prof, h, substeps, free, pars, lo, hi, out):
+        """RK4 of rows lo..hi-1 of X into out (the body of the batch kernels)."""
+        k = pars[9]
+        ps = 1 if prof.shape[0] > 1 else 0  # row stride into prof
+        for i in range(lo, hi):
+            q2, l, ld = 0.0, 0.0, 0.0
+            if free:
+                q2, l, ld = Qs[i, 2], X[i, 4], X[i, 5]
+            r = _reduced_rk4_state(terms, X[i, 0], X[i, 1], X[i, 2], X[i, 3], l, ld, Qs[i, 0],
+                                   Qs[i, 1], q2, prof, i * ps, h, substeps, free, k)
+            out[i, 0], out[i, 1], out[i, 2], out[i, 3] = r[0], r[1], r[2], r[3]
+            if free:
+                out[i, 4], out[i, 5] = r[4], r[5]
 
     @_jit
     def reduced_rk4(terms, X, Qs, prof, h, substeps, free, pars):
@@ -147,36 +208,30 @@ if ENABLED:
 
         prof: (P, substeps, 3, 3) climber (l1, l1_dot, l1_ddot) at each substep's t, t + h/2,
         t + h (ignored when the climber is free); P = 1 (shared) or N (one per row)."""
-        N, n = X.shape
-        out = X.copy()
-        w = np.empty((5, n))
-        ps = 1 if prof.shape[0] > 1 else 0  # row stride into prof
-        for i in range(N):
-            _reduced_row(terms, out[i], Qs[i], prof[i * ps], h, substeps, free, pars,
-                         w[0], w[1], w[2], w[3], w[4])
+        out = np.empty_like(X)
+        _reduced_rows(terms, X, Qs, prof, h, substeps, free, pars, 0, X.shape[0], out)
         return out
 
     @_pjit
     def reduced_rk4_parallel(terms, X, Qs, prof, h, substeps, free, pars):
         """:func:`reduced_rk4` with the rows shared among numba's threads (same arithmetic)."""
-        N, n = X.shape
-        out = X.copy()
-        w = np.empty((N, 5, n))
-        ps = 1 if prof.shape[0] > 1 else 0  # row stride into prof
-        for i in numba.prange(N):
-            _reduced_row(terms, out[i], Qs[i], prof[i * ps], h, substeps, free, pars,
-                         w[i, 0], w[i, 1], w[i, 2], w[i, 3], w[i, 4])
+        N = X.shape[0]
+        out = np.empty_like(X)
+        nchunks = (N + 63) // 64
+        for c in numba.prange(nchunks):
+            _reduced_rows(terms, X, Qs, prof, h, substeps, free, pars, c * 64,
+                          min(N, c * 64 + 64), out)
         return out
 
     @_jit
     def _full_deriv(terms, x, Q, l1, l1d, l1dd, prescribed, pars, out):
-        mA, mB, mD, L, mu, rB, rD = pars
+        k = pars[7]  # TSSParams.symbolic_args(): the derived parameters
         if prescribed:
             x[4], x[9] = l1, l1d
         if terms == 0:
-            v = _full_a(x[0], x[2], x[3], x[4], x[5], x[6], x[7], x[8], x[9], mA, mB, mD, L, mu, rB, rD)
+            v = _full_a(x[0], x[2], x[3], x[4], x[5], x[6], x[7], x[8], x[9], k)
         else:
-            v = _full_c(x[0], x[2], x[3], x[4], x[5], x[6], x[7], x[8], x[9], mA, mB, mD, L, mu, rB, rD)
+            v = _full_c(x[0], x[2], x[3], x[4], x[5], x[6], x[7], x[8], x[9], k)
         M = np.empty((5, 5))
         k = 0
         for i in range(5):

@@ -63,7 +63,7 @@ def full_terms(formulation: str, x, params: TSSParams):
     f = check_formulation(formulation)
     x = np.asarray(x, dtype=float)
     r, _, th1, th2, l1, rd, nud, th1d, th2d, l1d = np.moveaxis(x, -1, 0)
-    vals = _FULL[f](r, th1, th2, l1, rd, nud, th1d, th2d, l1d, *params.symbolic_args())
+    vals = _FULL[f](r, th1, th2, l1, rd, nud, th1d, th2d, l1d, params.symbolic_args()[7])
     shape = x.shape[:-1]
     return _symmetric(vals[:15], 5, shape), _vector(vals[15:], shape)
 
@@ -78,7 +78,7 @@ def reduced_terms(formulation: str, theta, theta_dot, l1, l1_dot, params: TSSPar
     theta = np.asarray(theta, dtype=float)
     theta_dot = np.asarray(theta_dot, dtype=float)
     vals = _REDUCED[f](theta[..., 0], theta[..., 1], l1, theta_dot[..., 0], theta_dot[..., 1],
-                       l1_dot, params.orbit_radius, params.orbit_rate, *params.symbolic_args())
+                       l1_dot, params.symbolic_args()[7])
     shape = np.broadcast_shapes(theta.shape[:-1], np.shape(l1), np.shape(l1_dot))
     return _symmetric(vals[:6], 3, shape), _vector(vals[6:], shape)
 
