@@ -48,6 +48,11 @@ from tss_gym.readme_blocks import replace_block  # noqa: E402
 TARGET_SINGLE = {"circular": 0.5, "full": 0.2}
 TARGET_VEC = 1_000_000  # env-steps/s at N = 1024, circular envs
 TARGET_PPO = 2.0
+#: (n_envs, n_steps, batch_size, n_epochs) of the PPO rows; None: the project's hyperparameters
+#: (agents/hyperparams.yaml: 4 envs x 512 steps, batch 256, 10 epochs). The last row is a
+#: many-env configuration (the regime a vectorized env is for): 256 envs x 8 steps = 2,048 steps
+#: per update, as the project's, with batch 2,048 and 5 epochs.
+PPO_CONFIGS = [(4, 512, None, None), (64, 32, None, None), (256, 8, 2048, 5)]
 
 
 # ---- timing ----------------------------------------------------------------------------------
@@ -221,13 +226,18 @@ def bench_ppo(env_id, configs, updates):
     torch.set_num_threads(1)
     rows = []
     hp = get_hyperparams(env_id, "ppo")
-    for n_envs, n_steps in configs:
+    for n_envs, n_steps, batch_size, n_epochs in configs:
         res = {"dummy": 0.0, "native": 0.0}
         models = {}
         for vec in ("dummy", "native"):
             kw = sb3_kwargs(hp)
             kw.update(n_steps=n_steps, device="cpu", seed=0, verbose=0)
+            if batch_size is not None:
+                kw["batch_size"] = batch_size
+            if n_epochs is not None:
+                kw["n_epochs"] = n_epochs
             kw.setdefault("batch_size", 256)
+            kw.setdefault("n_epochs", 10)
             kw["batch_size"] = min(kw["batch_size"], n_steps * n_envs)
             venv = make_vec(env_id, n_envs, 0, {}, vec=vec)
             models[vec] = PPO(hp.get("policy", "MlpPolicy"), venv, **kw)
@@ -242,8 +252,9 @@ def bench_ppo(env_id, configs, updates):
             model.get_env().close()
         ratio = res["native"] / res["dummy"]
         rows.append({"env": env_id, "n_envs": n_envs, "n_steps": n_steps,
-                     "batch_size": min(hp.get("batch_size", 256), n_steps * n_envs),
-                     "n_epochs": hp.get("n_epochs"), "dummy": res["dummy"], "native": res["native"],
+                     "batch_size": kw["batch_size"], "n_epochs": kw["n_epochs"],
+                     "project_hyperparameters": batch_size is None and n_epochs is None,
+                     "dummy": res["dummy"], "native": res["native"],
                      "ratio": ratio, "target": TARGET_PPO, "met": ratio >= TARGET_PPO})
         print(f"  PPO {env_id} n_envs={n_envs}: dummy {res['dummy']:.0f}, native {res['native']:.0f} "
               f"timesteps/s ({ratio:.2f}x)", flush=True)
@@ -352,13 +363,16 @@ def markdown(res: dict) -> str:
         cart.setdefault(r["N"], r["cartpole_env_steps_per_s"])
     out.append("| *CartPole-v1 (yardstick)* | " + " | ".join(fmt(cart[n]) for n in sizes) + " | | | |")
     if res.get("ppo"):
-        out += ["", "**PPO** (`model.learn`, the project's PPO hyperparameters (4 envs x 512 steps, "
-                "batch 256, 10 epochs); other rows keep 2,048 steps per update with more envs; torch 1 "
-                "thread; 2 updates, best of 2 interleaved runs) timesteps/s:", "",
-                "| env | n_envs x n_steps | DummyVecEnv | native | ratio | target 2x |",
-                "| --- | --- | ---: | ---: | ---: | :---: |"]
+        out += ["", "**PPO** (`model.learn` timesteps/s, the project's PPO hyperparameters "
+                "(`agents/hyperparams.yaml`) except where the row says; every row 2,048 steps per "
+                "update; torch 1 thread; 2 updates, best of 2 interleaved runs; DummyVecEnv of "
+                "`gym.make` envs with SB3's `Monitor`, as `train.py --vec dummy`):", "",
+                "| env | n_envs x n_steps | batch, epochs | DummyVecEnv | native | ratio | target 2x |",
+                "| --- | --- | --- | ---: | ---: | ---: | :---: |"]
         for r in res["ppo"]:
-            out.append(f"| {short(r['env'])} | {r['n_envs']} x {r['n_steps']} | {fmt(r['dummy'])} | "
+            hp = "project's" if r.get("project_hyperparameters") else "many-env"
+            out.append(f"| {short(r['env'])} | {r['n_envs']} x {r['n_steps']} | {r['batch_size']}, "
+                       f"{r['n_epochs']} ({hp}) | {fmt(r['dummy'])} | "
                        f"{fmt(r['native'])} | {r['ratio']:.2f} | {'yes' if r['met'] else 'no'} |")
     sd = res.get("sdre", {})
     if sd.get("rows"):
@@ -390,10 +404,10 @@ def notes(res: dict) -> str:
     if miss_single:
         lines.append("Single env, targets missed: " + ", ".join(
             f"{short(r['env'])} {r['ratio']:.2f}x of {r['target']:.1f}x" for r in miss_single)
-            + ". A tss-gym step is a compiled RK4 step (2 substeps, 8 evaluations of the generated "
-            "equations, a few microseconds) plus the Python/numpy of the cost, termination, "
-            "observation and info (a dozen small-array numpy calls, about 1 us each); Pendulum-v1 "
-            "is a handful of float operations.")
+            + ". A tss-gym step is one compiled call (RK4 with 2 substeps = 8 evaluations of the "
+            "generated equations, then the termination, cost, observation and info kinematics) "
+            "plus the Python of the info dict and the wrappers; Pendulum-v1 is a handful of float "
+            "operations.")
     miss_vec = [r for r in res["vector"] if r.get("target") and not r["met"]]
     if miss_vec:
         import inspect
@@ -418,17 +432,27 @@ def notes(res: dict) -> str:
                      "env: one core, shared; the target needs the second core, which the machine's "
                      "other processes hold most of the time.")
     la, lb = res["load_before"][0], res["load_after"][0]
-    lines.append(f"Load: the machine's 1-minute load average was {la:.1f} before and {lb:.1f} after "
-                 f"the run on {res['machine']['usable_cpus']} CPUs (other processes running): every "
-                 "figure is a share of contended cores, and the threaded kernel gains only what the "
-                 "other processes leave of the second core.")
+    cpus = res["machine"]["usable_cpus"]
+    if la < 0.5:
+        lines.append(f"Load: the machine was otherwise idle when the run started (1-minute load "
+                     f"average {la:.1f} on {cpus} CPUs; {lb:.1f} after, this run included).")
+    else:
+        lines.append(f"Load: the machine's 1-minute load average was {la:.1f} before and {lb:.1f} "
+                     f"after the run on {cpus} CPUs (other processes running): every figure is a "
+                     "share of contended cores, and the threaded kernel gains only what the other "
+                     "processes leave of the second core.")
     miss_ppo = [r for r in res.get("ppo", []) if not r["met"]]
     if miss_ppo:
-        lines.append("PPO 2x missed: " + ", ".join(f"n_envs {r['n_envs']}: {r['ratio']:.2f}x"
-                                                    for r in miss_ppo)
-                     + ". PPO's own work (policy forward per step, 10 epochs of minibatch updates per "
-                     "rollout) bounds the gain: the environment is only part of the time even with "
-                     "DummyVecEnv, and the native env removes only that part.")
+        lines.append("PPO 2x not reached in: " + ", ".join(
+            f"{r['n_envs']} envs, batch {r['batch_size']}, {r['n_epochs']} epochs: {r['ratio']:.2f}x"
+            for r in miss_ppo)
+            + ". The ratio is (PPO's own work + the env's) / (PPO's own work + the native env's): "
+            "PPO's own work (a policy forward per vector step, n_epochs passes of minibatch "
+            "updates per rollout) is the same on both sides, and with few envs or many small "
+            "minibatches it is most of the time; the single env is itself a compiled step, so "
+            "what DummyVecEnv adds per env-step is its Python loop and the deep copy of each "
+            "step's info dict. With many envs and larger minibatches (the last row) the env part "
+            "is large enough for the native env's gain to show.")
     return "\n\n".join(lines)
 
 
@@ -469,7 +493,7 @@ def main(argv=None):
     res["kernel"] = bench_kernel(min_time) if not args.quick else []
     res["vector"] = bench_vector(sel, (1, 64, 1024), min_time)
     res["ppo"] = bench_ppo("tss_gym/Libration-A-v0",
-                           [(4, 512), (16, 128), (64, 32)] if not args.quick else [(4, 64)],
+                           PPO_CONFIGS if not args.quick else [(4, 64, None, None)],
                            updates=1 if args.quick else 2)
     res["sdre"] = bench_sdre(["Libration-A-v0"] if args.quick else ["Libration-A-v0", "ClimberTransfer-A-v0"],
                              steps=5 if args.quick else 20, batch=64)

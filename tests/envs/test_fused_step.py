@@ -146,3 +146,80 @@ def test_info_arrays_are_fresh_each_step():
         if k != "state":
             np.testing.assert_array_equal(info[k], v)
     assert env.unwrapped._x[0] != 123.0
+
+
+def _vector_pair(env_id, n, **kw):
+    from tss_gym.envs.vector import make_vector
+    fused, ref = make_vector(env_id, n, **kw), make_vector(env_id, n, **kw)
+    ref._fused = False  # the batched numpy rules around the same compiled RK4
+    return fused, ref
+
+
+def _assert_same_vector_step(s1, s2, where):
+    for k, (v1, v2) in enumerate(zip(s1[:4], s2[:4])):
+        np.testing.assert_allclose(v1, v2, rtol=1e-6 if k == 0 else RTOL, atol=1e-9,
+                                   err_msg=f"{where}: item {k}")
+    i1, i2 = s1[4], s2[4]
+    assert set(i1) == set(i2), where
+    for key in ("state", "time", "forces", "cost_state", "cost_action", "penalty", "step",
+                "positions", "velocities", "target"):
+        if key in i2:
+            np.testing.assert_allclose(i1[key], i2[key], rtol=RTOL, atol=0, err_msg=f"{where}: {key}")
+    assert list(i1["termination"]) == list(i2["termination"]), where
+    if "final_info" in i2:
+        assert list(i1["final_info"]["termination"]) == list(i2["final_info"]["termination"])
+        np.testing.assert_allclose(i1["final_info"]["state"], i2["final_info"]["state"], rtol=RTOL)
+
+
+@pytest.mark.parametrize("threaded", [False, True])
+def test_vector_fused_step_matches_the_reference(env_id, threaded, monkeypatch):
+    """The vector env's compiled step (serial, and the threaded chunks) against its numpy
+    rules, with autoreset and kinematics, copies at different times (prescribed climber)."""
+    monkeypatch.setattr(_fast, "PARALLEL_MIN_ROWS", 4 if threaded else None)
+    kw = dict(episode_steps=25, info_kinematics=True)
+    if "FullOrbit" not in env_id:
+        kw.update(angle_bound=0.03, init_angle=0.029)
+    fused, ref = _vector_pair(env_id, 9, **kw)
+    o1, _ = fused.reset(seed=3)
+    o2, _ = ref.reset(seed=3)
+    np.testing.assert_array_equal(o1, o2)
+    rng = np.random.default_rng(0)
+    done = 0
+    for k in range(40):
+        a = rng.uniform(-1.2, 1.2, fused.action_space.shape)
+        s1, s2 = fused.step(a), ref.step(a)
+        _assert_same_vector_step(s1, s2, f"{env_id} step {k}")
+        done += int(np.sum(s1[2] | s1[3]))
+    assert done > 0
+    assert fused._fused and ref._fused is False
+
+
+def test_vector_failed_rows_match():
+    """Rows whose climber crosses the tether end within the step fail (the last finite state
+    kept, climber_limit); the other rows step on."""
+    env_id = "tss_gym/ClimberTransfer-C-v0"
+    fused, ref = _vector_pair(env_id, 4, angle_bound=None, info_kinematics=True)
+    x = fused.env.model.initial_state().copy()
+    i, j = fused.task.climber_index
+    x[i], x[j] = fused.params.tether_length - fused.params.l_min - 1e3, 800.0
+    mask = np.array([True, False, True, False])
+    for v in (fused, ref):
+        v.reset(seed=0)
+        v.reset(seed=0, options={"state": x, "reset_mask": mask})
+    a = np.zeros((4, 3))
+    s1, s2 = fused.step(a), ref.step(a)
+    _assert_same_vector_step(s1, s2, env_id)
+    assert list(s1[2]) == [True, False, True, False]
+    assert list(s1[4]["final_info"]["termination"])[::2] == ["climber_limit"] * 2
+
+
+def test_vector_non_finite_action_raises():
+    from tss_gym.envs.vector import make_vector
+    vec = make_vector("tss_gym/Libration-A-v0", 3)
+    vec.reset(seed=0)
+    x = vec._x.copy()
+    a = np.zeros((3, 2))
+    a[1, 0] = np.nan
+    with pytest.raises(ValueError, match="actions must be finite"):
+        vec.step(a)
+    np.testing.assert_array_equal(vec._x, x)

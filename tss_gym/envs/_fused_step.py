@@ -124,14 +124,15 @@ if _fast.ENABLED:
         return code, failed, cs1, cost_state, cost_action, penalty
 
     @_njit
-    def fused_reduced(ints, floats, force_index, obs_index, vecs, Q, R, pars, kin_pars, prof, x0,
-                      t0, cs0, steps, target, clim1, action, x1, forces, obs, kin):
+    def _reduced_row_step(ints, floats, force_index, obs_index, vecs, Q, R, pars, kin_pars, prof,
+                          x0, t0, cs0, steps, target, clim1, action, x1, forces, obs, kin, want_kin):
         """One env step of the circular-orbit model from ``x0`` at ``t0`` under ``action`` (the
-        constants packed by :class:`FusedStep`). Writes ``x1``, ``forces``, ``obs`` (float32) and
-        ``kin`` (inertial positions then velocities of A, B, D, (2, 3, 2)); returns ``(code,
-        failed, cs1, cost_state, cost_action, penalty)``: ``code`` -1 for a non-finite action,
-        else 0 (running) or ``1 + TERMINATION_REASONS.index(reason)``; on a failed step ``obs``
-        and ``kin`` are not set."""
+        constants packed by :class:`FusedStep`; ``prof`` (substeps, 3, 3) the climber samples).
+        Writes ``x1``, ``forces``, ``obs`` (float32) and, if ``want_kin``, ``kin`` (inertial
+        positions then velocities of A, B, D, (2, 3, 2)); returns ``(code, failed, cs1,
+        cost_state, cost_action, penalty)``: ``code`` -1 for a non-finite action, else 0
+        (running) or ``1 + TERMINATION_REASONS.index(reason)``; on a failed step ``obs`` and
+        ``kin`` are not set."""
         n = x0.shape[0]
         a = np.empty(force_index.shape[0])
         if not _action_forces(action, force_index, vecs[2], a, forces):
@@ -139,11 +140,11 @@ if _fast.ENABLED:
         for i in range(n):
             x1[i] = x0[i]
         w = np.empty((5, n))
-        _reduced_row(ints[1], x1, forces, prof[0], floats[1], ints[2], ints[3], pars,
+        _reduced_row(ints[1], x1, forces, prof, floats[1], ints[2], ints[3], pars,
                      w[0], w[1], w[2], w[3], w[4])
         res = _rules(ints, floats, obs_index, vecs, Q, R, x0, t0, cs0, steps, target, clim1, a,
                      x1, obs)
-        if not res[1]:  # the reduced state in the full 10-coordinate form, then kinematics
+        if want_kin and not res[1]:  # the reduced state in the full 10-coordinate form
             omega0 = floats[2]
             l1, l1d = clim1[0], clim1[1]
             if ints[4]:
@@ -155,9 +156,9 @@ if _fast.ENABLED:
         return res
 
     @_njit
-    def fused_full(ints, floats, force_index, obs_index, vecs, Q, R, pars, kin_pars, prof, x0,
-                   t0, cs0, steps, target, clim1, action, x1, forces, obs, kin):
-        """:func:`fused_reduced` for the full model (free climber)."""
+    def _full_row_step(ints, floats, force_index, obs_index, vecs, Q, R, pars, kin_pars, prof,
+                       x0, t0, cs0, steps, target, clim1, action, x1, forces, obs, kin, want_kin):
+        """:func:`_reduced_row_step` for the full model (free climber)."""
         n = x0.shape[0]
         a = np.empty(force_index.shape[0])
         if not _action_forces(action, force_index, vecs[2], a, forces):
@@ -165,13 +166,102 @@ if _fast.ENABLED:
         for i in range(n):
             x1[i] = x0[i]
         w = np.empty((5, n))
-        _full_row(ints[1], x1, forces, prof[0], floats[1], ints[2], ints[3], pars,
+        _full_row(ints[1], x1, forces, prof, floats[1], ints[2], ints[3], pars,
                   w[0], w[1], w[2], w[3], w[4])
         res = _rules(ints, floats, obs_index, vecs, Q, R, x0, t0, cs0, steps, target, clim1, a,
                      x1, obs)
-        if not res[1]:
+        if want_kin and not res[1]:
             _kinematics(ints[1], x1, kin_pars, kin)
         return res
+
+    @_njit
+    def fused_reduced(ints, floats, force_index, obs_index, vecs, Q, R, pars, kin_pars, prof, x0,
+                      t0, cs0, steps, target, clim1, action, x1, forces, obs, kin):
+        """The single env's step (:func:`_reduced_row_step` with the kinematics)."""
+        return _reduced_row_step(ints, floats, force_index, obs_index, vecs, Q, R, pars, kin_pars,
+                                 prof[0], x0, t0, cs0, steps, target, clim1, action, x1, forces,
+                                 obs, kin, True)
+
+    @_njit
+    def fused_full(ints, floats, force_index, obs_index, vecs, Q, R, pars, kin_pars, prof, x0,
+                   t0, cs0, steps, target, clim1, action, x1, forces, obs, kin):
+        """The single env's step (:func:`_full_row_step` with the kinematics)."""
+        return _full_row_step(ints, floats, force_index, obs_index, vecs, Q, R, pars, kin_pars,
+                              prof[0], x0, t0, cs0, steps, target, clim1, action, x1, forces,
+                              obs, kin, True)
+
+    # The vector env's steps: the row step on each row, serial; the threaded kernels split the
+    # rows into one chunk per numba thread and run the serial kernel on each.
+    @_njit
+    def reduced_batch(ints, floats, force_index, obs_index, vecs, Q, R, pars, kin_pars, prof,
+                      X0, T0, CS0, STEPS, TARGET, CLIM1, A, X1, F, OBS, KIN, want_kin, CODE,
+                      FAILED, OUT):
+        """:func:`_reduced_row_step` on each row (prof, CLIM1: one row shared, or N rows)."""
+        ps = 1 if prof.shape[0] > 1 else 0
+        cs = 1 if CLIM1.shape[0] > 1 else 0
+        for i in range(X0.shape[0]):
+            r = _reduced_row_step(ints, floats, force_index, obs_index, vecs, Q, R, pars, kin_pars,
+                                  prof[i * ps], X0[i], T0[i], CS0[i], STEPS[i], TARGET[i],
+                                  CLIM1[i * cs], A[i], X1[i], F[i], OBS[i], KIN[i], want_kin)
+            CODE[i], FAILED[i] = r[0], r[1]
+            OUT[i, 0], OUT[i, 1], OUT[i, 2], OUT[i, 3] = r[2], r[3], r[4], r[5]
+
+    @_njit
+    def full_batch(ints, floats, force_index, obs_index, vecs, Q, R, pars, kin_pars, prof,
+                   X0, T0, CS0, STEPS, TARGET, CLIM1, A, X1, F, OBS, KIN, want_kin, CODE,
+                   FAILED, OUT):
+        """:func:`_full_row_step` on each row."""
+        ps = 1 if prof.shape[0] > 1 else 0
+        cs = 1 if CLIM1.shape[0] > 1 else 0
+        for i in range(X0.shape[0]):
+            r = _full_row_step(ints, floats, force_index, obs_index, vecs, Q, R, pars, kin_pars,
+                               prof[i * ps], X0[i], T0[i], CS0[i], STEPS[i], TARGET[i],
+                               CLIM1[i * cs], A[i], X1[i], F[i], OBS[i], KIN[i], want_kin)
+            CODE[i], FAILED[i] = r[0], r[1]
+            OUT[i, 0], OUT[i, 1], OUT[i, 2], OUT[i, 3] = r[2], r[3], r[4], r[5]
+
+    _pnjit = numba.njit(cache=True, error_model="numpy", parallel=True)
+
+    @_njit
+    def _chunk(a, lo, hi):
+        """Rows lo:hi of a per-row array, or the array itself when it has one shared row."""
+        return a[lo:hi] if a.shape[0] > 1 else a
+
+    @_pnjit
+    def reduced_batch_threaded(ints, floats, force_index, obs_index, vecs, Q, R, pars, kin_pars,
+                               prof, X0, T0, CS0, STEPS, TARGET, CLIM1, A, X1, F, OBS, KIN,
+                               want_kin, CODE, FAILED, OUT, n_chunks):
+        """:func:`reduced_batch` in ``n_chunks`` chunks of rows on numba's threads."""
+        N = X0.shape[0]
+        size = (N + n_chunks - 1) // n_chunks
+        for c in numba.prange(n_chunks):
+            lo, hi = c * size, min(N, (c + 1) * size)
+            if lo < hi:
+                reduced_batch(ints, floats, force_index, obs_index, vecs, Q, R, pars, kin_pars,
+                              _chunk(prof, lo, hi), X0[lo:hi], T0[lo:hi], CS0[lo:hi],
+                              STEPS[lo:hi], TARGET[lo:hi], _chunk(CLIM1, lo, hi), A[lo:hi],
+                              X1[lo:hi], F[lo:hi], OBS[lo:hi], _chunk(KIN, lo, hi), want_kin,
+                              CODE[lo:hi], FAILED[lo:hi], OUT[lo:hi])
+
+    @_pnjit
+    def full_batch_threaded(ints, floats, force_index, obs_index, vecs, Q, R, pars, kin_pars,
+                            prof, X0, T0, CS0, STEPS, TARGET, CLIM1, A, X1, F, OBS, KIN,
+                            want_kin, CODE, FAILED, OUT, n_chunks):
+        """:func:`full_batch` in ``n_chunks`` chunks of rows on numba's threads."""
+        N = X0.shape[0]
+        size = (N + n_chunks - 1) // n_chunks
+        for c in numba.prange(n_chunks):
+            lo, hi = c * size, min(N, (c + 1) * size)
+            if lo < hi:
+                full_batch(ints, floats, force_index, obs_index, vecs, Q, R, pars, kin_pars,
+                           _chunk(prof, lo, hi), X0[lo:hi], T0[lo:hi], CS0[lo:hi],
+                           STEPS[lo:hi], TARGET[lo:hi], _chunk(CLIM1, lo, hi), A[lo:hi],
+                           X1[lo:hi], F[lo:hi], OBS[lo:hi], _chunk(KIN, lo, hi), want_kin,
+                           CODE[lo:hi], FAILED[lo:hi], OUT[lo:hi])
+
+    #: (full model?, threaded?) -> the batched kernel
+    BATCH = {(False, False): reduced_batch, (False, True): reduced_batch_threaded,
+             (True, False): full_batch, (True, True): full_batch_threaded}
 
 
 def supports(model) -> bool:
@@ -239,6 +329,50 @@ class FusedStep:
             self._fixed_prof[..., 0] = model.l1_fixed
             self._fixed_clim = np.array([model.l1_fixed, 0.0])
         self._no_clim = np.zeros(2)
+        self._full = full
+        self._kin_placeholder = None
+
+    def batch(self, t0, x0, cs0, steps, target, actions, want_kin: bool, threaded: bool = False):
+        """The step of a batch of copies (the vector env): ``t0`` (N,), ``x0`` (N, n), ``cs0``
+        (N,), ``steps`` (N,) after the step, ``target`` (N,) or None, ``actions`` (N, n_act).
+        Returns ``(code, failed, costs, x1, forces, obs, kin)``: ``costs`` (N, 4) = (cs1,
+        cost_state, cost_action, penalty); ``kin`` (N, 2, 3, 2) if ``want_kin``."""
+        task, N = self.task, x0.shape[0]
+        if self.prescribed:
+            u, inv = np.unique(t0, return_inverse=True)
+            samples = [self.model._samples_at(float(v), task.dt, task.substeps) for v in u]
+            prof = samples[0] if len(u) == 1 else np.concatenate(samples)[inv]
+            t1 = u + task.dt
+            pos, vel, _ = self.model.profile(t1)
+            clim1 = np.stack([pos, vel], axis=-1)
+            if len(u) > 1:
+                clim1 = clim1[inv]
+        elif self.fixed:
+            prof, clim1 = self._fixed_prof, self._fixed_clim[None]
+        else:
+            prof, clim1 = self._zero_prof, self._no_clim[None]
+        x1 = np.empty_like(x0)
+        forces = np.empty((N, task.force_dim))
+        obs = np.empty((N, task.obs_dim), dtype=np.float32)
+        kin = np.empty((N, 2, 3, 2)) if want_kin else self._no_kin(N)
+        code = np.empty(N, dtype=np.int64)
+        failed = np.empty(N, dtype=bool)
+        costs = np.empty((N, 4))
+        tg = np.full(N, math.nan) if target is None else target
+        args = (self.ints, self.floats, self.force_index, self.obs_index, self.vecs, self.Q,
+                self.R, self.pars, self.kin_pars, prof, x0, t0, cs0, steps.astype(float), tg,
+                clim1, actions, x1, forces, obs, kin, want_kin, code, failed, costs)
+        if threaded:
+            BATCH[self._full, True](*args, numba.get_num_threads())
+        else:
+            BATCH[self._full, False](*args)
+        return code, failed, costs, x1, forces, obs, kin
+
+    def _no_kin(self, N):
+        """A (N, 2, 3, 2) placeholder the kernels do not write (no kinematics wanted)."""
+        if self._kin_placeholder is None or len(self._kin_placeholder) != N:
+            self._kin_placeholder = np.empty((N, 2, 3, 2))
+        return self._kin_placeholder
 
     def __call__(self, x0, t0, cs0, steps, target, action):
         """``(code, failed, cs1, cost_state, cost_action, penalty, x1, forces, obs, kin)``."""

@@ -40,7 +40,8 @@ from gymnasium.utils import seeding
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
-from ..dynamics import inertial_kinematics, rk4_step
+from ..dynamics import _fast, inertial_kinematics, rk4_step
+from ._fused_step import FusedStep, supports
 from .core import TERMINATION_REASONS, TSSEnv, check_int
 
 _REASONS = np.array((None,) + TERMINATION_REASONS, dtype=object)
@@ -91,6 +92,7 @@ class TSSVectorEnv(VectorEnv):
         self._target = np.zeros(N) if self._has_target else None
         self._autoreset = np.zeros(N, dtype=bool)
         self._started = False
+        self._fused = None
 
     # ---- random generators: one per copy, as SyncVectorEnv's single envs -------------------
     @property
@@ -202,32 +204,20 @@ class TSSVectorEnv(VectorEnv):
         if a.shape != (N, task.n_act):
             raise ValueError(f"actions has shape {a.shape}; expected (num_envs, {task.n_act}) = "
                              f"({N}, {task.n_act}) in [-1, 1] (values outside are clipped)")
-        if not np.isfinite(a).all():
-            raise ValueError("actions must be finite (no NaN or inf)")
-        a = np.clip(a, -1.0, 1.0)
-        Qf = task.forces(a)
-        t0, x0, tg = self._t, self._x, self._target
-        t1 = t0 + self.dt
-        with np.errstate(over="raise", invalid="raise", divide="raise", under="ignore"):
-            x1 = rk4_step(self.model, t0, x0, Qf, self.dt, task.substeps, self.compiled, "nan")
-        failed = ~np.isfinite(x1).all(axis=-1)
-        any_failed = failed.any()
-        if any_failed:
-            x1 = np.where(failed[:, None], x0, x1)
-        code = env._termination_code(t0, x0, t1, x1, failed)
-        ca = task.action_cost(a)
-        cs0 = self._cs
-        cs1 = task.state_cost(t1, x1, tg)
-        if any_failed:
-            cs1 = np.where(failed, cs0, cs1)
-            t1 = np.where(failed, t0, t1)
+        if self._fused is None:  # the compiled step (tss_gym/envs/_fused_step.py), or False
+            use = self.compiled is not False and supports(self.model)
+            self._fused = FusedStep(env) if use else False
+        tg = self._target
+        if self._fused:
+            x1, t1, cs1, code, Qf, costs, obs, kin = self._advance_fused(a)
+        else:
+            x1, t1, cs1, code, Qf, costs, obs, kin = self._advance_reference(a)
+        cost_state, cost_action, penalty = costs
         steps = self._steps + 1
         ended = code > 0
-        cost_state, cost_action, penalty = env._step_costs(cs0, cs1, ca, ended, steps)
         truncated = ~ended & (steps >= self.episode_steps)
         reward = -(cost_state + cost_action + penalty)
         self._x, self._t, self._cs, self._steps = x1, t1, cs1, steps
-        obs = task.encode(t1, x1, tg)
         termination = _REASONS[code]
         info = {"state": x1.copy(), "time": t1.copy(), "forces": Qf, "cost_state": cost_state,
                 "cost_action": cost_action, "penalty": penalty, "termination": termination,
@@ -235,7 +225,7 @@ class TSSVectorEnv(VectorEnv):
         if self._has_target:
             info["target"] = tg.copy()
         if self.info_kinematics:
-            info["positions"], info["velocities"] = self._kinematics(t1, x1)
+            info["positions"], info["velocities"] = kin
         terminated = ended
         if self.autoreset_mode == AutoresetMode.NEXT_STEP:
             redo = np.flatnonzero(self._autoreset)
@@ -264,6 +254,55 @@ class TSSVectorEnv(VectorEnv):
             info["final_obs"], info["_final_obs"] = final_obs, done
             info["final_info"], info["_final_info"] = final_info, done
         return obs, reward, terminated, truncated, info
+
+    def _advance_fused(self, a):
+        """The step's new states, times, ``e'Qe``, end codes, forces, (cost_state, cost_action,
+        penalty), observations and (if wanted) kinematics by one compiled call over the rows."""
+        N, task = self.num_envs, self.task
+        t0, x0, tg = self._t, self._x, self._target
+        threaded = _fast.PARALLEL_MIN_ROWS is not None and N >= _fast.PARALLEL_MIN_ROWS
+        code, failed, costs, x1, Qf, obs, kin = self._fused.batch(
+            t0, x0, self._cs, self._steps + 1, tg, a, self.info_kinematics, threaded)
+        if (code < 0).any():
+            raise ValueError("actions must be finite (no NaN or inf)")
+        t1 = t0 + self.dt
+        if failed.any():  # keep the last finite state (time stays at the step's start)
+            rows = np.flatnonzero(failed)
+            x1[rows], t1[rows] = x0[rows], t0[rows]
+            obs[rows] = task.encode(t0[rows], x0[rows], None if tg is None else tg[rows])
+            if self.info_kinematics:
+                pos, vel = self._kinematics(t0[rows], x0[rows])
+                kin[rows, 0], kin[rows, 1] = pos, vel
+        kin = (kin[:, 0], kin[:, 1]) if self.info_kinematics else None
+        return x1, t1, costs[:, 0], code, Qf, (costs[:, 1], costs[:, 2], costs[:, 3]), obs, kin
+
+    def _advance_reference(self, a):
+        """:meth:`_advance_fused` by the batched numpy rules (``rk4_step`` and the TaskSpec /
+        TSSEnv methods): the route without numba, or with ``compiled=False``."""
+        env, task = self.env, self.task
+        if not np.isfinite(a).all():
+            raise ValueError("actions must be finite (no NaN or inf)")
+        a = np.clip(a, -1.0, 1.0)
+        Qf = task.forces(a)
+        t0, x0, tg = self._t, self._x, self._target
+        t1 = t0 + self.dt
+        with np.errstate(over="raise", invalid="raise", divide="raise", under="ignore"):
+            x1 = rk4_step(self.model, t0, x0, Qf, self.dt, task.substeps, self.compiled, "nan")
+        failed = ~np.isfinite(x1).all(axis=-1)
+        any_failed = failed.any()
+        if any_failed:
+            x1 = np.where(failed[:, None], x0, x1)
+        code = env._termination_code(t0, x0, t1, x1, failed)
+        ca = task.action_cost(a)
+        cs0 = self._cs
+        cs1 = task.state_cost(t1, x1, tg)
+        if any_failed:
+            cs1 = np.where(failed, cs0, cs1)
+            t1 = np.where(failed, t0, t1)
+        costs = env._step_costs(cs0, cs1, ca, code > 0, self._steps + 1)
+        obs = task.encode(t1, x1, tg)
+        kin = self._kinematics(t1, x1) if self.info_kinematics else None
+        return x1, t1, cs1, code, Qf, costs, obs, kin
 
     def close_extras(self, **kwargs):
         self.env.close()
