@@ -90,8 +90,11 @@ def _climber_columns(model, t, N):
     """(N, 3) climber (l1, l1_dot, l1_ddot) per row for the kernels (zeros when it is a state)."""
     clim = np.zeros((N, 3))
     if model.climber == "prescribed":
-        pos, vel, acc = model.profile(t)
-        clim[:, 0], clim[:, 1], clim[:, 2] = pos, vel, acc
+        if N == 1 or (t == t[0]).all():  # one time: the profile's memoized scalar path
+            clim[:] = model.profile(float(t[0]))
+        else:
+            pos, vel, acc = model.profile(t)
+            clim[:, 0], clim[:, 1], clim[:, 2] = pos, vel, acc
     elif model.climber == "fixed":
         clim[:, 0] = model.l1_fixed
     return clim
@@ -124,6 +127,61 @@ if ENABLED:
     if _ric.HAVE_NUMBA:
         _care_kernel = _ric._care_kernel
         _lu_solve = _ric._lu_solve
+
+        @numba.njit(cache=True)
+        def _least_squares(B, d, out):
+            """``out = B^+ d`` (Householder QR of the tall ``B``; where ``B`` is rank deficient at
+            1e-12 relative, numpy's ``pinv`` (SVD))."""
+            m, na = B.shape
+            M = B.copy()
+            y = d.copy()
+            v = np.empty(m)
+            rmax = 0.0
+            full = m >= na
+            for k in range(na if full else 0):
+                s = 0.0
+                for i in range(k, m):
+                    s += M[i, k] * M[i, k]
+                s = np.sqrt(s)
+                alpha = -s if M[k, k] >= 0.0 else s
+                for i in range(k, m):
+                    v[i] = M[i, k]
+                v[k] -= alpha
+                vv = 0.0
+                for i in range(k, m):
+                    vv += v[i] * v[i]
+                if vv > 0.0:
+                    for j in range(k + 1, na):
+                        t = 0.0
+                        for i in range(k, m):
+                            t += v[i] * M[i, j]
+                        t *= 2.0 / vv
+                        for i in range(k, m):
+                            M[i, j] -= t * v[i]
+                    t = 0.0
+                    for i in range(k, m):
+                        t += v[i] * y[i]
+                    t *= 2.0 / vv
+                    for i in range(k, m):
+                        y[i] -= t * v[i]
+                M[k, k] = alpha
+                rmax = max(rmax, abs(alpha))
+            for k in range(na if full else 0):
+                if not abs(M[k, k]) > 1e-12 * rmax:
+                    full = False
+            if full:
+                for i in range(na - 1, -1, -1):
+                    s = y[i]
+                    for k in range(i + 1, na):
+                        s -= M[i, k] * out[k]
+                    out[i] = s / M[i, i]
+            else:
+                Bp = np.linalg.pinv(B)
+                for i in range(na):
+                    s = 0.0
+                    for j in range(m):
+                        s += Bp[i, j] * d[j]
+                    out[i] = s
 
         @numba.njit(cache=True)
         def _feedforward(ff, A, B, d, Qw, Rw, e_st, a_st, Mk, rhs):
@@ -164,14 +222,11 @@ if ENABLED:
                 for i in range(na):
                     a_st[i] = rhs[m + i]
             else:
-                Bp = np.linalg.pinv(B)
                 for i in range(m):
                     e_st[i] = 0.0
+                _least_squares(B, d, a_st)
                 for i in range(na):
-                    s = 0.0
-                    for j in range(m):
-                        s -= Bp[i, j] * d[j]
-                    a_st[i] = s
+                    a_st[i] = -a_st[i]
 
         @numba.njit(cache=True)
         def _decide_kernel(terms, free, pars, X, XR, RD, clim, fidx, flim, S, scale, h, gs, gw,

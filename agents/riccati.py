@@ -1,21 +1,30 @@
 """Batched continuous-time algebraic Riccati solvers for the SDRE baseline.
 
-Solves ``A'P + PA - P B R^-1 B' P + Q = 0`` for the stabilizing ``P`` over a leading batch axis.
+Solves ``A'P + PA - P S P + Q = 0``, ``S = B R^-1 B'``, for the stabilizing ``P`` over a leading
+batch axis.
 
-The fast path is Newton-Kleinman: from a stabilizing guess ``P0`` (the previous decision's
-``P``: the state, hence ``A(x)``, changes little between decisions), iterate
+Fast path (compiled with numba, :func:`care_compiled`), per element, from scratch: the matrix
+sign function of the Hamiltonian ``H = [[A, -S], [-Q, -A']]`` by the Newton iteration
 
-    K_k = R^-1 B' P_k,   (A - B K_k)' P_{k+1} + P_{k+1} (A - B K_k) = -(Q + K_k' R K_k),
+    Z_0 = H,   Z_{k+1} = (c_k Z_k + (c_k Z_k)^-1) / 2,   c_k = |det Z_k|^(-1/2n)
 
-each Lyapunov step solved for the whole batch at once as one Kronecker-form linear system
-``(I (x) Acl' + Acl' (x) I) vec P = -vec C`` (n^2 unknowns; n <= 6 on the circular-orbit tasks).
-Convergence is quadratic; warm-started from the previous decision it usually takes 1-3 steps.
+(determinant scaling while the relative change exceeds 1e-2, then unscaled quadratic steps; each
+step one in-place Gauss-Jordan inverse of the 2n x 2n matrix, ~5-9 steps on the SDRE's problems),
+then ``P`` from ``[W12; W22 + I] P = -[W11 + I; W21]`` (``W = sign H``, least squares by Householder
+QR), then Newton-Kleinman polish steps in correction form ``(A - SP)' D + D (A - SP) = -Res(P)``
+(the Lyapunov equation for the n(n+1)/2 unknowns of the symmetric ``D``), usually one. It needs no
+warm start, so the answer does not depend on the previous decision (same inputs -> same bits).
+Where it is not certified (below), Newton-Kleinman from the warm start ``P0`` and from Bass's
+stabilizing gains are tried (Lyapunov steps in Kronecker form).
 
-A result is *accepted* only if the relative residual is below ``tol`` and the closed loop
-``A - B R^-1 B' P`` is Hurwitz (together these identify the unique stabilizing solution);
-every rejected batch element is re-solved from scratch by ``scipy.linalg.solve_continuous_are``
-and checked the same way. Matrices are expected well scaled (the SDRE works in the task's
-scaled units, see ``agents/sdre.py``); ``scipy`` fed raw SI matrices can fail silently.
+A result is *accepted* only if the backward residual is below ``tol`` and it is certified: ``P``
+and ``Q + PSP`` positive definite, so ``e'Pe`` is a Lyapunov function of ``A - BK`` (Hurwitz; the
+numpy path checks the eigenvalues instead). Together these identify the unique stabilizing
+solution. Every rejected batch element is re-solved by ``scipy.linalg.solve_continuous_are``
+(polished by Newton steps) and checked the same way; ``nan`` where nothing passes (e.g. the pair
+is not stabilizable). Without numba: the numpy Newton-Kleinman from ``P0``, then scipy. Matrices
+are expected well scaled (the SDRE works in the task's scaled units, see ``agents/sdre.py``);
+``scipy`` fed raw SI matrices can fail silently.
 """
 from __future__ import annotations
 
@@ -224,43 +233,42 @@ def _nk_run_py(Ab, Bb, Qb, Rb, RBt, S, P0, tol, max_iter, M, rhs, Pbest):
 # ---------------------------------------------------------------------------------------------
 # From-scratch solver: matrix sign function of the Hamiltonian + Newton polish (compiled)
 # ---------------------------------------------------------------------------------------------
-def _gj_inverse_py(Z, Zi, W, n):
-    """``Zi = Z^-1`` (Gauss-Jordan, partial pivoting; ``W`` workspace). Returns ``log|det Z|``
-    (nan if a pivot is exactly zero or not finite)."""
+def _gj_inverse_py(Z, Zi, perm, n):
+    """``Zi = Z^-1`` by in-place Gauss-Jordan with partial (row) pivoting, ``n^3`` flops; ``perm``
+    an int workspace (n,). Returns ``log|det Z|`` (nan if a pivot is zero or not finite)."""
     for i in range(n):
         for j in range(n):
-            W[i, j] = Z[i, j]
-            Zi[i, j] = 0.0
-        Zi[i, i] = 1.0
+            Zi[i, j] = Z[i, j]
     logdet = 0.0
     for k in range(n):
         p = k
-        big = abs(W[k, k])
+        big = abs(Zi[k, k])
         for i in range(k + 1, n):
-            v = abs(W[i, k])
+            v = abs(Zi[i, k])
             if v > big:
                 big, p = v, i
         if not (big > 0.0 and big < np.inf):
             return np.nan
+        perm[k] = p
         if p != k:
-            for j in range(k, n):
-                W[k, j], W[p, j] = W[p, j], W[k, j]
             for j in range(n):
                 Zi[k, j], Zi[p, j] = Zi[p, j], Zi[k, j]
         logdet += np.log(big)
-        inv = 1.0 / W[k, k]
-        for j in range(k, n):
-            W[k, j] *= inv
+        inv = 1.0 / Zi[k, k]
+        Zi[k, k] = 1.0
         for j in range(n):
             Zi[k, j] *= inv
         for i in range(n):
             if i != k:
-                f = W[i, k]
-                if f != 0.0:
-                    for j in range(k, n):
-                        W[i, j] -= f * W[k, j]
-                    for j in range(n):
-                        Zi[i, j] -= f * Zi[k, j]
+                f = Zi[i, k]
+                Zi[i, k] = 0.0
+                for j in range(n):
+                    Zi[i, j] -= f * Zi[k, j]
+    for k in range(n - 1, -1, -1):  # undo the row interchanges on the columns
+        p = perm[k]
+        if p != k:
+            for i in range(n):
+                Zi[i, k], Zi[i, p] = Zi[i, p], Zi[i, k]
     return logdet
 
 
@@ -324,7 +332,7 @@ def _care_residual_py(A, S, Q, P, Res, T1, T2):
     return rn / (qn + 2.0 * np.sqrt(aa) + np.sqrt(pp) + 1e-300), rn / max(qn, 1e-300)
 
 
-def _sign_care_py(A, S, Q, Z, Zn, Zi, W, M, Y, v, P, max_it):
+def _sign_care_py(A, S, Q, Z, Zi, perm, M, Y, v, P, max_it):
     """Stabilizing CARE solution by the matrix sign function of the Hamiltonian
     ``H = [[A, -S], [-Q, -A']]`` (Newton iteration ``Z <- (c Z + (c Z)^-1) / 2`` with determinant
     scaling ``c = |det Z|^(-1/2n)`` until the relative change is below 1e-2, then unscaled until
@@ -343,7 +351,7 @@ def _sign_care_py(A, S, Q, Z, Zn, Zi, W, M, Y, v, P, max_it):
     done = False
     it = 0
     while it < max_it and not done:
-        ld = _gj_inverse(Z, Zi, W, nn)
+        ld = _gj_inverse(Z, Zi, perm, nn)
         if not np.isfinite(ld):
             return -1
         c = np.exp(-ld / nn) if scaled else 1.0
@@ -356,16 +364,13 @@ def _sign_care_py(A, S, Q, Z, Zn, Zi, W, M, Y, v, P, max_it):
                 d = z - Z[i, j]
                 diff += d * d
                 nrm += z * z
-                Zn[i, j] = z
-        for i in range(nn):
-            for j in range(nn):
-                Z[i, j] = Zn[i, j]
+                Z[i, j] = z
         it += 1
         if not np.isfinite(nrm):
             return -1
         if diff <= 1e-4 * nrm:
             scaled = False
-        if diff <= 1e-14 * nrm:
+        if diff <= 1e-8 * nrm:
             done = True
     if not done:
         return -1
@@ -487,6 +492,28 @@ def _newton_polish_py(A, S, Q, P, tol, max_it, Idx, Acl, Res, T1, T2, Mv, rv, Pt
     return best, bestq, steps
 
 
+def _rinv_bt_py(R, B, RBt, S, Mr, rr):
+    """``RBt = R^-1 B'`` and ``S = B R^-1 B'`` (small ``R``, LU with partial pivoting per column);
+    False if ``R`` is singular."""
+    n, na = B.shape
+    for c in range(n):
+        for i in range(na):
+            rr[i] = B[c, i]
+            for j in range(na):
+                Mr[i, j] = R[i, j]
+        if not _lu_solve(Mr, rr, na):
+            return False
+        for i in range(na):
+            RBt[i, c] = rr[i]
+    for i in range(n):
+        for j in range(n):
+            s = 0.0
+            for k in range(na):
+                s += B[i, k] * RBt[k, j]
+            S[i, j] = s
+    return True
+
+
 def _certify_py(P, Q, S, r, Tc, T2):
     """``P`` and ``Q + P S P`` (= ``Q + K'RK``) positive definite and ``r < 1e-10``: then
     ``V = e'Pe`` is a Lyapunov function of ``A - BK`` (a Hurwitz certificate)."""
@@ -524,9 +551,8 @@ def _care_kernel_py(A, B, Q, R, P0, use_sign, use_warm, tol, max_iter,
     nn = 2 * n
     nv = n * (n + 1) // 2
     Z = np.empty((nn, nn))
-    Zn = np.empty((nn, nn))
     Zi = np.empty((nn, nn))
-    W = np.empty((nn, nn))
+    perm = np.empty(nn, np.int64)
     Mls = np.empty((nn, n))
     Y = np.empty((nn, n))
     v = np.empty(nn)
@@ -542,6 +568,11 @@ def _care_kernel_py(A, B, Q, R, P0, use_sign, use_warm, tol, max_iter,
     rv = np.empty(nv)
     Mk = np.empty((n * n, n * n))
     rk = np.empty(n * n)
+    na = B.shape[2]
+    RBt = np.empty((na, n))
+    S = np.empty((n, n))
+    Mr = np.empty((na, na))
+    rr = np.empty(na)
     for b in range(N):
         Ab, Bb, Qb, Rb = A[b], B[b], Q[b], R[b]
         P[b] = np.nan
@@ -552,15 +583,15 @@ def _care_kernel_py(A, B, Q, R, P0, use_sign, use_warm, tol, max_iter,
         method[b] = -1
         if not (np.all(np.isfinite(Ab)) and np.all(np.isfinite(Bb))):
             continue
-        RBt = np.linalg.solve(Rb, Bb.T.copy())
-        S = Bb @ RBt
+        if not _rinv_bt(Rb, Bb, RBt, S, Mr, rr):
+            continue
         ok = False
         best = np.inf
         for attempt in range(4):
             if attempt == 0:
                 if not use_sign:
                     continue
-                if _sign_care(Ab, S, Qb, Z, Zn, Zi, W, Mls, Y, v, Pb, 60) < 0:
+                if _sign_care(Ab, S, Qb, Z, Zi, perm, Mls, Y, v, Pb, 60) < 0:
                     continue
                 r, rq, it = _newton_polish(Ab, S, Qb, Pb, tol, max_iter, Idx, Acl, Res, T1, T2,
                                            Mv, rv, Pt)
@@ -603,7 +634,7 @@ def _care_kernel_py(A, B, Q, R, P0, use_sign, use_warm, tol, max_iter,
 
 
 _KERNELS = ("_lyap_kron", "_nk_run", "_gj_inverse", "_lu_solve", "_care_residual", "_sign_care",
-            "_vech_index", "_newton_polish", "_certify", "_care_kernel")
+            "_vech_index", "_newton_polish", "_rinv_bt", "_certify", "_care_kernel")
 for _name in _KERNELS:  # compiled twins (numba resolves the module globals at compile time)
     _f = globals()[_name + "_py"]
     globals()[_name] = _numba.njit(cache=True)(_f) if _numba is not None else _f

@@ -222,6 +222,11 @@ class SDREController:
     # ------------------------------------------------------------------------------------
     def _reference(self, t, target):
         t = np.asarray(t, dtype=float)
+        if t.shape == (1,) and (target is None or np.size(target) == 1):
+            # one state: the task's scalar path (the same function, without broadcasting)
+            ref = self.task.reference(float(t[0]),
+                                      None if target is None else float(np.ravel(target)[0]))
+            return np.array(ref, dtype=float).reshape(1, -1)
         if target is None:
             return np.broadcast_to(self.task.reference(t), t.shape + (self.task.state_dim,)).copy()
         return np.broadcast_to(self.task.reference(t, target),
@@ -229,15 +234,20 @@ class SDREController:
 
     def _prepare(self, t, x, target):
         """(t (N,), x (N, n), factorization point x_ref (N, n), reference rate on S)."""
-        x = np.atleast_2d(np.asarray(x, dtype=float))
+        x = np.asarray(x, dtype=float)
+        if x.ndim != 2:
+            x = np.atleast_2d(x)
         N = x.shape[0]
-        t = np.broadcast_to(np.asarray(t, dtype=float), (N,))
+        t = np.asarray(t, dtype=float)
+        if t.shape != (N,):
+            t = np.broadcast_to(t, (N,))
         if self._static_ref and target is None:  # regulated reference constant: no call needed
             xr = x.copy()
             xr[:, self.S] = self._xr0_S
         else:
             xr = self._reference(t, target)
-            xr[:, self.O] = x[:, self.O]
+            if len(self.O):
+                xr[:, self.O] = x[:, self.O]
         return t, x, xr, self._reference_rate(t, target)
 
     def _reference_rate(self, t, target=None):

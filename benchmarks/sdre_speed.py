@@ -7,10 +7,12 @@ SDRE acting, ``--steps`` decisions) is recorded first; then, on exactly those st
 process, we time
 
 - *Riccati only*: ``scipy.linalg.solve_continuous_are`` from scratch, one state at a time, against
-  ``agents.riccati.solve_care`` warm-started from the previous decision's ``P`` (single: one state
-  at a time along a trajectory; batched: all trajectories' states of a step in one call);
-- *whole decision* (SDC factorization + Riccati + gain): ``SDREController.decide`` single and
-  batched, against the same factorization followed by scipy's solve.
+  ``agents.riccati.solve_care`` (compiled sign function of the Hamiltonian + Newton polish, given
+  the previous decision's ``P`` as the fallback's warm start; single: one state at a time along a
+  trajectory; batched: all trajectories' states of a step in one call);
+- *whole decision* (SDC factorization + Riccati + gain, and the drift feedforward where the task
+  has a drift): ``SDREController.decide`` single and batched, against the same factorization
+  followed by scipy's solve and the gain.
 
 Times are wall-clock on whatever the machine is doing; both sides run interleaved in the same
 process, so the ratios are the meaningful numbers.
@@ -32,7 +34,9 @@ from agents.riccati import solve_care  # noqa: E402
 from agents.sdre import SDREController  # noqa: E402
 from tss_gym.dynamics import rk4_step  # noqa: E402
 
-DEFAULT_TASKS = ("Libration-A-v0", "Libration-C-v0", "ClimberTransit-A-v0", "ClimberTransfer-A-v0")
+#: every circular-orbit task, formulations A and C
+DEFAULT_TASKS = ("Libration-A-v0", "Libration-C-v0", "ClimberTransit-A-v0", "ClimberTransit-C-v0",
+                 "ClimberTransfer-A-v0", "ClimberTransfer-C-v0")
 
 
 def record(env_id, steps, batch, seed=0):
@@ -65,7 +69,10 @@ def best_of(fn, repeat=3):
     return best
 
 
-def bench(env_id, steps, batch, n_single):
+def bench(env_id, steps, batch, n_single, stats=None):
+    """Rows (task, states, what, scipy 1/s, ours single 1/s, ours batched 1/s), the largest
+    relative difference of our P from scipy's on sampled states, and the number of batched solves
+    that went to scipy; ``stats`` (a dict), if given, also gets the solve counts."""
     task, ts, xs, target = record(env_id, steps, batch)
     ctrl = SDREController(task, alpha=0.05 * task.omega0)
     m = ctrl.m
@@ -107,13 +114,19 @@ def bench(env_id, steps, batch, n_single):
         for k in range(steps):
             ctrl.decide(np.full(batch, ts[k]), xs[k], target)
 
-    # check: our batched answers agree with scipy's on a sample of the states
+    # check: our batched answers agree with scipy's on a sample of the states; what solved them
     P_ours = np.broadcast_to(ctrl.P_ref, (batch, m, m))
     worst = 0.0
+    n_scipy, methods = 0, np.zeros(5, int)
     for k in range(steps):
         P_ours, info = solve_care(A[k], B[k], ctrl.Q, ctrl.R, P_ours)
-    Ps = scipy.linalg.solve_continuous_are(A[-1, 0], B[-1, 0], ctrl.Q, ctrl.R)
-    worst = np.abs(P_ours[0] - Ps).max() / np.abs(Ps).max()
+        n_scipy += info.n_scipy
+        methods += np.bincount(np.asarray(info.method) + 1, minlength=5)
+        if k % 10 == steps % 10 - 1 or k == steps - 1:
+            Ps = scipy.linalg.solve_continuous_are(A[k, 0], B[k, 0], ctrl.Q, ctrl.R)
+            worst = max(worst, np.abs(P_ours[0] - Ps).max() / np.abs(Ps).max())
+    if stats is not None:
+        stats.update(n_solves=steps * batch, n_sign=int(methods[1]), n_scipy=n_scipy)
     ours_single()  # compile / warm caches
     rows = []
     t_sc = best_of(scipy_single) / nsing
@@ -124,7 +137,7 @@ def bench(env_id, steps, batch, n_single):
     t_dos = best_of(dec_ours_single) / nsing
     t_dob = best_of(dec_ours_batched, 2) / (steps * batch)
     rows.append((env_id, m, "whole decision", 1 / t_dsc, 1 / t_dos, 1 / t_dob))
-    return rows, worst, int(info.n_scipy)
+    return rows, worst, n_scipy
 
 
 def main(argv=None):
@@ -133,6 +146,8 @@ def main(argv=None):
     ap.add_argument("--batch", type=int, default=256, help="trajectories (batch size)")
     ap.add_argument("--single", type=int, default=60, help="decisions timed one at a time")
     ap.add_argument("--tasks", nargs="*", default=list(DEFAULT_TASKS))
+    ap.add_argument("--repeat", type=int, default=1,
+                    help="run the whole benchmark this many times and keep each number's best")
     ap.add_argument("--readme", action="store_true",
                     help="write the table into README.md (sdre-speed markers in the sdre section)")
     args = ap.parse_args(argv)
@@ -145,13 +160,21 @@ def main(argv=None):
     print("\n".join(lines))
     notes = []
     for env_id in args.tasks:
-        rows, worst, nsc = bench(env_id, args.steps, args.batch, args.single)
-        for tid, m, what, sc, os_, ob in rows:
+        best, stats = None, {}
+        for _ in range(args.repeat):  # best of repeated runs, each number separately
+            rows, worst, nsc = bench(env_id, args.steps, args.batch, args.single, stats)
+            if best is None:
+                best = [list(r) for r in rows]
+            else:
+                for b, r in zip(best, rows):
+                    b[3:] = [max(u, v) for u, v in zip(b[3:], r[3:])]
+        for tid, m, what, sc, os_, ob in best:
             lines.append(f"| {tid} | {m} | {what} | {sc:,.0f} | {os_:,.0f} | {ob:,.0f} "
                          f"| {os_ / sc:.1f}x | {ob / sc:.1f}x |")
             print(lines[-1], flush=True)
-        notes.append(f"{env_id}: max relative difference of P from scipy {worst:.1e}; "
-                     f"scipy fallbacks in the last batched step {nsc}")
+        notes.append(f"{env_id}: max relative difference of P from scipy {worst:.1e}; of "
+                     f"{stats['n_solves']:,} batched Riccati solves, {stats['n_sign']:,} by the sign "
+                     f"function, {stats['n_scipy']} by scipy")
     print()
     for n in notes:
         print("- " + n)
@@ -168,13 +191,24 @@ def write_readme(lines, notes, args):
     if read_block(text, "sdre-speed") is None:  # the block lives inside the sdre section
         end = text.index("<!-- END sdre -->")
         text = text[:end] + "<!-- BEGIN sdre-speed -->\n<!-- END sdre-speed -->\n" + text[end:]
+    cmd = "python benchmarks/sdre_speed.py --readme"
+    for name, default in (("steps", 60), ("batch", 256), ("single", 60), ("repeat", 1)):
+        if getattr(args, name) != default:
+            cmd += f" --{name} {getattr(args, name)}"
+    if list(args.tasks) != list(DEFAULT_TASKS):
+        cmd += " --tasks " + " ".join(args.tasks)
     body = ("\n" + "\n".join(lines) + "\n\n"
-            + f"Decisions per second, best of repeated runs, {args.batch} trajectories x {args.steps} "
-            f"decisions of the closed loop from the env's random start states, alpha = 0.05 omega0, "
-            f"1 thread, a shared 2-core machine (ratios matter, not absolute rates). *Riccati only*: "
-            f"scipy's `solve_continuous_are` from scratch vs our warm-started Newton-Kleinman. *Whole "
-            f"decision*: SDC factorization + Riccati + gain, ours vs the same factorization + scipy. "
-            f"Single = one state per call along a trajectory; batched = {args.batch} states per call.\n\n"
+            + f"`{cmd}`: decisions per second, best of repeated runs ({args.repeat} x the benchmark, "
+            f"3 timings each), {args.batch} trajectories x {args.steps} decisions of the closed loop "
+            f"from the env's random start states, alpha = 0.05 omega0, 1 thread, a shared 2-core "
+            f"machine (ratios matter, not absolute rates: both sides run in the same process). "
+            f"*Riccati only*: scipy's `solve_continuous_are` from scratch vs `agents.riccati.solve_care` "
+            f"(compiled: sign function of the Hamiltonian with determinant scaling + one or two "
+            f"Newton-Kleinman polish steps, certified; warm start, Bass and scipy only as fallbacks). "
+            f"*Whole decision*: SDC factorization + Riccati + gain (+ the drift feedforward on the "
+            f"climber tasks), `SDREController.decide` vs the same factorization + scipy + gain. "
+            f"Single = one state per call along a trajectory ({args.single} decisions); batched = "
+            f"{args.batch} states per call.\n\n"
             + "\n".join("- " + n for n in notes) + "\n")
     readme.write_text(replace_block(text, "sdre-speed", body))
     print("README.md sdre-speed block updated")
