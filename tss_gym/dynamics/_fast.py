@@ -132,23 +132,23 @@ if ENABLED:
             out[4], out[5] = l1d, a2
 
     @_jit
-    def _reduced_rk4_state(terms, t1, t2, w1, w2, l, ld, q0, q1, q2, prof, p, h, substeps, free, k):
+    def _reduced_rk4_state(terms, t1, t2, w1, w2, l, ld, q0, q1, q2, prof, h, substeps, free, k):
         """RK4 of one reduced state given as scalars (l, ld, q2 used only if ``free``); prof
-        (P, substeps, 3, 3), row ``p``. Returns the new (theta1, theta2, theta1_dot, theta2_dot,
+        (substeps, 3, 3). Returns the new (theta1, theta2, theta1_dot, theta2_dot,
         l1, l1_dot). The stages live in scalars, each the arithmetic of :func:`_reduced_deriv`
         and ``x + h/2 k`` etc., so every caller gets the same numbers."""
         for s in range(substeps):
             if free:
                 l_1, ld_1, ldd_1 = l, ld, 0.0
             else:
-                l_1, ld_1, ldd_1 = prof[p, s, 0, 0], prof[p, s, 0, 1], prof[p, s, 0, 2]
+                l_1, ld_1, ldd_1 = prof[s, 0, 0], prof[s, 0, 1], prof[s, 0, 2]
             a_1, b_1, c_1 = _reduced_acc(terms, t1, t2, w1, w2, l_1, ld_1, ldd_1, q0, q1, q2, free, k)
             T1, T2 = t1 + h / 2 * w1, t2 + h / 2 * w2
             W1_2, W2_2 = w1 + h / 2 * a_1, w2 + h / 2 * b_1
             if free:
                 l_2, ld_2, ldd_2 = l + h / 2 * ld, ld + h / 2 * c_1, 0.0
             else:
-                l_2, ld_2, ldd_2 = prof[p, s, 1, 0], prof[p, s, 1, 1], prof[p, s, 1, 2]
+                l_2, ld_2, ldd_2 = prof[s, 1, 0], prof[s, 1, 1], prof[s, 1, 2]
             a_2, b_2, c_2 = _reduced_acc(terms, T1, T2, W1_2, W2_2, l_2, ld_2, ldd_2, q0, q1, q2, free, k)
             T1, T2 = t1 + h / 2 * W1_2, t2 + h / 2 * W2_2
             W1_3, W2_3 = w1 + h / 2 * a_2, w2 + h / 2 * b_2
@@ -162,7 +162,7 @@ if ENABLED:
             if free:
                 l_4, ld_4, ldd_4 = l + h * ld_3, ld + h * c_3, 0.0
             else:
-                l_4, ld_4, ldd_4 = prof[p, s, 2, 0], prof[p, s, 2, 1], prof[p, s, 2, 2]
+                l_4, ld_4, ldd_4 = prof[s, 2, 0], prof[s, 2, 1], prof[s, 2, 2]
             a_4, b_4, c_4 = _reduced_acc(terms, T1, T2, W1_4, W2_4, l_4, ld_4, ldd_4, q0, q1, q2, free, k)
             t1 = t1 + h / 6 * (w1 + 2 * W1_2 + 2 * W1_3 + W1_4)
             t2 = t2 + h / 6 * (w2 + 2 * W2_2 + 2 * W2_3 + W2_4)
@@ -177,11 +177,10 @@ if ENABLED:
     def _reduced_row(terms, x, Q, prof, h, substeps, free, pars, k1, k2, k3, k4, xs):
         """RK4 of one reduced state ``x`` (n,), in place; prof (substeps, 3, 3). k1..k4, xs:
         workspaces (n,) of the former array form, unused (the stages live in scalars)."""
-        p4 = np.ascontiguousarray(prof).reshape((1, prof.shape[0], 3, 3))
         q2, l, ld = 0.0, 0.0, 0.0
         if free:
             q2, l, ld = Q[2], x[4], x[5]
-        r = _reduced_rk4_state(terms, x[0], x[1], x[2], x[3], l, ld, Q[0], Q[1], q2, p4, 0,
+        r = _reduced_rk4_state(terms, x[0], x[1], x[2], x[3], l, ld, Q[0], Q[1], q2, prof,
                                h, substeps, free, pars[9])
         x[0], x[1], x[2], x[3] = r[0], r[1], r[2], r[3]
         if free:
@@ -197,7 +196,7 @@ if ENABLED:
             if free:
                 q2, l, ld = Qs[i, 2], X[i, 4], X[i, 5]
             r = _reduced_rk4_state(terms, X[i, 0], X[i, 1], X[i, 2], X[i, 3], l, ld, Qs[i, 0],
-                                   Qs[i, 1], q2, prof, i * ps, h, substeps, free, k)
+                                   Qs[i, 1], q2, prof[i * ps], h, substeps, free, k)
             out[i, 0], out[i, 1], out[i, 2], out[i, 3] = r[0], r[1], r[2], r[3]
             if free:
                 out[i, 4], out[i, 5] = r[4], r[5]
