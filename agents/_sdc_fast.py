@@ -3,6 +3,13 @@ models: the same probes and arithmetic, but each probe's derivative comes from t
 package's compiled per-state kernel ``tss_gym.dynamics._fast._reduced_deriv`` (the *same*
 generated equations as ``CircularModel.derivative``, compiled; agreement to rounding is tested).
 Used when available; ``SDREController(..., compiled_sdc=False)`` forces the numpy path.
+
+:func:`decide_fused` runs a whole batch of decisions in one compiled call: this factorization,
+the compiled Riccati solve of ``agents/riccati.py`` (sign function from scratch + Newton polish),
+the gain, the drift feedforward (the KKT steady state / least-squares cancellation of
+``SDREController._apply_feedforward``) and the saturation. Cost per state on the climber tasks
+(2 Gauss points): 2 + n_act + 4 m derivative evaluations for the factorization (~2-3 us), the
+Riccati solve ~5 us (m = 4) to ~17 us (m = 6).
 """
 from __future__ import annotations
 

@@ -8,14 +8,14 @@ sign function of the Hamiltonian ``H = [[A, -S], [-Q, -A']]`` by the Newton iter
 
     Z_0 = H,   Z_{k+1} = (c_k Z_k + (c_k Z_k)^-1) / 2,   c_k = |det Z_k|^(-1/2n)
 
-(determinant scaling while the relative change exceeds 1e-2, then unscaled quadratic steps; each
-step one in-place Gauss-Jordan inverse of the 2n x 2n matrix, ~5-9 steps on the SDRE's problems),
-then ``P`` from ``[W12; W22 + I] P = -[W11 + I; W21]`` (``W = sign H``, least squares by Householder
-QR), then Newton-Kleinman polish steps in correction form ``(A - SP)' D + D (A - SP) = -Res(P)``
-(the Lyapunov equation for the n(n+1)/2 unknowns of the symmetric ``D``), usually one. It needs no
-warm start, so the answer does not depend on the previous decision (same inputs -> same bits).
-Where it is not certified (below), Newton-Kleinman from the warm start ``P0`` and from Bass's
-stabilizing gains are tried (Lyapunov steps in Kronecker form).
+(determinant scaling while the relative change exceeds 1e-2, then unscaled quadratic steps down to
+a relative change of 1e-4; each step one in-place Gauss-Jordan inverse of the 2n x 2n matrix, ~5-9
+steps on the SDRE's problems), then ``P`` from ``[W12; W22 + I] P = -[W11 + I; W21]`` (``W = sign
+H``, least squares by Householder QR), then Newton-Kleinman polish steps in correction form ``(A -
+SP)' D + D (A - SP) = -Res(P)`` (the Lyapunov equation for the n(n+1)/2 unknowns of the symmetric
+``D``), usually one. It needs no warm start, so the answer does not depend on the previous
+decision (same inputs -> same bits). Where it is not certified (below), Newton-Kleinman from the
+warm start ``P0`` and from Bass's stabilizing gains are tried (Lyapunov steps in Kronecker form).
 
 A result is *accepted* only if the backward residual is below ``tol`` and it is certified: ``P``
 and ``Q + PSP`` positive definite, so ``e'Pe`` is a Lyapunov function of ``A - BK`` (Hurwitz; the
@@ -170,10 +170,12 @@ def _is_pd_py(X):
     return True
 
 
-if _numba is not None:
-    _is_pd = _numba.njit(cache=True)(_is_pd_py)
-else:  # pragma: no cover
-    _is_pd = _is_pd_py
+def _compiled(f):
+    """``f`` compiled by numba (cached on disk), or ``f`` itself without numba."""
+    return _numba.njit(cache=True)(f) if _numba is not None else f
+
+
+_is_pd = _compiled(_is_pd_py)
 
 
 def _lyap_kron_py(Acl, C, M, rhs, out):
@@ -336,9 +338,10 @@ def _sign_care_py(A, S, Q, Z, Zi, perm, M, Y, v, P, max_it):
     """Stabilizing CARE solution by the matrix sign function of the Hamiltonian
     ``H = [[A, -S], [-Q, -A']]`` (Newton iteration ``Z <- (c Z + (c Z)^-1) / 2`` with determinant
     scaling ``c = |det Z|^(-1/2n)`` until the relative change is below 1e-2, then unscaled until
-    it is below 1e-7), then ``P`` from the least-squares problem
-    ``[W12; W22 + I] P = -[W11 + I; W21]`` (``W = sign(H)``; Householder QR). Writes ``P`` and
-    returns the iterations, or -1 if the iteration failed (singular or not converged)."""
+    it is below 1e-4: the last step is then accurate to ~1e-8, the Newton polish does the rest),
+    then ``P`` from the least-squares problem ``[W12; W22 + I] P = -[W11 + I; W21]``
+    (``W = sign(H)``; Householder QR). Writes ``P`` and returns the iterations, or -1 if the
+    iteration failed (singular, not converged, or a rank-deficient least-squares problem)."""
     n = A.shape[0]
     nn = 2 * n
     for i in range(n):
@@ -633,12 +636,18 @@ def _care_kernel_py(A, B, Q, R, P0, use_sign, use_warm, tol, max_iter,
         cert[b] = ok
 
 
-_KERNELS = ("_lyap_kron", "_nk_run", "_gj_inverse", "_lu_solve", "_care_residual", "_sign_care",
-            "_vech_index", "_newton_polish", "_rinv_bt", "_certify", "_care_kernel")
-for _name in _KERNELS:  # compiled twins (numba resolves the module globals at compile time)
-    _f = globals()[_name + "_py"]
-    globals()[_name] = _numba.njit(cache=True)(_f) if _numba is not None else _f
-del _name, _f
+# compiled twins (numba resolves the module globals these call at compile time)
+_lyap_kron = _compiled(_lyap_kron_py)
+_nk_run = _compiled(_nk_run_py)
+_gj_inverse = _compiled(_gj_inverse_py)
+_lu_solve = _compiled(_lu_solve_py)
+_care_residual = _compiled(_care_residual_py)
+_sign_care = _compiled(_sign_care_py)
+_vech_index = _compiled(_vech_index_py)
+_newton_polish = _compiled(_newton_polish_py)
+_rinv_bt = _compiled(_rinv_bt_py)
+_certify = _compiled(_certify_py)
+_care_kernel = _compiled(_care_kernel_py)
 
 HAVE_NUMBA = _numba is not None
 
@@ -688,6 +697,16 @@ def care_scipy(A, B, Q, R):
     return P
 
 
+def _batched(X, N, shape):
+    """``X`` as an (N,) + shape array (a view or a copy; cheaper than ``np.broadcast_to``)."""
+    X = np.asarray(X, dtype=float)
+    if X.shape == (N,) + shape:
+        return X
+    if X.shape == shape:
+        return X[None] if N == 1 else np.repeat(X[None], N, axis=0)
+    return np.broadcast_to(X, (N,) + shape)
+
+
 def _broadcast(A, B, Q, R):
     A = np.asarray(A, dtype=float)
     B = np.asarray(B, dtype=float)
@@ -695,10 +714,7 @@ def _broadcast(A, B, Q, R):
         A, B = A[None], B[None]
     N, n, _ = A.shape
     m = B.shape[-1]
-    B = np.broadcast_to(B, (N, n, m))
-    Q = np.broadcast_to(np.asarray(Q, dtype=float), (N, n, n))
-    R = np.broadcast_to(np.asarray(R, dtype=float), (N, m, m))
-    return A, B, Q, R
+    return A, _batched(B, N, (n, m)), _batched(Q, N, (n, n)), _batched(R, N, (m, m))
 
 
 def solve_care(A, B, Q, R, P0=None, tol=1e-10, newton_tol=1e-13, max_iter=12,
@@ -722,9 +738,8 @@ def solve_care(A, B, Q, R, P0=None, tol=1e-10, newton_tol=1e-13, max_iter=12,
     N = A.shape[0]
     compiled = HAVE_NUMBA if compiled is None else (compiled and HAVE_NUMBA)
     its = 0
-    method = np.full(N, -1)
     if P0 is not None:
-        P0 = np.broadcast_to(np.asarray(P0, dtype=float), A.shape)
+        P0 = _batched(P0, N, A.shape[1:])
     if compiled:
         P, res, ok, it_each, resQ, method = care_compiled(A, B, Q, R, P0, newton_tol, max_iter,
                                                           sign=sign)
@@ -742,6 +757,7 @@ def solve_care(A, B, Q, R, P0=None, tol=1e-10, newton_tol=1e-13, max_iter=12,
     else:
         P = np.full(A.shape, np.nan)
         ok = np.zeros(N, bool)
+        method = np.full(N, -1)
     bad = np.nonzero(~ok)[0]
     if len(bad):
         Ab, Bb, Qb, Rb = A[bad], B[bad], Q[bad], R[bad]

@@ -102,17 +102,33 @@ def test_closed_loop_degree_of_stability(env_id, alpha_w):
     assert np.all(res < bound)
 
 
-def test_fused_path_equals_separate_path():
+@pytest.mark.parametrize("feedforward", ["optimal", "cancel"])
+def test_fused_path_equals_separate_path(feedforward):
+    """The one-call compiled path (its own Riccati solve, KKT steady state, least squares) gives
+    the separate path's actions and P (numpy feedforward, solve_care)."""
     for env_id in ("tss_gym/Libration-C-v0", "tss_gym/ClimberTransit-A-v0", "tss_gym/ClimberTransfer-A-v0"):
         task, t, x, target = sampled_states(env_id)
-        fused = SDREController(task, alpha=0.05 * W)
-        sep = SDREController(task, alpha=0.05 * W, fused=False)
+        fused = SDREController(task, alpha=0.05 * W, feedforward=feedforward)
+        sep = SDREController(task, alpha=0.05 * W, fused=False, feedforward=feedforward)
         assert fused._fused and not sep._fused
         for _ in range(2):  # cold, then warm-started
             a1, i1, f1 = fused.decide(t, x, target, return_info=True)
             a0, i0, f0 = sep.decide(t, x, target, return_info=True)
             np.testing.assert_allclose(a1, a0, rtol=1e-9, atol=1e-9)
             np.testing.assert_allclose(i1.P, i0.P, rtol=1e-8, atol=1e-8 * np.abs(i0.P).max())
+
+
+def test_compiled_least_squares_is_pinv():
+    from agents import _sdc_fast
+    if not _sdc_fast.FUSED:
+        pytest.skip("no compiled path")
+    rng = np.random.default_rng(2)
+    for B in (rng.normal(size=(6, 3)), rng.normal(size=(4, 2)),
+              np.outer(rng.normal(size=4), [1.0, 2.0])):  # the last one rank deficient
+        d = rng.normal(size=B.shape[0])
+        out = np.empty(B.shape[1])
+        _sdc_fast._least_squares(B, d, out)
+        np.testing.assert_allclose(out, np.linalg.pinv(B) @ d, rtol=1e-10, atol=1e-12)
 
 
 def test_fast_solver_agrees_with_scipy_and_numpy_path():
