@@ -29,8 +29,9 @@ class SDREPolicy:
     ``Q``, ``R`` in the task's scaled units (default: the env's own cost weights, ``task.Q``,
     ``task.R``). ``predict`` decodes each observation into (t, x) (``task.decode``, and
     ``task.decode_target`` for the climber target), so it uses nothing but the observation; the
-    previous decision's Riccati solution is kept only as the solver's warm start (the answer does
-    not depend on it beyond the solver tolerance).
+    previous decision's Riccati solution is kept only as the warm start of the solver's fallback
+    (the compiled solver starts from scratch; a fallback answer does not depend on it beyond the
+    solver tolerance).
     """
 
     def __init__(self, env, alpha: float = 0.0, Q=None, R=None, **kwargs):
