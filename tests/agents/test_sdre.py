@@ -106,6 +106,9 @@ def test_closed_loop_degree_of_stability(env_id, alpha_w):
 def test_fused_path_equals_separate_path(feedforward):
     """The one-call compiled path (its own Riccati solve, KKT steady state, least squares) gives
     the separate path's actions and P (numpy feedforward, solve_care)."""
+    from agents import _sdc_fast
+    if not _sdc_fast.FUSED:
+        pytest.skip("no compiled path (numba missing or TSS_GYM_NUMBA=0)")
     for env_id in ("tss_gym/Libration-C-v0", "tss_gym/ClimberTransit-A-v0", "tss_gym/ClimberTransfer-A-v0"):
         task, t, x, target = sampled_states(env_id)
         fused = SDREController(task, alpha=0.05 * W, feedforward=feedforward)
@@ -116,6 +119,21 @@ def test_fused_path_equals_separate_path(feedforward):
             a0, i0, f0 = sep.decide(t, x, target, return_info=True)
             np.testing.assert_allclose(a1, a0, rtol=1e-9, atol=1e-9)
             np.testing.assert_allclose(i1.P, i0.P, rtol=1e-8, atol=1e-8 * np.abs(i0.P).max())
+
+
+def test_decision_does_not_depend_on_history():
+    """The same state gives the same action (bit for bit) whatever was decided before: the
+    Riccati solve starts from scratch, the warm start only feeds its fallback."""
+    task, t, x, target = sampled_states("tss_gym/ClimberTransfer-C-v0", n=4)
+    fresh = SDREController(task, alpha=0.05 * W)
+    used = SDREController(task, alpha=0.05 * W)
+    for k in range(3):  # some other decisions first
+        used.decide(t[::-1] + 100.0 * k, x[::-1], target[::-1])
+    a0, i0, _ = fresh.decide(t, x, target, return_info=True)
+    a1, i1, _ = used.decide(t, x, target, return_info=True)
+    assert i0.solved.all()
+    np.testing.assert_array_equal(a0, a1)
+    np.testing.assert_array_equal(i0.P, i1.P)
 
 
 def test_compiled_least_squares_is_pinv():
