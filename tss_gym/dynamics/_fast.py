@@ -26,6 +26,11 @@ PARALLEL_MIN_ROWS = 256 if os.environ.get("TSS_GYM_NUMBA_PARALLEL", "0") == "1" 
 
 if ENABLED:
     from . import _generated as _gen
+    from ._numba_cache import install as _install_cache_locator
+
+    #: On-disk kernel cache, keyed on the kernels' dependencies (``_numba_cache``); off where that
+    #: key cannot be installed, since numba's own would miss a change of the generated equations.
+    CACHE = _install_cache_locator()
 
     # Fast-math lets LLVM reassociate, contract (FMA) and use approximate-function identities such
     # as pow(x, -1.5) = 1 / (x sqrt(x)): the results then differ from the numpy path at rounding
@@ -35,7 +40,7 @@ if ENABLED:
     FASTMATH = os.environ.get("TSS_GYM_FASTMATH", "1") != "0"
     # error_model='numpy': a division by zero (a singular mass matrix) gives inf/NaN, which the
     # glue reports as a failed step, instead of raising ZeroDivisionError from inside the kernel.
-    _flags = dict(cache=True, error_model="numpy",
+    _flags = dict(cache=CACHE, error_model="numpy",
                   fastmath={"nsz", "reassoc", "contract", "arcp", "afn"}) if FASTMATH \
         else dict(cache=False, error_model="numpy", fastmath=False)
     _jit = numba.njit(**_flags)
@@ -49,7 +54,7 @@ if ENABLED:
     _full_a, _full_c = _jit(_gen.full_terms_a), _jit(_gen.full_terms_c)
     _reduced_a, _reduced_c = _jit(_gen.reduced_terms_a), _jit(_gen.reduced_terms_c)
     # Kinematics (info, rendering, energy checks): exact IEEE arithmetic, no fast-math.
-    _kjit = numba.njit(cache=True, error_model="numpy")
+    _kjit = numba.njit(cache=CACHE, error_model="numpy")
     _kin_a, _kin_c = _kjit(_gen.kinematics_a), _kjit(_gen.kinematics_c)
     # Kernels pick the formulation by an integer (0: A, 1: C) rather than taking a function
     # argument: dispatcher arguments cost tens of microseconds per call from Python.

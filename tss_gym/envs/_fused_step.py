@@ -25,202 +25,219 @@ from ..dynamics.kinematics import kinematics_pars
 if _fast.ENABLED:
     import numba
 
-    _reduced_row, _full_row, _kinematics = _fast._reduced_row, _fast._full_row, _fast.kinematics
+    _reduced_rows, _full_row, _kinematics = _fast._reduced_rows, _fast._full_row, _fast.kinematics
 
-    _njit = numba.njit(cache=True, error_model="numpy")
+    _njit = numba.njit(cache=_fast.CACHE, error_model="numpy")
+    @_njit
+    def _actions_forces(A, force_index, limits, AC, F):
+        """Clip the actions A (N, n_act) into AC and set the forces F (N, force_dim); returns
+        the index of the first row with a non-finite action, or -1."""
+        N, n_act = A.shape
+        for i in range(N):
+            for j in range(n_act):
+                if not np.isfinite(A[i, j]):
+                    return i
+                AC[i, j] = min(max(A[i, j], -1.0), 1.0)
+            for j in range(F.shape[1]):
+                F[i, j] = 0.0
+            for j in range(n_act):
+                F[i, force_index[j]] = limits[j] * AC[i, j]
+        return -1
 
     @_njit
-    def _action_forces(action, force_index, limits, a, forces):
-        """Clip the action into ``a`` and set ``forces``; False if the action is not finite."""
-        for i in range(force_index.shape[0]):
-            if not np.isfinite(action[i]):
-                return False
-            a[i] = min(max(action[i], -1.0), 1.0)
-        for i in range(forces.shape[0]):
-            forces[i] = 0.0
-        for i in range(force_index.shape[0]):
-            forces[force_index[i]] = limits[i] * a[i]
-        return True
-
-    @_njit
-    def _rules(ints, floats, obs_index, vecs, Q, R, x0, t0, cs0, steps, target, clim1, a, x1, obs):
-        """Failure check, termination, costs and observation of a step from ``x0`` to ``x1``
-        (TSSEnv._termination_code, TaskSpec.state_cost/action_cost, TSSEnv._step_costs and
-        TaskSpec.encode for one state)."""
+    def _rules(ints, floats, obs_index, vecs, Q, R, X0, X1, i, t0, cs0, steps, target, l1_obs,
+               l1d_obs, AC, OBS, e):
+        """Failure check, termination, costs and observation of row ``i``'s step from ``X0[i]``
+        to ``X1[i]`` (TSSEnv._termination_code, TaskSpec.state_cost/action_cost,
+        TSSEnv._step_costs and TaskSpec.encode for one state; ``e``: workspace (n,)). Returns
+        ``(code, failed, cs1, cost_state, cost_action, penalty)``; ``OBS[i]`` is not set when
+        the step failed."""
         climber_state = ints[4]
         i_angle, j_angle, i_l1, i_l1d = ints[5], ints[6], ints[7], ints[8]
         prescribed_obs, target_obs, nu_index, target_index = ints[9], ints[10], ints[11], ints[12]
         dt, omega0, angle_bound = floats[0], floats[2], floats[3]
         l_min, L, c_bound, episode_steps = floats[4], floats[5], floats[6], floats[7]
         duration, time_horizon, climber_scale = floats[9], floats[10], floats[11]
-        n = x0.shape[0]
+        n = X0.shape[1]
         failed = False
-        for i in range(n):
-            if not np.isfinite(x1[i]):
+        for k in range(n):
+            if not np.isfinite(X1[i, k]):
                 failed = True
-        if i_l1 >= 0 and (x1[i_l1] <= 0.0 or x1[i_l1] >= L):
+        if i_l1 >= 0 and (X1[i, i_l1] <= 0.0 or X1[i, i_l1] >= L):
             failed = True
-        xe = x0 if failed else x1
+        XE = X0 if failed else X1
         code = 0
-        if not (abs(xe[i_angle]) <= angle_bound and abs(xe[j_angle]) <= angle_bound):
+        if not (abs(XE[i, i_angle]) <= angle_bound and abs(XE[i, j_angle]) <= angle_bound):
             code = 2
-        if climber_state and not (l_min <= xe[i_l1] <= L - l_min):
+        if climber_state and not (l_min <= XE[i, i_l1] <= L - l_min):
             code = 1
         if failed:
             code = 3
             if climber_state:
-                ahead = x0[i_l1] + dt * x0[i_l1d]
+                ahead = X0[i, i_l1] + dt * X0[i, i_l1d]
                 if not (l_min <= ahead <= L - l_min):
                     code = 1
-        n_act = a.shape[0]
+        n_act = AC.shape[1]
         ca = 0.0
-        for i in range(n_act):
+        for k in range(n_act):
             s = 0.0
             for j in range(n_act):
-                s += a[j] * R[j, i]
-            ca += s * a[i]
+                s += AC[i, j] * R[j, k]
+            ca += s * AC[i, k]
         t1 = t0 + dt
         cs1 = cs0
         if not failed:
             cs1 = 0.0
-            e = np.empty(n)
-            for i in range(n):
-                ref = vecs[1, i]
-                if i == target_index and not np.isnan(target):
+            for k in range(n):
+                ref = vecs[1, k]
+                if k == target_index and not np.isnan(target):
                     ref = target
-                if i == nu_index:
+                if k == nu_index:
                     ref = omega0 * t1
-                e[i] = (x1[i] - ref) / vecs[0, i]
-            for i in range(n):
+                e[k] = (X1[i, k] - ref) / vecs[0, k]
+            for k in range(n):
                 s = 0.0
                 for j in range(n):
-                    s += e[j] * Q[j, i]
-                cs1 += s * e[i]
-        k = omega0 * dt / 2.0
+                    s += e[j] * Q[j, k]
+                cs1 += s * e[k]
+        kk = omega0 * dt / 2.0
         ended = code != 0
         cs_end = c_bound - ca if ended else cs1
         left = max(episode_steps - steps, 0.0)
-        cost_state = k * (cs0 + cs_end)
-        cost_action = 2.0 * k * ca
-        penalty = left * 2.0 * k * c_bound if ended else 0.0
+        cost_state = kk * (cs0 + cs_end)
+        cost_action = 2.0 * kk * ca
+        penalty = left * 2.0 * kk * c_bound if ended else 0.0
         if not failed:
             m = obs_index.shape[0]
-            o = np.empty(obs.shape[0])
-            for i in range(m):
-                o[i] = (x1[obs_index[i]] - vecs[3, i]) / vecs[4, i]
-            if prescribed_obs:
-                o[m] = 2.0 * clim1[0] / L - 1.0
-                o[m + 1] = clim1[1] / (omega0 * climber_scale)
-                o[m + 2] = min(max(t1 / duration, 0.0), 1.0)
-                o[m + 3] = t1 / time_horizon
-                m += 4
-            if target_obs:
-                o[m] = 2.0 * target / L - 1.0
-            for i in range(obs.shape[0]):
-                v = o[i]
+            n_obs = OBS.shape[1]
+            for k in range(n_obs):
+                if k < m:
+                    v = (X1[i, obs_index[k]] - vecs[3, k]) / vecs[4, k]
+                elif prescribed_obs and k == m:
+                    v = 2.0 * l1_obs / L - 1.0
+                elif prescribed_obs and k == m + 1:
+                    v = l1d_obs / (omega0 * climber_scale)
+                elif prescribed_obs and k == m + 2:
+                    v = min(max(t1 / duration, 0.0), 1.0)
+                elif prescribed_obs and k == m + 3:
+                    v = t1 / time_horizon
+                else:  # the target (the last feature)
+                    v = 2.0 * target / L - 1.0 if target_obs else 0.0
                 if np.isnan(v):
                     v = 0.0
-                obs[i] = np.float32(min(max(v, vecs[5, i]), vecs[6, i]))
+                OBS[i, k] = np.float32(min(max(v, vecs[5, k]), vecs[6, k]))
         return code, failed, cs1, cost_state, cost_action, penalty
 
     @_njit
-    def _reduced_row_step(ints, floats, force_index, obs_index, vecs, Q, R, pars, kin_pars, prof,
-                          x0, t0, cs0, steps, target, clim1, action, x1, forces, obs, kin, want_kin):
-        """One env step of the circular-orbit model from ``x0`` at ``t0`` under ``action`` (the
-        constants packed by :class:`FusedStep`; ``prof`` (substeps, 3, 3) the climber samples).
-        Writes ``x1``, ``forces``, ``obs`` (float32) and, if ``want_kin``, ``kin`` (inertial
-        positions then velocities of A, B, D, (2, 3, 2)); returns ``(code, failed, cs1,
-        cost_state, cost_action, penalty)``: ``code`` -1 for a non-finite action, else 0
-        (running) or ``1 + TERMINATION_REASONS.index(reason)``; on a failed step ``obs`` and
-        ``kin`` are not set."""
-        n = x0.shape[0]
-        a = np.empty(force_index.shape[0])
-        if not _action_forces(action, force_index, vecs[2], a, forces):
-            return -1, False, cs0, 0.0, 0.0, 0.0
-        for i in range(n):
-            x1[i] = x0[i]
-        w = np.empty((5, n))
-        _reduced_row(ints[1], x1, forces, prof, floats[1], ints[2], ints[3], pars,
-                     w[0], w[1], w[2], w[3], w[4])
-        res = _rules(ints, floats, obs_index, vecs, Q, R, x0, t0, cs0, steps, target, clim1, a,
-                     x1, obs)
-        if want_kin and not res[1]:  # the reduced state in the full 10-coordinate form
-            omega0 = floats[2]
-            l1, l1d = clim1[0], clim1[1]
-            if ints[4]:
-                l1, l1d = x1[ints[7]], x1[ints[8]]
-            fs = np.empty(10)
-            fs[0], fs[1], fs[2], fs[3], fs[4] = floats[8], omega0 * (t0 + floats[0]), x1[0], x1[1], l1
-            fs[5], fs[6], fs[7], fs[8], fs[9] = 0.0, omega0, x1[2], x1[3], l1d
-            _kinematics(ints[1], fs, kin_pars, kin)
-        return res
+    def _finish_rows(ints, floats, obs_index, vecs, Q, R, X0, T0, CS0, STEPS, TARGET, CLIM1, AC,
+                     X1, OBS, CODE, FAILED, OUT):
+        """:func:`_rules` on every row (CLIM1: (l1, l1_dot) at the step's end, 1 shared row or N)."""
+        e = np.empty(X0.shape[1])
+        cs = 1 if CLIM1.shape[0] > 1 else 0
+        for i in range(X0.shape[0]):
+            r = _rules(ints, floats, obs_index, vecs, Q, R, X0, X1, i, T0[i], CS0[i], STEPS[i],
+                       TARGET[i], CLIM1[i * cs, 0], CLIM1[i * cs, 1], AC, OBS, e)
+            CODE[i], FAILED[i] = r[0], r[1]
+            OUT[i, 0], OUT[i, 1], OUT[i, 2], OUT[i, 3] = r[2], r[3], r[4], r[5]
 
-    @_njit
-    def _full_row_step(ints, floats, force_index, obs_index, vecs, Q, R, pars, kin_pars, prof,
-                       x0, t0, cs0, steps, target, clim1, action, x1, forces, obs, kin, want_kin):
-        """:func:`_reduced_row_step` for the full model (free climber)."""
-        n = x0.shape[0]
-        a = np.empty(force_index.shape[0])
-        if not _action_forces(action, force_index, vecs[2], a, forces):
-            return -1, False, cs0, 0.0, 0.0, 0.0
-        for i in range(n):
-            x1[i] = x0[i]
-        w = np.empty((5, n))
-        _full_row(ints[1], x1, forces, prof, floats[1], ints[2], ints[3], pars,
-                  w[0], w[1], w[2], w[3], w[4])
-        res = _rules(ints, floats, obs_index, vecs, Q, R, x0, t0, cs0, steps, target, clim1, a,
-                     x1, obs)
-        if want_kin and not res[1]:
-            _kinematics(ints[1], x1, kin_pars, kin)
-        return res
-
-    @_njit
-    def fused_reduced(ints, floats, force_index, obs_index, vecs, Q, R, pars, kin_pars, prof, x0,
-                      t0, cs0, steps, target, clim1, action, x1, forces, obs, kin):
-        """The single env's step (:func:`_reduced_row_step` with the kinematics)."""
-        return _reduced_row_step(ints, floats, force_index, obs_index, vecs, Q, R, pars, kin_pars,
-                                 prof[0], x0, t0, cs0, steps, target, clim1, action, x1, forces,
-                                 obs, kin, True)
-
-    @_njit
-    def fused_full(ints, floats, force_index, obs_index, vecs, Q, R, pars, kin_pars, prof, x0,
-                   t0, cs0, steps, target, clim1, action, x1, forces, obs, kin):
-        """The single env's step (:func:`_full_row_step` with the kinematics)."""
-        return _full_row_step(ints, floats, force_index, obs_index, vecs, Q, R, pars, kin_pars,
-                              prof[0], x0, t0, cs0, steps, target, clim1, action, x1, forces,
-                              obs, kin, True)
-
-    # The vector env's steps: the row step on each row, serial; the threaded kernels split the
-    # rows into one chunk per numba thread and run the serial kernel on each.
     @_njit
     def reduced_batch(ints, floats, force_index, obs_index, vecs, Q, R, pars, kin_pars, prof,
                       X0, T0, CS0, STEPS, TARGET, CLIM1, A, X1, F, OBS, KIN, want_kin, CODE,
                       FAILED, OUT):
-        """:func:`_reduced_row_step` on each row (prof, CLIM1: one row shared, or N rows)."""
-        ps = 1 if prof.shape[0] > 1 else 0
-        cs = 1 if CLIM1.shape[0] > 1 else 0
-        for i in range(X0.shape[0]):
-            r = _reduced_row_step(ints, floats, force_index, obs_index, vecs, Q, R, pars, kin_pars,
-                                  prof[i * ps], X0[i], T0[i], CS0[i], STEPS[i], TARGET[i],
-                                  CLIM1[i * cs], A[i], X1[i], F[i], OBS[i], KIN[i], want_kin)
-            CODE[i], FAILED[i] = r[0], r[1]
-            OUT[i, 0], OUT[i, 1], OUT[i, 2], OUT[i, 3] = r[2], r[3], r[4], r[5]
+        """The step of every row of the circular-orbit model: states X0 (N, n) at times T0 (N,)
+        under actions A (N, n_act), with the constants packed by :class:`FusedStep`; ``prof``
+        (1 or N, substeps, 3, 3) the climber samples, CLIM1 (1 or N, 2) the climber at the step's
+        end. Writes X1, the forces F, the observations OBS (float32), and, if ``want_kin``, KIN
+        (N, 2, 3, 2: inertial positions then velocities of A, B, D); CODE -1 (every row) for a
+        non-finite action, else 0 (running) or ``1 + TERMINATION_REASONS.index(reason)``;
+        FAILED; OUT (N, 4) = (cs1, cost_state, cost_action, penalty). A failed row's OBS and
+        KIN are not set. The RK4 is the dynamics package's (``_fast._reduced_rows``)."""
+        N = X0.shape[0]
+        AC = np.empty(A.shape)
+        if _actions_forces(A, force_index, vecs[2], AC, F) >= 0:
+            CODE[:] = -1
+            return
+        _reduced_rows(ints[1], X0, F, prof, floats[1], ints[2], ints[3], pars, 0, N, X1)
+        _finish_rows(ints, floats, obs_index, vecs, Q, R, X0, T0, CS0, STEPS, TARGET, CLIM1, AC,
+                     X1, OBS, CODE, FAILED, OUT)
+        if want_kin:  # each row's reduced state in the full 10-coordinate form
+            fs = np.empty(10)
+            omega0 = floats[2]
+            cs = 1 if CLIM1.shape[0] > 1 else 0
+            for i in range(N):
+                if FAILED[i]:
+                    continue
+                l1, l1d = CLIM1[i * cs, 0], CLIM1[i * cs, 1]
+                if ints[4]:
+                    l1, l1d = X1[i, ints[7]], X1[i, ints[8]]
+                fs[0], fs[1], fs[2], fs[3], fs[4] = (floats[8], omega0 * (T0[i] + floats[0]),
+                                                     X1[i, 0], X1[i, 1], l1)
+                fs[5], fs[6], fs[7], fs[8], fs[9] = 0.0, omega0, X1[i, 2], X1[i, 3], l1d
+                _kinematics(ints[1], fs, kin_pars, KIN[i])
 
     @_njit
     def full_batch(ints, floats, force_index, obs_index, vecs, Q, R, pars, kin_pars, prof,
                    X0, T0, CS0, STEPS, TARGET, CLIM1, A, X1, F, OBS, KIN, want_kin, CODE,
                    FAILED, OUT):
-        """:func:`_full_row_step` on each row."""
+        """:func:`reduced_batch` for the full model (free climber; ``_fast._full_row``)."""
+        N, n = X0.shape
+        AC = np.empty(A.shape)
+        if _actions_forces(A, force_index, vecs[2], AC, F) >= 0:
+            CODE[:] = -1
+            return
+        w = np.empty((5, n))
         ps = 1 if prof.shape[0] > 1 else 0
-        cs = 1 if CLIM1.shape[0] > 1 else 0
-        for i in range(X0.shape[0]):
-            r = _full_row_step(ints, floats, force_index, obs_index, vecs, Q, R, pars, kin_pars,
-                               prof[i * ps], X0[i], T0[i], CS0[i], STEPS[i], TARGET[i],
-                               CLIM1[i * cs], A[i], X1[i], F[i], OBS[i], KIN[i], want_kin)
-            CODE[i], FAILED[i] = r[0], r[1]
-            OUT[i, 0], OUT[i, 1], OUT[i, 2], OUT[i, 3] = r[2], r[3], r[4], r[5]
+        for i in range(N):
+            x1 = X1[i]
+            x1[:] = X0[i]
+            _full_row(ints[1], x1, F[i], prof[i * ps], floats[1], ints[2], ints[3], pars,
+                      w[0], w[1], w[2], w[3], w[4])
+        _finish_rows(ints, floats, obs_index, vecs, Q, R, X0, T0, CS0, STEPS, TARGET, CLIM1, AC,
+                     X1, OBS, CODE, FAILED, OUT)
+        if want_kin:
+            for i in range(N):
+                if not FAILED[i]:
+                    _kinematics(ints[1], X1[i], kin_pars, KIN[i])
 
-    _pnjit = numba.njit(cache=True, error_model="numpy", parallel=True)
+    @_njit
+    def _one_row(x0, t0, cs0, steps, target, clim1, action, x1, forces, obs, kin):
+        """One state's arguments as the one-row arrays of the batch kernels (views where they
+        are outputs), then CODE, FAILED, OUT."""
+        n = x0.shape[0]
+        T0, CS0, ST, TG = np.empty(1), np.empty(1), np.empty(1), np.empty(1)
+        T0[0], CS0[0], ST[0], TG[0] = t0, cs0, steps, target
+        return (x0.reshape((1, n)), T0, CS0, ST, TG, clim1.reshape((1, 2)),
+                action.reshape((1, action.shape[0])), x1.reshape((1, n)),
+                forces.reshape((1, forces.shape[0])), obs.reshape((1, obs.shape[0])),
+                kin.reshape((1, 2, 3, 2)), np.empty(1, np.int64), np.empty(1, np.bool_),
+                np.empty((1, 4)))
+
+    @_njit
+    def fused_reduced(ints, floats, force_index, obs_index, vecs, Q, R, pars, kin_pars, prof, x0,
+                      t0, cs0, steps, target, clim1, action, x1, forces, obs, kin):
+        """The single env's step of the circular-orbit model (:func:`reduced_batch` on one row);
+        returns ``(code, failed, cs1, cost_state, cost_action, penalty)``."""
+        X0, T0, CS0, ST, TG, C1, A, X1, F, OBS, KIN, CODE, FAILED, OUT = _one_row(
+            x0, t0, cs0, steps, target, clim1, action, x1, forces, obs, kin)
+        reduced_batch(ints, floats, force_index, obs_index, vecs, Q, R, pars, kin_pars, prof, X0,
+                      T0, CS0, ST, TG, C1, A, X1, F, OBS, KIN, True, CODE, FAILED, OUT)
+        if CODE[0] < 0:
+            return -1, False, cs0, 0.0, 0.0, 0.0
+        return CODE[0], FAILED[0], OUT[0, 0], OUT[0, 1], OUT[0, 2], OUT[0, 3]
+
+    @_njit
+    def fused_full(ints, floats, force_index, obs_index, vecs, Q, R, pars, kin_pars, prof, x0,
+                   t0, cs0, steps, target, clim1, action, x1, forces, obs, kin):
+        """The single env's step of the full model (:func:`full_batch` on one row)."""
+        X0, T0, CS0, ST, TG, C1, A, X1, F, OBS, KIN, CODE, FAILED, OUT = _one_row(
+            x0, t0, cs0, steps, target, clim1, action, x1, forces, obs, kin)
+        full_batch(ints, floats, force_index, obs_index, vecs, Q, R, pars, kin_pars, prof, X0,
+                   T0, CS0, ST, TG, C1, A, X1, F, OBS, KIN, True, CODE, FAILED, OUT)
+        if CODE[0] < 0:
+            return -1, False, cs0, 0.0, 0.0, 0.0
+        return CODE[0], FAILED[0], OUT[0, 0], OUT[0, 1], OUT[0, 2], OUT[0, 3]
+
+    _pnjit = numba.njit(cache=_fast.CACHE, error_model="numpy", parallel=True)
 
     @_njit
     def _chunk(a, lo, hi):

@@ -530,7 +530,7 @@ class TSSEnv(gym.Env):
     def _step_fused(self, action):
         """:meth:`step` in one compiled call (``_fused_step``; the same rules as
         :meth:`_step_reference`, which the tests compare it with)."""
-        a = np.asarray(action, dtype=float)
+        a = np.ascontiguousarray(action, dtype=float)
         if a.shape != (self.task.n_act,):
             self._check_action(a)  # raises the shape error
         t0 = self._t

@@ -261,7 +261,8 @@ class TSSVectorEnv(VectorEnv):
         t0, x0, tg = self._t, self._x, self._target
         threaded = _fast.PARALLEL_MIN_ROWS is not None and N >= _fast.PARALLEL_MIN_ROWS
         code, failed, costs, x1, Qf, obs, kin = self._fused.batch(
-            t0, x0, self._cs, self._steps + 1, tg, a, self.info_kinematics, threaded)
+            t0, x0, self._cs, self._steps + 1, tg, np.ascontiguousarray(a), self.info_kinematics,
+            threaded)
         if (code < 0).any():
             raise ValueError("actions must be finite (no NaN or inf)")
         t1 = t0 + self.dt
