@@ -304,11 +304,13 @@ observation only.
   (minimise `e'Qe + a'Ra` on `A e + B a + d = 0`), `a = a* - K(e - e*)`, or the least-squares
   cancellation `-B^+ d` where that steady state leaves the cost's scale or the actuator box
   (`feedforward='optimal' | 'cancel' | 'none'`). `agents/sdre.py` documents the details.
-- **Riccati.** `agents/riccati.py`: Newton-Kleinman warm-started from the previous decision's `P`,
-  Lyapunov steps in Kronecker form (numba kernel; a batched numpy path), accepted only with a small
-  backward residual and a certified Hurwitz closed loop `A + alpha I - BK`; otherwise scipy's
-  `solve_continuous_are` (polished by Newton steps), otherwise (PBH test reports why) the previous
-  gain, the gain at the reference, or zero feedback. Speed: `python benchmarks/sdre_speed.py`.
+- **Riccati.** `agents/riccati.py`: from scratch at every decision, the matrix sign function of the
+  Hamiltonian of `(A + alpha I, B, Q, R)` (determinant scaling, compiled), `P` by least squares, one
+  or two Newton-Kleinman polish steps; accepted only with a small backward residual and a certified
+  Hurwitz closed loop `A + alpha I - BK`; otherwise Newton-Kleinman from the previous decision's `P`
+  or Bass's gain, then scipy's `solve_continuous_are` (polished by Newton steps), otherwise (PBH test
+  reports why) the previous gain, the gain at the reference, or zero feedback. Speed:
+  `python benchmarks/sdre_speed.py` (below).
 
 **Cases 1-4** (`{cmd}`): Libration-A/C tasks (circular orbit, climber fixed at mid-tether), env cost
 Q = I, R = I, torque limit 1 MN*m, control interval 240 s, the env's RK4 (2 steps per interval),

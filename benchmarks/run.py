@@ -376,11 +376,16 @@ def markdown(res: dict) -> str:
                        f"{fmt(r['native'])} | {r['ratio']:.2f} | {'yes' if r['met'] else 'no'} |")
     sd = res.get("sdre", {})
     if sd.get("rows"):
-        out += ["", "**SDRE decisions/s** (`benchmarks/sdre_speed.py`: factorize + Riccati + gain):", "",
-                "| env | single | batched | batch | scipy CARE, single |", "| --- | ---: | ---: | ---: | ---: |"]
+        out += ["", "**SDRE decisions/s** (`benchmarks/sdre_speed.py`'s `bench`: SDC factorization + "
+                "Riccati + gain, against the same factorization + scipy's `solve_continuous_are` from "
+                "scratch; target 10x on the circular-orbit tasks; the README's SDRE section has the "
+                "longer run):", "",
+                "| env | single | batched | batch | scipy, single | speed-up single | speed-up batched |",
+                "| --- | ---: | ---: | ---: | ---: | ---: | ---: |"]
         for r in sd["rows"]:
             out.append(f"| {r['env']} | {fmt(r['single'])} | {fmt(r['batched'])} | {r['batch']} | "
-                       f"{fmt(r['scipy_single'])} |")
+                       f"{fmt(r['scipy_single'])} | {r['single'] / r['scipy_single']:.1f}x | "
+                       f"{r['batched'] / r['scipy_single']:.1f}x |")
     elif sd.get("skipped"):
         out += ["", f"SDRE: skipped ({sd['skipped']})."]
     it = res.get("integrator", {})
@@ -495,7 +500,9 @@ def main(argv=None):
     res["ppo"] = bench_ppo("tss_gym/Libration-A-v0",
                            PPO_CONFIGS if not args.quick else [(4, 64, None, None)],
                            updates=1 if args.quick else 2)
-    res["sdre"] = bench_sdre(["Libration-A-v0"] if args.quick else ["Libration-A-v0", "ClimberTransfer-A-v0"],
+    res["sdre"] = bench_sdre(["Libration-A-v0"] if args.quick else
+                             [f"{t}-{f}-v0" for t in ("Libration", "ClimberTransit", "ClimberTransfer")
+                              for f in ("A", "C")],
                              steps=5 if args.quick else 20, batch=64)
     res["integrator"] = bench_integrator(args.quick)
     res["load_after"] = os.getloadavg()
