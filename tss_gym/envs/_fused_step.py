@@ -1,14 +1,16 @@
-"""One compiled call per single-env step: RK4 + the step's rules (the env's fast path).
+"""The env step in one compiled call: RK4 + the step's rules (the envs' fast path).
 
-:meth:`TSSEnv.step <tss_gym.envs.core.TSSEnv.step>` spends most of its time in the dozens of
-small numpy calls around the RK4 kernel (action check, forces, termination, cost, observation,
-info kinematics), each about a microsecond. :class:`FusedStep` does all of them in one numba call:
-the RK4 is the dynamics package's own compiled per-state integrator
-(``tss_gym.dynamics._fast._reduced_row`` / ``_full_row``, the same generated equations), and the
-rules are the batched ones of :class:`~tss_gym.envs.core.TaskSpec` and
-:class:`~tss_gym.envs.core.TSSEnv` for one state. ``TSSEnv._step_reference`` keeps the numpy
-route; ``tests/envs/test_fused_step.py`` checks that both give the same observations, rewards,
-terminations and info (to rounding) on every registered ID, failures and ends included.
+A step of :class:`~tss_gym.envs.core.TSSEnv` by its numpy rules is dozens of small numpy calls
+around the RK4 kernel (action check, forces, termination, cost, observation, info kinematics),
+each about a microsecond. The kernels here do all of it in one numba call over the rows of a batch
+(:func:`reduced_batch`, :func:`full_batch`; threaded twins split the rows in chunks): the RK4 is
+the dynamics package's own compiled integrator (``tss_gym.dynamics._fast._reduced_rows`` /
+``_full_row``, the same generated equations and arithmetic as ``rk4_step``), and the rules are
+those of :class:`~tss_gym.envs.core.TaskSpec` and :class:`~tss_gym.envs.core.TSSEnv` for one
+state. The single env is a one-row batch (:func:`fused_reduced`, :func:`fused_full`); the vector
+env passes its rows. ``TSSEnv._step_reference`` and ``TSSVectorEnv._advance_reference`` keep the
+numpy route; ``tests/envs/test_fused_step.py`` checks that both give the same observations,
+rewards, terminations and info (to rounding) on every registered ID, failures and ends included.
 
 Used when numba is enabled (``TSS_GYM_NUMBA`` not ``0``) for the circular-orbit models and the
 full model with a free climber (every registered task); anything else takes the numpy route.
@@ -28,6 +30,7 @@ if _fast.ENABLED:
     _reduced_rows, _full_row, _kinematics = _fast._reduced_rows, _fast._full_row, _fast.kinematics
 
     _njit = numba.njit(cache=_fast.CACHE, error_model="numpy")
+
     @_njit
     def _actions_forces(A, force_index, limits, AC, F):
         """Clip the actions A (N, n_act) into AC and set the forces F (N, force_dim); returns
