@@ -135,60 +135,29 @@ if ENABLED:
         _care_kernel = _ric._care_kernel
         _lu_solve = _ric._lu_solve
 
+        _householder_ls = _ric._householder_ls
+
         @numba.njit(cache=True)
         def _least_squares(B, d, out):
-            """``out = B^+ d`` (Householder QR of the tall ``B``; where ``B`` is rank deficient at
-            1e-12 relative, numpy's ``pinv`` (SVD))."""
+            """``out = B^+ d`` (Householder QR of the tall ``B``, the Riccati kernel's
+            ``_householder_ls``; where ``B`` is rank deficient at 1e-12 relative, numpy's ``pinv``
+            (SVD))."""
             m, na = B.shape
-            M = B.copy()
-            y = d.copy()
-            v = np.empty(m)
-            rmax = 0.0
-            full = m >= na
-            for k in range(na if full else 0):
+            if m >= na:
+                M = B.copy()
+                Y = np.empty((m, 1))
+                for i in range(m):
+                    Y[i, 0] = d[i]
+                if _householder_ls(M, Y, np.empty(m), m, na, 1):
+                    for i in range(na):
+                        out[i] = Y[i, 0]
+                    return
+            Bp = np.linalg.pinv(B)
+            for i in range(na):
                 s = 0.0
-                for i in range(k, m):
-                    s += M[i, k] * M[i, k]
-                s = np.sqrt(s)
-                alpha = -s if M[k, k] >= 0.0 else s
-                for i in range(k, m):
-                    v[i] = M[i, k]
-                v[k] -= alpha
-                vv = 0.0
-                for i in range(k, m):
-                    vv += v[i] * v[i]
-                if vv > 0.0:
-                    for j in range(k + 1, na):
-                        t = 0.0
-                        for i in range(k, m):
-                            t += v[i] * M[i, j]
-                        t *= 2.0 / vv
-                        for i in range(k, m):
-                            M[i, j] -= t * v[i]
-                    t = 0.0
-                    for i in range(k, m):
-                        t += v[i] * y[i]
-                    t *= 2.0 / vv
-                    for i in range(k, m):
-                        y[i] -= t * v[i]
-                M[k, k] = alpha
-                rmax = max(rmax, abs(alpha))
-            for k in range(na if full else 0):
-                if not abs(M[k, k]) > 1e-12 * rmax:
-                    full = False
-            if full:
-                for i in range(na - 1, -1, -1):
-                    s = y[i]
-                    for k in range(i + 1, na):
-                        s -= M[i, k] * out[k]
-                    out[i] = s / M[i, i]
-            else:
-                Bp = np.linalg.pinv(B)
-                for i in range(na):
-                    s = 0.0
-                    for j in range(m):
-                        s += Bp[i, j] * d[j]
-                    out[i] = s
+                for j in range(m):
+                    s += Bp[i, j] * d[j]
+                out[i] = s
 
         @numba.njit(cache=True)
         def _feedforward(ff, A, B, d, Qw, Rw, e_st, a_st, Mk, rhs):

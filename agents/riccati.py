@@ -170,9 +170,11 @@ def _is_pd_py(X):
     return True
 
 
-def _compiled(f):
-    """``f`` compiled by numba (cached on disk), or ``f`` itself without numba."""
-    return _numba.njit(cache=True)(f) if _numba is not None else f
+def _compiled(f, inline="never"):
+    """``f`` compiled by numba (cached on disk), or ``f`` itself without numba. ``inline="always"``
+    for the small helpers shared by several kernels: numba splices them into each caller (the
+    same operations in the same order, so the same bits, without the call)."""
+    return _numba.njit(cache=True, inline=inline)(f) if _numba is not None else f
 
 
 _is_pd = _compiled(_is_pd_py)
@@ -235,6 +237,18 @@ def _nk_run_py(Ab, Bb, Qb, Rb, RBt, S, P0, tol, max_iter, M, rhs, Pbest):
 # ---------------------------------------------------------------------------------------------
 # From-scratch solver: matrix sign function of the Hamiltonian + Newton polish (compiled)
 # ---------------------------------------------------------------------------------------------
+def _pivot_py(M, k, n):
+    """Partial pivoting: the row ``p`` in ``k..n-1`` of the largest ``|M[p, k]|`` (the first of
+    equal ones) and that magnitude."""
+    p = k
+    big = abs(M[k, k])
+    for i in range(k + 1, n):
+        v = abs(M[i, k])
+        if v > big:
+            big, p = v, i
+    return p, big
+
+
 def _gj_inverse_py(Z, Zi, perm, n):
     """``Zi = Z^-1`` by in-place Gauss-Jordan with partial (row) pivoting, ``n^3`` flops; ``perm``
     an int workspace (n,). Returns ``log|det Z|`` (nan if a pivot is zero or not finite)."""
@@ -243,12 +257,7 @@ def _gj_inverse_py(Z, Zi, perm, n):
             Zi[i, j] = Z[i, j]
     logdet = 0.0
     for k in range(n):
-        p = k
-        big = abs(Zi[k, k])
-        for i in range(k + 1, n):
-            v = abs(Zi[i, k])
-            if v > big:
-                big, p = v, i
+        p, big = _pivot(Zi, k, n)
         if not (big > 0.0 and big < np.inf):
             return np.nan
         perm[k] = p
@@ -278,12 +287,7 @@ def _lu_solve_py(M, b, n):
     """Solve ``M y = b`` in place (``M`` destroyed, ``b`` becomes ``y``; partial pivoting).
     Returns False if a pivot is exactly zero (the LAPACK ``gesv`` criterion) or not finite."""
     for k in range(n):
-        p = k
-        big = abs(M[k, k])
-        for i in range(k + 1, n):
-            v = abs(M[i, k])
-            if v > big:
-                big, p = v, i
+        p, big = _pivot(M, k, n)
         if not (big > 0.0 and big < np.inf):
             return False
         if p != k:
@@ -332,6 +336,57 @@ def _care_residual_py(A, S, Q, P, Res, T1, T2):
             pp += s * s
     rn, qn = np.sqrt(rr), np.sqrt(qq)
     return rn / (qn + 2.0 * np.sqrt(aa) + np.sqrt(pp) + 1e-300), rn / max(qn, 1e-300)
+
+
+def _reflect_py(X, j, v, vv, k, m):
+    """Rows ``k..m-1`` of column ``j`` of ``X`` through the Householder reflector
+    ``I - 2 v v' / vv`` (``vv = v'v``)."""
+    t = 0.0
+    for i in range(k, m):
+        t += v[i] * X[i, j]
+    t *= 2.0 / vv
+    for i in range(k, m):
+        X[i, j] -= t * v[i]
+
+
+def _householder_ls_py(M, Y, v, m, n, ny):
+    """Least squares ``M X = Y`` for a tall ``M`` (``m >= n`` rows by ``n`` columns) by Householder
+    QR, in place: ``M``'s upper triangle becomes ``R``, the first ``n`` rows of ``Y``'s first
+    ``ny`` columns the solution ``X``; ``v`` a workspace (m,). Returns False (``M``, ``Y`` partly
+    reduced) if a column vanishes or is not finite, or ``R`` is rank deficient at 1e-12 relative
+    to its largest diagonal element."""
+    rmax = 0.0
+    for k in range(n):
+        s = 0.0
+        for i in range(k, m):
+            s += M[i, k] * M[i, k]
+        s = np.sqrt(s)
+        if not s > 0.0:
+            return False
+        alpha = -s if M[k, k] >= 0.0 else s
+        vv = 0.0
+        for i in range(k, m):
+            v[i] = M[i, k]
+        v[k] -= alpha
+        for i in range(k, m):
+            vv += v[i] * v[i]
+        if vv > 0.0:
+            for j in range(k + 1, n):
+                _reflect(M, j, v, vv, k, m)
+            for j in range(ny):
+                _reflect(Y, j, v, vv, k, m)
+        M[k, k] = alpha
+        rmax = max(rmax, abs(alpha))
+    for k in range(n):
+        if not abs(M[k, k]) > 1e-12 * rmax:
+            return False
+    for j in range(ny):
+        for i in range(n - 1, -1, -1):
+            s = Y[i, j]
+            for k in range(i + 1, n):
+                s -= M[i, k] * Y[k, j]
+            Y[i, j] = s / M[i, i]
+    return True
 
 
 def _sign_care_py(A, S, Q, Z, Zi, perm, M, Y, v, P, max_it):
@@ -385,47 +440,8 @@ def _sign_care_py(A, S, Q, Z, Zi, perm, M, Y, v, P, max_it):
     for j in range(n):
         M[n + j, j] += 1.0
         Y[j, j] -= 1.0
-    rmax = 0.0
-    for k in range(n):
-        s = 0.0
-        for i in range(k, nn):
-            s += M[i, k] * M[i, k]
-        s = np.sqrt(s)
-        if not s > 0.0:
-            return -1
-        alpha = -s if M[k, k] >= 0.0 else s
-        vv = 0.0
-        for i in range(k, nn):
-            v[i] = M[i, k]
-        v[k] -= alpha
-        for i in range(k, nn):
-            vv += v[i] * v[i]
-        if vv > 0.0:
-            for j in range(k + 1, n):
-                t = 0.0
-                for i in range(k, nn):
-                    t += v[i] * M[i, j]
-                t *= 2.0 / vv
-                for i in range(k, nn):
-                    M[i, j] -= t * v[i]
-            for j in range(n):
-                t = 0.0
-                for i in range(k, nn):
-                    t += v[i] * Y[i, j]
-                t *= 2.0 / vv
-                for i in range(k, nn):
-                    Y[i, j] -= t * v[i]
-        M[k, k] = alpha
-        rmax = max(rmax, abs(alpha))
-    for k in range(n):
-        if not abs(M[k, k]) > 1e-12 * rmax:
-            return -1
-    for j in range(n):
-        for i in range(n - 1, -1, -1):
-            s = Y[i, j]
-            for k in range(i + 1, n):
-                s -= M[i, k] * Y[k, j]
-            Y[i, j] = s / M[i, i]
+    if not _householder_ls(M, Y, v, nn, n, n):
+        return -1
     for i in range(n):
         for j in range(n):
             P[i, j] = 0.5 * (Y[i, j] + Y[j, i])
@@ -639,9 +655,12 @@ def _care_kernel_py(A, B, Q, R, P0, use_sign, use_warm, tol, max_iter,
 # compiled twins (numba resolves the module globals these call at compile time)
 _lyap_kron = _compiled(_lyap_kron_py)
 _nk_run = _compiled(_nk_run_py)
+_pivot = _compiled(_pivot_py, inline="always")
 _gj_inverse = _compiled(_gj_inverse_py)
 _lu_solve = _compiled(_lu_solve_py)
 _care_residual = _compiled(_care_residual_py)
+_reflect = _compiled(_reflect_py, inline="always")
+_householder_ls = _compiled(_householder_ls_py, inline="always")
 _sign_care = _compiled(_sign_care_py)
 _vech_index = _compiled(_vech_index_py)
 _newton_polish = _compiled(_newton_polish_py)

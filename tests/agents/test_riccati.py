@@ -139,3 +139,23 @@ def test_warm_start_path_still_works():
     assert np.all(rel_diff(P, Ps) < 1e-9)
     P, info = riccati.solve_care(A, B, Q, R, P0=np.zeros_like(Ps), sign=False)  # not stabilizing
     assert info.ok.all() and np.all(rel_diff(P, Ps) < 1e-9)
+
+
+def test_shared_kernels_pivot_and_householder_least_squares():
+    """The helpers shared by the Gauss-Jordan / LU kernels and the two least-squares users."""
+    M = np.zeros((4, 4))
+    M[:, 0] = [1.0, -3.0, 3.0, 2.0]
+    M[:, 2] = [9.0, 9.0, -2.0, 2.0]
+    assert riccati._pivot(M, 0, 4) == (1, 3.0)  # largest |.| of column k, the first of equal ones
+    assert riccati._pivot(M, 2, 4) == (2, 2.0)  # only rows k..n-1
+    rng = np.random.default_rng(5)
+    for m, n, ny in ((8, 4, 4), (6, 2, 1), (3, 3, 2)):
+        A, Y = rng.normal(size=(m, n)), rng.normal(size=(m, ny))
+        Mw, Yw = A.copy(), Y.copy()
+        assert riccati._householder_ls(Mw, Yw, np.empty(m), m, n, ny)
+        np.testing.assert_allclose(Yw[:n], np.linalg.lstsq(A, Y, rcond=None)[0],
+                                   rtol=1e-10, atol=1e-12)
+    A = rng.normal(size=(6, 3))
+    for bad in (np.column_stack([A[:, :2], A[:, 0] - A[:, 1]]),  # rank deficient
+                np.column_stack([A[:, :2], np.zeros(6)]), np.full((6, 3), np.nan)):
+        assert not riccati._householder_ls(bad.copy(), np.ones((6, 1)), np.empty(6), 6, 3, 1)
