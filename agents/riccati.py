@@ -181,7 +181,8 @@ _is_pd = _compiled(_is_pd_py)
 
 
 def _lyap_kron_py(Acl, C, M, rhs, out):
-    """``Acl' X + X Acl = -C`` by the Kronecker form (small n), symmetric X into ``out``."""
+    """``Acl' X + X Acl = -C`` by the Kronecker form (small n), symmetric X into ``out``;
+    False (``out`` untouched) where the operator is singular (Acl and -Acl share an eigenvalue)."""
     n = Acl.shape[0]
     for i in range(n):
         for j in range(n):
@@ -195,10 +196,12 @@ def _lyap_kron_py(Acl, C, M, rhs, out):
                     if i == k:
                         v += Acl[l, j]
                     M[row, k * n + l] = v
-    sol = np.linalg.solve(M, rhs)
+    if not _lu_solve(M, rhs, n * n):  # rhs becomes the solution
+        return False
     for i in range(n):
         for j in range(n):
-            out[i, j] = 0.5 * (sol[i * n + j] + sol[j * n + i])
+            out[i, j] = 0.5 * (rhs[i * n + j] + rhs[j * n + i])
+    return True
 
 
 def _nk_run_py(Ab, Bb, Qb, Rb, RBt, S, P0, tol, max_iter, M, rhs, Pbest):
@@ -213,7 +216,8 @@ def _nk_run_py(Ab, Bb, Qb, Rb, RBt, S, P0, tol, max_iter, M, rhs, Pbest):
             K = RBt @ Pc
             Acl = Ab - Bb @ K
             C = Qb + K.T @ (Rb @ K)
-            _lyap_kron(Acl, C, M, rhs, Pc)
+            if not _lyap_kron(Acl, C, M, rhs, Pc):
+                break
         AtP = Ab.T @ Pc
         PSP = Pc @ (S @ Pc)
         Rr = AtP + AtP.T - PSP + Qb
@@ -631,8 +635,8 @@ def _care_kernel_py(A, B, Q, R, P0, use_sign, use_warm, tol, max_iter,
                     for k in range(n):
                         At[k, k] += beta
                     Zb = np.empty((n, n))
-                    _lyap_kron(At, -2.0 * S, Mk, rk, Zb)  # At' Z + Z At = 2 S
-                    if not _is_pd(Zb):
+                    # At' Z + Z At = 2 S
+                    if not _lyap_kron(At, -2.0 * S, Mk, rk, Zb) or not _is_pd(Zb):
                         continue
                     start = np.linalg.inv(Zb)
                     start = 0.5 * (start + start.T)

@@ -159,3 +159,19 @@ def test_shared_kernels_pivot_and_householder_least_squares():
     for bad in (np.column_stack([A[:, :2], A[:, 0] - A[:, 1]]),  # rank deficient
                 np.column_stack([A[:, :2], np.zeros(6)]), np.full((6, 3), np.nan)):
         assert not riccati._householder_ls(bad.copy(), np.ones((6, 1)), np.empty(6), 6, 3, 1)
+
+
+def test_lyapunov_kernel_reports_a_singular_operator():
+    """``Acl' X + X Acl = -C`` has no unique solution when eigenvalues of Acl sum to zero
+    (here 1 and -1): the compiled kernel says so instead of raising, and leaves ``out`` as is;
+    a regular case solves the equation."""
+    from agents.riccati import _lyap_kron
+    n = 2
+    M, rhs = np.empty((n * n, n * n)), np.empty(n * n)
+    out = np.full((n, n), 7.0)
+    assert not _lyap_kron(np.diag([1.0, -1.0]), np.eye(n), M, rhs, out)
+    np.testing.assert_array_equal(out, 7.0)
+    Acl = np.array([[-1.0, 0.3], [0.0, -2.0]])
+    C = np.array([[2.0, 0.5], [0.5, 1.0]])
+    assert _lyap_kron(Acl, C, M, rhs, out)
+    np.testing.assert_allclose(Acl.T @ out + out @ Acl, -C, atol=1e-12)
