@@ -106,5 +106,5 @@ class ClimberTransitEnv(TSSEnv):
     def profile(self) -> ClimberProfile:
         return self.model.profile
 
-    def _sample_state(self):
-        return self._angle_rate_noise(np.zeros(4))
+    def _start_base(self):
+        return np.zeros(4)

@@ -355,12 +355,44 @@ class TSSEnv(gym.Env):
         self._fused = None  # the compiled step (built at the first step), or False
 
     # ---- hooks ---------------------------------------------------------------------------
-    def _sample_state(self) -> np.ndarray:
-        """Random start state (reduced-model or full state, SI)."""
+    def _start_base(self) -> np.ndarray:
+        """The start state before its random angle and rate offsets (reduced-model or full
+        state, SI); a task file defines it."""
         raise NotImplementedError
 
     #: (low, high) fractions of L of the climber target, for tasks that have one
     target_range: tuple[float, float] | None = None
+
+    # ---- the random start ------------------------------------------------------------------
+    # A start draws from the env's generator the target (tasks with a target_range), then the
+    # offsets of theta1, theta2 and their two rates: uniform(lo, hi), uniform(-a, a, 2),
+    # uniform(-b, b, 2) -- consecutive random() doubles u, each mapped as numpy's uniform maps
+    # them, low + (high - low) * u. The vector env draws a reset copy's doubles in one call and
+    # maps its reset copies together (_starts_from_uniforms): the same numbers.
+    @property
+    def _n_start_uniforms(self) -> int:
+        return (self.target_range is not None) + 4
+
+    def _add_offsets(self, x: np.ndarray, U: np.ndarray) -> np.ndarray:
+        """Add the angle and rate offsets of uniform doubles U (k, 4) to states x (k, n)."""
+        a, b = self.init_angle, self.init_rate * self.params.orbit_rate
+        (i, j), (k, m) = self.angle_index, self.rate_index
+        x[:, i] += -a + (a - -a) * U[:, 0]
+        x[:, j] += -a + (a - -a) * U[:, 1]
+        x[:, k] += -b + (b - -b) * U[:, 2]
+        x[:, m] += -b + (b - -b) * U[:, 3]
+        return x
+
+    def _starts_from_uniforms(self, U: np.ndarray):
+        """(targets (k,) m or None, start states (k, n)) from uniform doubles U (k, n_u)."""
+        targets = None
+        if self.target_range is not None:
+            lo, hi = self.target_range
+            targets = (lo + (hi - lo) * U[:, 0]) * self.params.tether_length
+            U = U[:, 1:]
+        x = np.array(np.broadcast_to(self._start_base(), (len(U), self.task.state_dim)))
+        x = self._add_offsets(x, U)
+        return targets, (self.model.constrain(0.0, x) if hasattr(self.model, "constrain") else x)
 
     def _sample_target(self):
         """Climber target, m, uniform in ``target_range`` (None for tasks without a target)."""
@@ -369,12 +401,10 @@ class TSSEnv(gym.Env):
         lo, hi = self.target_range
         return float(self.np_random.uniform(lo, hi) * self.params.tether_length)
 
-    def _angle_rate_noise(self, x: np.ndarray) -> np.ndarray:
-        rng = self.np_random
-        w = self.params.orbit_rate
-        x[list(self.angle_index)] += rng.uniform(-self.init_angle, self.init_angle, 2)
-        x[list(self.rate_index)] += rng.uniform(-self.init_rate * w, self.init_rate * w, 2)
-        return x
+    def _sample_state(self) -> np.ndarray:
+        """Random start state: ``_start_base`` plus the angle and rate offsets."""
+        x = np.array(self._start_base(), dtype=float)[None]
+        return self._add_offsets(x, self.np_random.random(4)[None])[0]
 
     # ---- helpers -------------------------------------------------------------------------
     def _l1_ok(self, t, x):
@@ -493,7 +523,7 @@ class TSSEnv(gym.Env):
         """The episode's start (target, state) from ``options`` or ``self.np_random`` (sets
         ``self.task.target``); reset() and the vector env use it."""
         options = {} if options is None else dict(options)
-        unknown = set(options) - {"state", "target"}
+        unknown = set(options) - {"state", "target"} if options else ()
         if unknown:
             raise ValueError(f"options keys {sorted(unknown)} are not among 'state', 'target'")
         target = self._sample_target()

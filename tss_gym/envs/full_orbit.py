@@ -129,5 +129,5 @@ class FullOrbitEnv(TSSEnv):
         super().__init__(task, episode_steps=episode_steps, angle_bound=angle_bound,
                          init_angle=init_angle, init_rate=init_rate, render_mode=render_mode)
 
-    def _sample_state(self):
-        return self._angle_rate_noise(self.model.initial_state())
+    def _start_base(self):
+        return self.model.initial_state()

@@ -116,5 +116,5 @@ class LibrationEnv(TSSEnv):
         super().__init__(task, episode_steps=episode_steps, angle_bound=angle_bound,
                          init_angle=init_angle, init_rate=init_rate, render_mode=render_mode)
 
-    def _sample_state(self):
-        return self._angle_rate_noise(np.zeros(4))
+    def _start_base(self):
+        return np.zeros(4)

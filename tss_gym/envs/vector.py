@@ -103,11 +103,18 @@ class TSSVectorEnv(VectorEnv):
     def _draw(self, idx, seeds, options):
         """Start (targets, states) of the copies ``idx`` (each from its own generator)."""
         env = self.env
+        if options is None and all(s is None for s in seeds) and \
+                all(self._rngs[i] is not None for i in idx):  # an autoreset: draw, then map together
+            n_u = env._n_start_uniforms
+            U = np.array([self._rngs[i].random(n_u) for i in idx]).reshape(len(idx), n_u)
+            targets, xs = env._starts_from_uniforms(U)
+            return (np.zeros(len(idx)) if targets is None else targets), xs
         xs = np.empty((len(idx), self.task.state_dim))
         targets = np.zeros(len(idx))
         for k, i in enumerate(idx):
             env._np_random, env._np_random_seed = self._rngs[i], self._rng_seeds[i]
-            gym.Env.reset(env, seed=seeds[k])  # reseeds exactly as the single env's reset
+            if seeds[k] is not None:
+                gym.Env.reset(env, seed=seeds[k])  # reseeds exactly as the single env's reset
             target, xs[k] = env._draw_start(options)
             if self._has_target:
                 targets[k] = target
