@@ -436,6 +436,15 @@ def notes(res: dict) -> str:
                      f"The formulation-A libration kernel ran at {lib_a / 1e6:.2f}M states/s beside its "
                      "env: one core, shared; the target needs the second core, which the machine's "
                      "other processes hold most of the time.")
+    slower = [r for r in res["vector"] if r.get("threaded_env_steps_per_s", np.inf) < r["env_steps_per_s"]]
+    if slower:
+        lines.append("Threaded slower than serial at N = 1024 in: " + ", ".join(
+            f"{short(r['env'])} ({r['threaded_env_steps_per_s'] / 1e6:.2f}M vs "
+            f"{r['env_steps_per_s'] / 1e6:.2f}M)" for r in slower)
+            + ". A threaded call ends with its slowest chunk, and the second CPU of this machine "
+            "is not reliably free for the whole call even at a low load average (a hyperthread "
+            "or a host core shared with other machines would behave so): the split then saves "
+            "nothing and the hand-off to the threads costs. Hence the threads are opt-in.")
     la, lb = res["load_before"][0], res["load_after"][0]
     cpus = res["machine"]["usable_cpus"]
     if la < 0.5:
