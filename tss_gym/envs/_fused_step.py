@@ -358,7 +358,10 @@ class FusedStep:
         Returns ``(code, failed, costs, x1, forces, obs, kin)``: ``costs`` (N, 4) = (cs1,
         cost_state, cost_action, penalty); ``kin`` (N, 2, 3, 2) if ``want_kin``."""
         task, N = self.task, x0.shape[0]
-        if self.prescribed:
+        if self.prescribed and (t0 == t0[0]).all():  # copies in lockstep: one set of samples
+            prof = self.model._samples_at(float(t0[0]), task.dt, task.substeps)
+            clim1 = np.array(self.model.profile(float(t0[0]) + task.dt)[:2])[None]
+        elif self.prescribed:
             u, inv = np.unique(t0, return_inverse=True)
             samples = [self.model._samples_at(float(v), task.dt, task.substeps) for v in u]
             prof = samples[0] if len(u) == 1 else np.concatenate(samples)[inv]
