@@ -228,80 +228,165 @@ if ENABLED:
         return out
 
     @_jit
+    def _solve5(v, b0, b1, b2, b3, b4):
+        """Solve M z = b for the symmetric positive-definite 5x5 M whose upper triangle is
+        v[0:15] (row by row, as the generated terms give it): the Cholesky of
+        :func:`_spd_solve`, same arithmetic, unrolled on scalars (no allocation)."""
+        l00 = np.sqrt(v[0])
+        l10 = v[1] / l00
+        l20 = v[2] / l00
+        l30 = v[3] / l00
+        l40 = v[4] / l00
+        l11 = np.sqrt(v[5] - l10 * l10)
+        l21 = (v[6] - l20 * l10) / l11
+        l31 = (v[7] - l30 * l10) / l11
+        l41 = (v[8] - l40 * l10) / l11
+        l22 = np.sqrt(v[9] - l20 * l20 - l21 * l21)
+        l32 = (v[10] - l30 * l20 - l31 * l21) / l22
+        l42 = (v[11] - l40 * l20 - l41 * l21) / l22
+        l33 = np.sqrt(v[12] - l30 * l30 - l31 * l31 - l32 * l32)
+        l43 = (v[13] - l40 * l30 - l41 * l31 - l42 * l32) / l33
+        l44 = np.sqrt(v[14] - l40 * l40 - l41 * l41 - l42 * l42 - l43 * l43)
+        y0 = b0 / l00
+        y1 = (b1 - l10 * y0) / l11
+        y2 = (b2 - l20 * y0 - l21 * y1) / l22
+        y3 = (b3 - l30 * y0 - l31 * y1 - l32 * y2) / l33
+        y4 = (b4 - l40 * y0 - l41 * y1 - l42 * y2 - l43 * y3) / l44
+        z4 = y4 / l44
+        z3 = (y3 - l43 * z4) / l33
+        z2 = (y2 - l32 * z3 - l42 * z4) / l22
+        z1 = (y1 - l21 * z2 - l31 * z3 - l41 * z4) / l11
+        z0 = (y0 - l10 * z1 - l20 * z2 - l30 * z3 - l40 * z4) / l00
+        return z0, z1, z2, z3, z4
+
+    @_jit
+    def _solve4(v, b0, b1, b2, b3):
+        """:func:`_solve5` for the leading 4x4 block of the same M (the prescribed climber)."""
+        l00 = np.sqrt(v[0])
+        l10 = v[1] / l00
+        l20 = v[2] / l00
+        l30 = v[3] / l00
+        l11 = np.sqrt(v[5] - l10 * l10)
+        l21 = (v[6] - l20 * l10) / l11
+        l31 = (v[7] - l30 * l10) / l11
+        l22 = np.sqrt(v[9] - l20 * l20 - l21 * l21)
+        l32 = (v[10] - l30 * l20 - l31 * l21) / l22
+        l33 = np.sqrt(v[12] - l30 * l30 - l31 * l31 - l32 * l32)
+        y0 = b0 / l00
+        y1 = (b1 - l10 * y0) / l11
+        y2 = (b2 - l20 * y0 - l21 * y1) / l22
+        y3 = (b3 - l30 * y0 - l31 * y1 - l32 * y2) / l33
+        z3 = y3 / l33
+        z2 = (y2 - l32 * z3) / l22
+        z1 = (y1 - l21 * z2 - l31 * z3) / l11
+        z0 = (y0 - l10 * z1 - l20 * z2 - l30 * z3) / l00
+        return z0, z1, z2, z3
+
+    @_jit
+    def _full_k(terms, y, q, l1, l1d, l1dd, prescribed, k):
+        """Derivative (10-tuple) of one full state given as a 10-tuple ``y`` under forces ``q``
+        (5-tuple); the climber coordinates replaced by the prescribed (l1, l1d, l1dd) if
+        ``prescribed``. The arithmetic of :func:`_full_deriv`."""
+        y4, y9 = y[4], y[9]
+        if prescribed:
+            y4, y9 = l1, l1d
+        if terms == 0:
+            v = _full_a(y[0], y[2], y[3], y4, y[5], y[6], y[7], y[8], y9, k)
+        else:
+            v = _full_c(y[0], y[2], y[3], y4, y[5], y[6], y[7], y[8], y9, k)
+        b0, b1, b2, b3 = q[0] - v[15], q[1] - v[16], q[2] - v[17], q[3] - v[18]
+        if prescribed:
+            a0, a1, a2, a3 = _solve4(v, b0 - v[4] * l1dd, b1 - v[8] * l1dd,
+                                     b2 - v[11] * l1dd, b3 - v[13] * l1dd)
+            a4 = l1dd
+        else:
+            a0, a1, a2, a3, a4 = _solve5(v, b0, b1, b2, b3, q[4] - v[19])
+        return (y[5], y[6], y[7], y[8], y9, a0, a1, a2, a3, a4)
+
+    @_jit
+    def _axpy10(x, c, d):
+        """x + c d of two 10-tuples."""
+        return (x[0] + c * d[0], x[1] + c * d[1], x[2] + c * d[2], x[3] + c * d[3],
+                x[4] + c * d[4], x[5] + c * d[5], x[6] + c * d[6], x[7] + c * d[7],
+                x[8] + c * d[8], x[9] + c * d[9])
+
+    @_jit
+    def _full_rk4_state(terms, x, q, prof, h, substeps, prescribed, k):
+        """RK4 of one full state given as a 10-tuple ``x`` under forces ``q`` (5-tuple); prof
+        (substeps, 3, 3). Returns the new state (10-tuple). The stages live in scalars (tuples),
+        each the arithmetic of :func:`_full_deriv` and ``x + h/2 k`` etc."""
+        for s in range(substeps):
+            k1 = _full_k(terms, x, q, prof[s, 0, 0], prof[s, 0, 1], prof[s, 0, 2], prescribed, k)
+            k2 = _full_k(terms, _axpy10(x, h / 2, k1), q, prof[s, 1, 0], prof[s, 1, 1],
+                         prof[s, 1, 2], prescribed, k)
+            k3 = _full_k(terms, _axpy10(x, h / 2, k2), q, prof[s, 1, 0], prof[s, 1, 1],
+                         prof[s, 1, 2], prescribed, k)
+            k4 = _full_k(terms, _axpy10(x, h, k3), q, prof[s, 2, 0], prof[s, 2, 1],
+                         prof[s, 2, 2], prescribed, k)
+            c = h / 6
+            x = (x[0] + c * (k1[0] + 2 * k2[0] + 2 * k3[0] + k4[0]),
+                 x[1] + c * (k1[1] + 2 * k2[1] + 2 * k3[1] + k4[1]),
+                 x[2] + c * (k1[2] + 2 * k2[2] + 2 * k3[2] + k4[2]),
+                 x[3] + c * (k1[3] + 2 * k2[3] + 2 * k3[3] + k4[3]),
+                 x[4] + c * (k1[4] + 2 * k2[4] + 2 * k3[4] + k4[4]),
+                 x[5] + c * (k1[5] + 2 * k2[5] + 2 * k3[5] + k4[5]),
+                 x[6] + c * (k1[6] + 2 * k2[6] + 2 * k3[6] + k4[6]),
+                 x[7] + c * (k1[7] + 2 * k2[7] + 2 * k3[7] + k4[7]),
+                 x[8] + c * (k1[8] + 2 * k2[8] + 2 * k3[8] + k4[8]),
+                 x[9] + c * (k1[9] + 2 * k2[9] + 2 * k3[9] + k4[9]))
+        return x
+
+    @_jit
     def _full_deriv(terms, x, Q, l1, l1d, l1dd, prescribed, pars, out):
-        k = pars[7]  # TSSParams.symbolic_args(): the derived parameters
+        """Derivative ``out`` (10,) of one full state ``x`` (10,) under forces ``Q`` (5,); if
+        ``prescribed``, x's climber coordinates are first set to (l1, l1d) (in place) and its
+        acceleration is l1dd. ``pars``: ``FullModel._kernel_pars``."""
         if prescribed:
             x[4], x[9] = l1, l1d
-        if terms == 0:
-            v = _full_a(x[0], x[2], x[3], x[4], x[5], x[6], x[7], x[8], x[9], k)
-        else:
-            v = _full_c(x[0], x[2], x[3], x[4], x[5], x[6], x[7], x[8], x[9], k)
-        M = np.empty((5, 5))
-        k = 0
-        for i in range(5):
-            for j in range(i, 5):
-                M[i, j] = v[k]
-                M[j, i] = v[k]
-                k += 1
-        b = np.empty(5)
-        for i in range(5):
-            b[i] = Q[i] - v[15 + i]
-        for i in range(5):
-            out[i] = x[5 + i]
-        if prescribed:
-            for i in range(4):
-                b[i] -= M[i, 4] * l1dd
-            a = _spd_solve(M, b, 4)
-            for i in range(4):
-                out[5 + i] = a[i]
-            out[9] = l1dd
-        else:
-            a = _spd_solve(M, b, 5)
-            for i in range(5):
-                out[5 + i] = a[i]
+        d = _full_k(terms, (x[0], x[1], x[2], x[3], x[4], x[5], x[6], x[7], x[8], x[9]),
+                    (Q[0], Q[1], Q[2], Q[3], Q[4]), l1, l1d, l1dd, prescribed, pars[7])
+        out[0], out[1], out[2], out[3], out[4] = d[0], d[1], d[2], d[3], d[4]
+        out[5], out[6], out[7], out[8], out[9] = d[5], d[6], d[7], d[8], d[9]
 
     @_jit
     def _full_row(terms, x, Q, prof, h, substeps, prescribed, pars, k1, k2, k3, k4, xs):
-        """RK4 of one full state ``x`` (10,), in place; prof (substeps, 3, 3)."""
-        n = x.shape[0]
-        for s in range(substeps):
-            p0, pm, p1 = prof[s, 0], prof[s, 1], prof[s, 2]
-            xs[:] = x
-            _full_deriv(terms, xs, Q, p0[0], p0[1], p0[2], prescribed, pars, k1)
-            for j in range(n):
-                xs[j] = x[j] + h / 2 * k1[j]
-            _full_deriv(terms, xs, Q, pm[0], pm[1], pm[2], prescribed, pars, k2)
-            for j in range(n):
-                xs[j] = x[j] + h / 2 * k2[j]
-            _full_deriv(terms, xs, Q, pm[0], pm[1], pm[2], prescribed, pars, k3)
-            for j in range(n):
-                xs[j] = x[j] + h * k3[j]
-            _full_deriv(terms, xs, Q, p1[0], p1[1], p1[2], prescribed, pars, k4)
-            for j in range(n):
-                x[j] = x[j] + h / 6 * (k1[j] + 2 * k2[j] + 2 * k3[j] + k4[j])
+        """RK4 of one full state ``x`` (10,), in place; prof (substeps, 3, 3). k1..k4, xs:
+        workspaces (10,) of the former array form, unused (the stages live in scalars)."""
+        r = _full_rk4_state(terms, (x[0], x[1], x[2], x[3], x[4], x[5], x[6], x[7], x[8], x[9]),
+                            (Q[0], Q[1], Q[2], Q[3], Q[4]), prof, h, substeps, prescribed,
+                            pars[7])
+        x[0], x[1], x[2], x[3], x[4] = r[0], r[1], r[2], r[3], r[4]
+        x[5], x[6], x[7], x[8], x[9] = r[5], r[6], r[7], r[8], r[9]
+
+    @_jit
+    def _full_rows(terms, X, Qs, prof, h, substeps, prescribed, pars, lo, hi, out):
+        """RK4 of rows lo..hi-1 of X (N, 10) into out (the body of the batch kernels)."""
+        k = pars[7]
+        ps = 1 if prof.shape[0] > 1 else 0  # row stride into prof
+        for i in range(lo, hi):
+            r = _full_rk4_state(terms, (X[i, 0], X[i, 1], X[i, 2], X[i, 3], X[i, 4], X[i, 5],
+                                        X[i, 6], X[i, 7], X[i, 8], X[i, 9]),
+                                (Qs[i, 0], Qs[i, 1], Qs[i, 2], Qs[i, 3], Qs[i, 4]),
+                                prof[i * ps], h, substeps, prescribed, k)
+            out[i, 0], out[i, 1], out[i, 2], out[i, 3], out[i, 4] = r[0], r[1], r[2], r[3], r[4]
+            out[i, 5], out[i, 6], out[i, 7], out[i, 8], out[i, 9] = r[5], r[6], r[7], r[8], r[9]
 
     @_jit
     def full_rk4(terms, X, Qs, prof, h, substeps, prescribed, pars):
         """RK4 of the full model for each row of X (N, 10); prof as in :func:`reduced_rk4`."""
-        N, n = X.shape
-        out = X.copy()
-        w = np.empty((5, n))
-        ps = 1 if prof.shape[0] > 1 else 0  # row stride into prof
-        for i in range(N):
-            _full_row(terms, out[i], Qs[i], prof[i * ps], h, substeps, prescribed,
-                      pars, w[0], w[1], w[2], w[3], w[4])
+        out = np.empty_like(X)
+        _full_rows(terms, X, Qs, prof, h, substeps, prescribed, pars, 0, X.shape[0], out)
         return out
 
     @_pjit
     def full_rk4_parallel(terms, X, Qs, prof, h, substeps, prescribed, pars):
         """:func:`full_rk4` with the rows shared among numba's threads (same arithmetic)."""
-        N, n = X.shape
-        out = X.copy()
-        w = np.empty((N, 5, n))
-        ps = 1 if prof.shape[0] > 1 else 0  # row stride into prof
-        for i in numba.prange(N):
-            _full_row(terms, out[i], Qs[i], prof[i * ps], h, substeps, prescribed,
-                      pars, w[i, 0], w[i, 1], w[i, 2], w[i, 3], w[i, 4])
+        N = X.shape[0]
+        out = np.empty_like(X)
+        nchunks = (N + 63) // 64
+        for c in numba.prange(nchunks):
+            _full_rows(terms, X, Qs, prof, h, substeps, prescribed, pars, c * 64,
+                       min(N, c * 64 + 64), out)
         return out
 
     @_kjit
