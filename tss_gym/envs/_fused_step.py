@@ -5,7 +5,7 @@ around the RK4 kernel (action check, forces, termination, cost, observation, inf
 each about a microsecond. The kernels here do all of it in one numba call over the rows of a batch
 (:func:`reduced_batch`, :func:`full_batch`; threaded twins split the rows in chunks): the RK4 is
 the dynamics package's own compiled integrator (``tss_gym.dynamics._fast._reduced_rows`` /
-``_full_row``, the same generated equations and arithmetic as ``rk4_step``), and the rules are
+``_full_rows``, the same generated equations and arithmetic as ``rk4_step``), and the rules are
 those of :class:`~tss_gym.envs.core.TaskSpec` and :class:`~tss_gym.envs.core.TSSEnv` for one
 state. The single env is a one-row batch (:func:`fused_reduced`, :func:`fused_full`); the vector
 env passes its rows. ``TSSEnv._step_reference`` and ``TSSVectorEnv._advance_reference`` keep the
@@ -27,7 +27,7 @@ from ..dynamics.kinematics import kinematics_pars
 if _fast.ENABLED:
     import numba
 
-    _reduced_rows, _full_row, _kinematics = _fast._reduced_rows, _fast._full_row, _fast.kinematics
+    _reduced_rows, _full_rows, _kinematics = _fast._reduced_rows, _fast._full_rows, _fast.kinematics
 
     _njit = numba.njit(cache=_fast.CACHE, error_model="numpy")
 
@@ -182,19 +182,13 @@ if _fast.ENABLED:
     def full_batch(ints, floats, force_index, obs_index, vecs, Q, R, pars, kin_pars, prof,
                    X0, T0, CS0, STEPS, TARGET, CLIM1, A, X1, F, OBS, KIN, want_kin, CODE,
                    FAILED, OUT):
-        """:func:`reduced_batch` for the full model (free climber; ``_fast._full_row``)."""
-        N, n = X0.shape
+        """:func:`reduced_batch` for the full model (free climber; ``_fast._full_rows``)."""
+        N = X0.shape[0]
         AC = np.empty(A.shape)
         if _actions_forces(A, force_index, vecs[2], AC, F) >= 0:
             CODE[:] = -1
             return
-        w = np.empty((5, n))
-        ps = 1 if prof.shape[0] > 1 else 0
-        for i in range(N):
-            x1 = X1[i]
-            x1[:] = X0[i]
-            _full_row(ints[1], x1, F[i], prof[i * ps], floats[1], ints[2], ints[3], pars,
-                      w[0], w[1], w[2], w[3], w[4])
+        _full_rows(ints[1], X0, F, prof, floats[1], ints[2], ints[3], pars, 0, N, X1)
         _finish_rows(ints, floats, obs_index, vecs, Q, R, X0, T0, CS0, STEPS, TARGET, CLIM1, AC,
                      X1, OBS, CODE, FAILED, OUT)
         if want_kin:
@@ -303,7 +297,7 @@ class FusedStep:
         from .core import CLIMBER_SCALE  # core imports this module lazily
 
         task, model, p = env.task, env.model, env.params
-        self.task, self.model, self.env = task, model, env
+        self.task, self.model = task, model
         full = type(model).__name__ == "FullModel"
         climber_state = task.climber_index is not None
         i_l1, i_l1d = task.climber_index if climber_state else (-1, -1)
@@ -343,12 +337,11 @@ class FusedStep:
         self._kernel = fused_full if full else fused_reduced
         self.prescribed = not full and model.climber == "prescribed"
         self.fixed = not full and model.climber == "fixed"
-        self._zero_prof = np.zeros((1, task.substeps, 3, 3))
+        # climber samples and end-of-step (l1, l1_dot) of a fixed or a free climber (unused)
+        self._constant_prof = np.zeros((1, task.substeps, 3, 3))
+        self._constant_clim = np.zeros(2)
         if self.fixed:
-            self._fixed_prof = np.zeros((1, task.substeps, 3, 3))
-            self._fixed_prof[..., 0] = model.l1_fixed
-            self._fixed_clim = np.array([model.l1_fixed, 0.0])
-        self._no_clim = np.zeros(2)
+            self._constant_prof[..., 0] = self._constant_clim[0] = model.l1_fixed
         self._full = full
         self._kin_placeholder = None
 
@@ -358,10 +351,7 @@ class FusedStep:
         Returns ``(code, failed, costs, x1, forces, obs, kin)``: ``costs`` (N, 4) = (cs1,
         cost_state, cost_action, penalty); ``kin`` (N, 2, 3, 2) if ``want_kin``."""
         task, N = self.task, x0.shape[0]
-        if self.prescribed and (t0 == t0[0]).all():  # copies in lockstep: one set of samples
-            prof = self.model._samples_at(float(t0[0]), task.dt, task.substeps)
-            clim1 = np.array(self.model.profile(float(t0[0]) + task.dt)[:2])[None]
-        elif self.prescribed:
+        if self.prescribed and not (t0 == t0[0]).all():  # copies at different times
             u, inv = np.unique(t0, return_inverse=True)
             samples = [self.model._samples_at(float(v), task.dt, task.substeps) for v in u]
             prof = samples[0] if len(u) == 1 else np.concatenate(samples)[inv]
@@ -370,10 +360,9 @@ class FusedStep:
             clim1 = np.stack([pos, vel], axis=-1)
             if len(u) > 1:
                 clim1 = clim1[inv]
-        elif self.fixed:
-            prof, clim1 = self._fixed_prof, self._fixed_clim[None]
-        else:
-            prof, clim1 = self._zero_prof, self._no_clim[None]
+        else:  # in lockstep (or no profile): one set of samples
+            prof, clim1 = self._climber_inputs(float(t0[0]))
+            clim1 = clim1[None]
         x1 = np.empty_like(x0)
         forces = np.empty((N, task.force_dim))
         obs = np.empty((N, task.obs_dim), dtype=np.float32)
@@ -391,6 +380,14 @@ class FusedStep:
             BATCH[self._full, False](*args)
         return code, failed, costs, x1, forces, obs, kin
 
+    def _climber_inputs(self, t0: float):
+        """Climber samples (1, substeps, 3, 3) of a step from ``t0`` and (l1, l1_dot) at its end."""
+        if not self.prescribed:
+            return self._constant_prof, self._constant_clim
+        task = self.task
+        return (self.model._samples_at(t0, task.dt, task.substeps),
+                np.array(self.model.profile(t0 + task.dt)[:2]))
+
     def _no_kin(self, N):
         """A (N, 2, 3, 2) placeholder the kernels do not write (no kinematics wanted)."""
         if self._kin_placeholder is None or len(self._kin_placeholder) != N:
@@ -400,13 +397,7 @@ class FusedStep:
     def __call__(self, x0, t0, cs0, steps, target, action):
         """``(code, failed, cs1, cost_state, cost_action, penalty, x1, forces, obs, kin)``."""
         task = self.task
-        if self.prescribed:
-            prof = self.model._samples_at(t0, task.dt, task.substeps)
-            clim1 = np.array(self.model.profile(t0 + task.dt)[:2])
-        elif self.fixed:
-            prof, clim1 = self._fixed_prof, self._fixed_clim
-        else:
-            prof, clim1 = self._zero_prof, self._no_clim
+        prof, clim1 = self._climber_inputs(t0)
         x1 = np.empty(task.state_dim)
         forces = np.empty(task.force_dim)
         obs = np.empty(task.obs_dim, dtype=np.float32)

@@ -498,10 +498,15 @@ class TSSEnv(gym.Env):
             raise ValueError(f"action = {a!r} must be finite (no NaN or inf)")
         return np.minimum(np.maximum(a, -1.0), 1.0)
 
-    def _info(self, forces, cost_state=0.0, cost_action=0.0, termination=None, penalty=0.0):
+    def _info(self, forces, cost_state=0.0, cost_action=0.0, termination=None, penalty=0.0,
+              kinematics=None):
+        """The info dict of the current state; ``kinematics``: its (positions, velocities) when
+        already known."""
         task = self.task
-        full = self.model.to_full_state(self._t, self._x)
-        R, V = inertial_kinematics(self.model.formulation, full, self.params)
+        if kinematics is None:
+            full = self.model.to_full_state(self._t, self._x)
+            kinematics = inertial_kinematics(self.model.formulation, full, self.params)
+        R, V = kinematics
         info = {"state": self._x.copy(), "time": self._t, "positions": R, "velocities": V,
                 "forces": forces, "cost_state": float(cost_state), "cost_action": float(cost_action),
                 "penalty": float(penalty), "termination": termination, "step": self._steps}
@@ -563,34 +568,17 @@ class TSSEnv(gym.Env):
         a = np.ascontiguousarray(action, dtype=float)
         if a.shape != (self.task.n_act,):
             self._check_action(a)  # raises the shape error
-        t0 = self._t
-        self._steps += 1
         code, failed, cs1, cost_state, cost_action, penalty, x1, forces, obs, kin = self._fused(
-            self._x, t0, self._cs, self._steps, self.task.target, a)
+            self._x, self._t, self._cs, self._steps + 1, self.task.target, a)
         if code < 0:
-            self._steps -= 1
             self._check_action(a)  # raises the non-finite error
+        self._steps += 1
         termination = TERMINATION_REASONS[code - 1] if code else None
         if failed:  # keep the last finite state (time stays at the step's start)
-            obs = self._obs()
-            full = self.model.to_full_state(t0, self._x)
-            positions, velocities = inertial_kinematics(self.model.formulation, full, self.params)
-        else:
-            self._x, self._t, self._cs = x1, t0 + self.dt, cs1
-            positions, velocities = kin[0], kin[1]
-        info = {"state": self._x.copy(), "time": self._t, "positions": positions,
-                "velocities": velocities, "forces": forces, "cost_state": cost_state,
-                "cost_action": cost_action, "penalty": penalty, "termination": termination,
-                "step": self._steps}
-        if self.task.target is not None:
-            info["target"] = self.task.target
-        self._last_info = info
-        if self.render_mode is not None:
-            self._trace.append(self._mass_centre(info))
-            if self.render_mode == "human":
-                self.render()
-        truncated = termination is None and self._steps >= self.episode_steps
-        return obs, -(cost_state + cost_action + penalty), termination is not None, truncated, info
+            return self._end_step(None, forces, cost_state, cost_action, penalty, termination)
+        self._x, self._t, self._cs = x1, self._t + self.dt, cs1
+        return self._end_step(obs, forces, cost_state, cost_action, penalty, termination,
+                              (kin[0], kin[1]))
 
     def _step_reference(self, action):
         """:meth:`step` by the batched numpy rules (the route when the fused kernel does not
@@ -620,15 +608,21 @@ class TSSEnv(gym.Env):
         if x1 is not None:  # else keep the last finite state (time stays at the step's start)
             self._x = x1
             self._t = t1
-        truncated = termination is None and self._steps >= self.episode_steps
-        reward = -(cost_state + cost_action + penalty)
-        info = self._info(Qf, cost_state, cost_action, termination, penalty)
+        return self._end_step(None, Qf, cost_state, cost_action, penalty, termination)
+
+    def _end_step(self, obs, forces, cost_state, cost_action, penalty, termination,
+                  kinematics=None):
+        """The step's return (both routes), with the env already at its new state:
+        ``obs`` (None: encode it) and ``kinematics`` (None: compute them) of that state."""
+        info = self._info(forces, cost_state, cost_action, termination, penalty, kinematics)
         self._last_info = info
         if self.render_mode is not None:
             self._trace.append(self._mass_centre(info))
             if self.render_mode == "human":
                 self.render()
-        return self._obs(), float(reward), termination is not None, truncated, info
+        truncated = termination is None and self._steps >= self.episode_steps
+        obs = self._obs() if obs is None else obs
+        return obs, -(cost_state + cost_action + penalty), termination is not None, truncated, info
 
     def render(self):
         if self.render_mode is None:
