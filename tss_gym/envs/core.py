@@ -500,16 +500,16 @@ class TSSEnv(gym.Env):
 
     def _info(self, forces, cost_state=0.0, cost_action=0.0, termination=None, penalty=0.0,
               kinematics=None):
-        """The info dict of the current state; ``kinematics``: its (positions, velocities) when
-        already known."""
+        """The info dict of the current state (the costs are Python floats); ``kinematics``: its
+        (positions, velocities) when already known."""
         task = self.task
         if kinematics is None:
             full = self.model.to_full_state(self._t, self._x)
             kinematics = inertial_kinematics(self.model.formulation, full, self.params)
         R, V = kinematics
         info = {"state": self._x.copy(), "time": self._t, "positions": R, "velocities": V,
-                "forces": forces, "cost_state": float(cost_state), "cost_action": float(cost_action),
-                "penalty": float(penalty), "termination": termination, "step": self._steps}
+                "forces": forces, "cost_state": cost_state, "cost_action": cost_action,
+                "penalty": penalty, "termination": termination, "step": self._steps}
         if task.target is not None:
             info["target"] = task.target
         return info
