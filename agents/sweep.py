@@ -19,12 +19,20 @@ cluster pass ``--address`` (``ray.init(address=...)``), and the same command fan
 out over its nodes.
 
 Results: ``OUT/sweep.json`` lists every trial's settings, validation cost, steps, learning wall
-time and run directory; it is rewritten from the run directories at the end, so it is complete
-however many times the sweep was interrupted.
+time and run directory; it is rewritten at the end of each sweep, so it is complete however many
+times the sweep was interrupted. Several grids can share one OUT (say PPO first, SAC later): each
+grid is its own Tune experiment (``OUT/tune_<digest of the grid>``), and ``sweep.json`` keeps the
+other grids' trials beside this one's.
+
+Priority: Ray starts its workers at nice 15, so on a machine doing anything else a trial gets a
+fraction of a core and its recorded wall time means little. A trial runs at the niceness of the
+command that started the sweep (``nice`` in its record); where the operating system refuses
+that (lowering niceness needs privileges), the trial keeps Ray's and its record says so.
 """
 from __future__ import annotations
 
 import argparse
+import hashlib
 import json
 import os
 import time
@@ -71,6 +79,7 @@ def run_trial(config: dict) -> dict:
     from .training import get_hyperparams, heldout_costs, train
 
     torch.set_num_threads(1)
+    nice = _set_niceness(config.get("nice"))
     env_id, algo, seed = config["env_id"], config["algo"], int(config["seed"])
     sampled = dict(config.get("sampled") or {})
     overrides = {**dict(config.get("hyperparams") or {}), **sampled}
@@ -96,11 +105,35 @@ def run_trial(config: dict) -> dict:
                           config.get("env_kwargs"))
     metrics = {"validation_cost": float(costs.mean()), "validation_episodes": n_val,
                "num_timesteps": int(info["num_timesteps"]), "wall_s": float(info.get("wall_s", 0)),
-               "run_dir": str(run), "reused": reused}
+               "run_dir": str(run), "reused": reused, "nice": nice}
     (run / "validation.json").write_text(json.dumps({**metrics, "costs": costs.tolist(),
                                                      "first_seed": seed_ranges.VALIDATION.start},
                                                     indent=1))
     return metrics
+
+
+def _set_niceness(target: int | None) -> int:
+    """Run this thread (the trial's; torch uses one) at niceness ``target`` where the system allows
+    it; returns the niceness it runs at."""
+    if target is not None and os.getpriority(os.PRIO_PROCESS, 0) != int(target):
+        try:
+            os.setpriority(os.PRIO_PROCESS, 0, int(target))
+        except PermissionError:
+            pass  # the record's "nice" shows the trial kept Ray's niceness
+    return os.getpriority(os.PRIO_PROCESS, 0)
+
+
+def _experiment_name(spec: dict) -> str:
+    """The Tune experiment of one grid: ``tune_`` + a digest of what defines its trials."""
+    digest = hashlib.sha1(json.dumps(spec, sort_keys=True, default=str).encode()).hexdigest()
+    return "tune_" + digest[:12]
+
+
+def _merge_records(path: Path, records: list[dict]) -> list[dict]:
+    """This sweep's records plus the other grids' already in ``path``, one per run directory."""
+    mine = {r.get("run_dir") for r in records}
+    old = json.loads(path.read_text()).get("trials", []) if path.exists() else []
+    return [r for r in old if r.get("run_dir") not in mine or r.get("run_dir") is None] + records
 
 
 def _tune_trainable(config):
@@ -138,6 +171,10 @@ def sweep(env_ids, algos, seeds, out, timesteps: int | None = None, search: str 
         seed_ranges.TRAINING.check(int(s), 1, what=f"sweep seed {s}")
     base = {"out": str(out), "timesteps": timesteps, "validation_episodes": validation_episodes,
             "env_kwargs": env_kwargs or None, "hyperparams": hyperparams or None}
+    name = _experiment_name({**base, "env_ids": list(env_ids), "algos": list(algos),
+                             "seeds": [int(s) for s in seeds], "search": search,
+                             "samples": int(samples) if search else None})
+    base["nice"] = os.getpriority(os.PRIO_PROCESS, 0)
     if search is None:
         space = {**base, "env_id": tune.grid_search(list(env_ids)),
                  "algo": tune.grid_search(list(algos)), "seed": tune.grid_search(list(seeds))}
@@ -160,7 +197,6 @@ def sweep(env_ids, algos, seeds, out, timesteps: int | None = None, search: str 
         else:
             ray.init(num_cpus=os.cpu_count(), include_dashboard=False, log_to_driver=verbose > 1)
     trainable = tune.with_resources(_tune_trainable, {"cpu": float(cpus_per_trial)})
-    name = "tune"
     if search is None and tune.Tuner.can_restore(str(out / name)):
         tuner = tune.Tuner.restore(str(out / name), trainable, resume_unfinished=True,
                                    resume_errored=True)
@@ -183,8 +219,11 @@ def sweep(env_ids, algos, seeds, out, timesteps: int | None = None, search: str 
                                       "iterations_since_restore")})
     records.sort(key=lambda r: (str(r.get("env_id")), str(r.get("algo")), r.get("seed") or 0,
                                 str(r.get("sampled"))))
+    merged = _merge_records(out / "sweep.json", records)
+    merged.sort(key=lambda r: (str(r.get("env_id")), str(r.get("algo")), r.get("seed") or 0,
+                               str(r.get("sampled"))))
     (out / "sweep.json").write_text(json.dumps({"elapsed_s": round(time.time() - t0, 1),
-                                                "trials": records}, indent=1, default=str))
+                                                "trials": merged}, indent=1, default=str))
     return records
 
 

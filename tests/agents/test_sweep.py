@@ -1,5 +1,6 @@
 """The Ray Tune sweep end to end: two tiny trials, then the same sweep again reuses them."""
 import json
+import os
 
 import pytest
 
@@ -44,6 +45,18 @@ def test_tiny_sweep_runs_and_resumes(tmp_path):
                             "hyperparams": HP})
         assert direct["reused"] and direct["validation_cost"] == recs[1]["validation_cost"]
         assert json.loads((tmp_path / "sweep.json").read_text())["trials"][0]["seed"] == 0
+        # the trials ran at this process's niceness, not Ray's worker default (where allowed)
+        mine = os.getpriority(os.PRIO_PROCESS, 0)
+        for r in recs:
+            assert r["nice"] == mine if os.geteuid() == 0 else r["nice"] >= mine
+        # another grid in the same directory is its own experiment: it trains its own trial, and
+        # sweep.json keeps the first grid's trials beside it
+        other = sweep([ENV], ["ppo"], [2], tmp_path, timesteps=512, validation_episodes=2,
+                      env_kwargs=KW, hyperparams=HP, verbose=0)
+        assert [(r["seed"], r["reused"]) for r in other] == [(2, False)]
+        listed = json.loads((tmp_path / "sweep.json").read_text())["trials"]
+        assert [r["seed"] for r in listed] == [0, 1, 2]
+        assert listed[0]["validation_cost"] == recs[0]["validation_cost"]
     finally:
         ray.shutdown()
 
