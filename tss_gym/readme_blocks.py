@@ -39,6 +39,7 @@ BLOCKS = {
     "benchmark-sdre": ("benchmark.md", "python -m agents.benchmark report --docs"),
     "benchmark-solvers": ("benchmark.md", "python -m agents.benchmark report --docs"),
     "benchmark-curves": ("benchmark.md", "python -m agents.curves --sweep runs/sweep --docs"),
+    "benchmark-compute": ("benchmark.md", "python -m agents.curves --sweep runs/sweep --docs"),
     "robustness": ("robustness.md", "python -m agents.robustness --docs"),
 }
 

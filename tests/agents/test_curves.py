@@ -9,14 +9,15 @@ import pytest
 from agents import curves
 
 
-def _run(tmp_path, seed, costs, cpu_per_point, env_id="tss_gym/Libration-A-v0", algo="ppo"):
+def _run(tmp_path, seed, costs, cpu_per_point, env_id="tss_gym/Libration-A-v0", algo="ppo",
+         **record):
     d = tmp_path / "runs" / f"{algo}_{env_id.split('/')[-1]}_seed{seed}"
     d.mkdir(parents=True)
     curve = [{"steps": 1000 * k, "learn_s": cpu_per_point * k, "learn_cpu_s": cpu_per_point * k,
               "cost": c} for k, c in enumerate(costs)]
     (d / "run.json").write_text(json.dumps({"env_id": env_id, "algo": algo, "seed": seed,
                                             "eval_episodes": 2, "task_env_kwargs": {},
-                                            "curve": curve}))
+                                            "curve": curve, **record}))
 
 
 def test_grid_median_and_band(tmp_path):
@@ -46,3 +47,15 @@ def test_report_draws_and_tabulates(tmp_path):
     assert (tmp_path / "fig" / "curves_Libration-A-v0.png").stat().st_size > 0
     row = [l for l in text.splitlines() if l.startswith("| Libration-A-v0 | PPO")]
     assert row and "600.5 [600, 601]" in row[0]
+
+
+def test_compute_table_sums_the_runs_records(tmp_path):
+    _run(tmp_path, 0, [9, 8], 1.0, num_timesteps=1000, wall_s=40.0, cpu_s=30.0, eval_cpu_s=6.0)
+    _run(tmp_path, 1, [9, 8], 1.0, num_timesteps=1000, wall_s=60.0, cpu_s=50.0, eval_cpu_s=2.0)
+    _run(tmp_path, 0, [9, 8], 1.0, algo="sac", num_timesteps=500, wall_s=7200.0,
+         cpu_s=3600.0, eval_cpu_s=0.0)
+    text = curves.compute_table(tmp_path)
+    ppo = [l for l in text.splitlines() if l.startswith("| Libration-A-v0 | PPO")][0]
+    # medians of wall 40/60 and CPU 30/50, evaluation 6/2; total (36 + 52) s = 0.02 core-h
+    assert ppo.split("|")[3:9] == [" 2 ", " 1,000 ", " 50 ", " 40 ", " 4 ", " 0.02 "]
+    assert "SAC 1.00 core-h" in text and "(1.02 core-h)" in text
