@@ -119,7 +119,16 @@ tasks:
   Libration-C-v0:
     sdre_alpha: 0.0
     ppo: {}
-    sac: {}
+    sac:                      # SAC plateaus at ~1.08 x SDRE here (seed 0, held-out cost at
+                              # 150k steps: 221 with these defaults; target_entropy -10: 229;
+                              # gamma 0.99: 223; learning_rate 5e-4: 225; SDRE 204.9).
+      algo_class: TQC         # sb3-contrib's TQC (truncated quantile critics) learns this task:
+                              # 204.3 at 30k steps with 25 quantiles, 205.8 at 30k / 203.2 at 40k /
+                              # 204.1 at 60k with 10
+      policy_kwargs:
+        n_quantiles: 10       # a gradient step costs 6.6 ms CPU against 21 ms with TQC's default
+                              # 25 quantiles (SAC: 5.0 ms), for the same cost per sample here
+      n_timesteps: 60000      # within 2% of SDRE from 30k steps on
   ClimberTransit-A-v0:
     sdre_alpha: 0.0
     ppo: {}

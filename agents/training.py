@@ -154,9 +154,6 @@ def zoo_entry(hp: dict) -> dict:
     :func:`get_hyperparams` dict: ``policy_kwargs`` as the python expression the zoo evaluates
     (``activation_fn=nn.ReLU``), ``normalize: reward`` as ``"dict(norm_obs=False,
     norm_reward=True)"``, the train.py-only keys (:data:`ZOO_DROP`) left out."""
-    if hp.get("algo_class") not in (None, "PPO", "SAC"):
-        raise ValueError(f"algo_class = {hp['algo_class']!r}: the zoo entry would train a "
-                         "different class (run the zoo with --algo crossq / tqc and its own file)")
     out = {k: v for k, v in hp.items() if k not in ZOO_DROP}
     norm = out.pop("normalize", None)
     if norm == "reward":
@@ -174,15 +171,36 @@ def zoo_entry(hp: dict) -> dict:
     return dict(sorted(out.items()))
 
 
-def zoo_yaml(algo: str, table: dict | None = None) -> str:
-    """The text of ``hyperparams/<algo>.yml`` for every tss-gym ID (generated, see
-    :func:`write_zoo`)."""
+#: rl-zoo3's algorithm names -> (this project's algo, the class its entries train): a task whose
+#: yaml ``sac`` entry names an sb3-contrib ``algo_class`` goes into that class's zoo file
+ZOO_ALGOS = {"ppo": ("ppo", "PPO"), "sac": ("sac", "SAC"), "tqc": ("sac", "TQC"),
+             "crossq": ("sac", "CrossQ")}
+
+
+def zoo_env_ids(zoo_algo: str, table: dict | None = None) -> list[str]:
+    """The IDs whose entry trains the class of rl-zoo3's ``zoo_algo`` (:data:`ZOO_ALGOS`)."""
     import tss_gym
+    if zoo_algo not in ZOO_ALGOS:
+        raise ValueError(f"zoo algo = {zoo_algo!r} is not one of {sorted(ZOO_ALGOS)}")
+    algo, cls = ZOO_ALGOS[zoo_algo]
     table = load_hyperparams_file() if table is None else table
+    return [env_id for env_id in (*tss_gym.ENV_IDS, *tss_gym.ROBUST_IDS)
+            if (get_hyperparams(env_id, algo, table=table).get("algo_class")
+                or algo.upper()) == cls]
+
+
+def zoo_yaml(zoo_algo: str, table: dict | None = None) -> str:
+    """The text of ``hyperparams/<zoo_algo>.yml`` (rl-zoo3's ``--algo`` name: ``ppo``, ``sac``,
+    ``tqc``, ``crossq``) for the tss-gym IDs whose entry trains that class (generated, see
+    :func:`write_zoo`)."""
+    table = load_hyperparams_file() if table is None else table
+    ids = zoo_env_ids(zoo_algo, table)
+    algo, cls = ZOO_ALGOS[zoo_algo]
     body = {env_id: zoo_entry(get_hyperparams(env_id, algo, table=table))
-            for env_id in (*tss_gym.ENV_IDS, *tss_gym.ROBUST_IDS)}
-    head = (f"# rl-baselines3-zoo hyperparameters ({algo}) for the tss-gym IDs.\n"
-            "# GENERATED from agents/hyperparams.yaml by `python -m agents.training write-zoo`:\n"
+            for env_id in ids}
+    head = (f"# rl-baselines3-zoo hyperparameters ({zoo_algo}: {cls}) for the tss-gym IDs"
+            + (f" whose {algo} entry names algo_class {cls}" if cls not in ("PPO", "SAC") else "")
+            + ".\n# GENERATED from agents/hyperparams.yaml by `python -m agents.training write-zoo`:\n"
             "# edit that file, not this one. The zoo runs the single envs in its own DummyVecEnv\n"
             "# (train.py's vec: native is the same env batched: same episodes, faster).\n")
     class _NoAliases(yaml.SafeDumper):  # shared default dicts written out, not as &id anchors
@@ -193,15 +211,26 @@ def zoo_yaml(algo: str, table: dict | None = None) -> str:
                             width=100)
 
 
+def zoo_files(table: dict | None = None) -> list[str]:
+    """rl-zoo3 algorithm names that have at least one ID (the files :func:`write_zoo` writes)."""
+    return [z for z in ZOO_ALGOS if zoo_env_ids(z, table)]
+
+
 def write_zoo(out_dir=ZOO_DIR, table: dict | None = None) -> list[Path]:
-    """Write ``hyperparams/ppo.yml`` and ``hyperparams/sac.yml`` (rl-zoo3's ``-conf`` files)."""
+    """Write ``hyperparams/<zoo algo>.yml`` (rl-zoo3's ``-conf`` files: ``ppo.yml``, ``sac.yml``,
+    and ``tqc.yml`` / ``crossq.yml`` where an entry names that class); a stale file of a class no
+    entry uses any more is removed."""
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     paths = []
-    for algo in ALGOS:
-        p = out_dir / f"{algo}.yml"
-        p.write_text(zoo_yaml(algo, table))
-        paths.append(p)
+    names = zoo_files(table)
+    for zoo_algo in ZOO_ALGOS:
+        p = out_dir / f"{zoo_algo}.yml"
+        if zoo_algo in names:
+            p.write_text(zoo_yaml(zoo_algo, table))
+            paths.append(p)
+        elif p.exists():
+            p.unlink()
     return paths
 
 

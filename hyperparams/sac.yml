@@ -1,26 +1,8 @@
-# rl-baselines3-zoo hyperparameters (sac) for the tss-gym IDs.
+# rl-baselines3-zoo hyperparameters (sac: SAC) for the tss-gym IDs.
 # GENERATED from agents/hyperparams.yaml by `python -m agents.training write-zoo`:
 # edit that file, not this one. The zoo runs the single envs in its own DummyVecEnv
 # (train.py's vec: native is the same env batched: same episodes, faster).
 tss_gym/Libration-A-v0:
-  batch_size: 256
-  buffer_size: 300000
-  ent_coef: auto
-  env_kwargs:
-    episode_steps: 180
-  gamma: 0.995
-  gradient_steps: 2
-  learning_rate: 0.001
-  learning_starts: 5000
-  n_envs: 8
-  n_steps: 3
-  n_timesteps: 150000.0
-  policy: MlpPolicy
-  policy_kwargs: dict(net_arch=[64, 64])
-  target_entropy: -6.0
-  tau: 0.01
-  train_freq: 1
-tss_gym/Libration-C-v0:
   batch_size: 256
   buffer_size: 300000
   ent_coef: auto

@@ -10,17 +10,31 @@ from pathlib import Path
 import pytest
 import yaml
 
-from agents.training import ALGOS, get_hyperparams, zoo_entry, zoo_yaml
+from agents.training import (ZOO_ALGOS, get_hyperparams, zoo_entry, zoo_env_ids, zoo_files,
+                             zoo_yaml)
 
 ROOT = Path(__file__).resolve().parents[2]
 ENV = "tss_gym/Libration-A-v0"
 
 
-@pytest.mark.parametrize("algo", ALGOS)
-def test_committed_zoo_files_equal_a_fresh_generation(algo):
-    committed = (ROOT / "hyperparams" / f"{algo}.yml").read_text()
-    assert committed == zoo_yaml(algo), (
-        f"hyperparams/{algo}.yml is stale: run python -m agents.training write-zoo")
+@pytest.mark.parametrize("zoo_algo", sorted(ZOO_ALGOS))
+def test_committed_zoo_files_equal_a_fresh_generation(zoo_algo):
+    path = ROOT / "hyperparams" / f"{zoo_algo}.yml"
+    if zoo_algo not in zoo_files():
+        assert not path.exists(), f"{path.name}: no entry trains this class any more"
+        return
+    assert path.read_text() == zoo_yaml(zoo_algo), (
+        f"hyperparams/{zoo_algo}.yml is stale: run python -m agents.training write-zoo")
+
+
+def test_each_id_is_in_the_zoo_file_of_the_class_it_trains():
+    import tss_gym
+    for algo in ("ppo", "sac"):
+        files = [z for z, (a, _) in ZOO_ALGOS.items() if a == algo]
+        for env_id in (*tss_gym.ENV_IDS, *tss_gym.ROBUST_IDS):
+            cls = get_hyperparams(env_id, algo).get("algo_class") or algo.upper()
+            holders = [z for z in files if env_id in zoo_env_ids(z)]
+            assert holders == [z for z in files if ZOO_ALGOS[z][1] == cls], (env_id, algo, holders)
 
 
 def test_zoo_entry_translates_the_conventions():
@@ -38,12 +52,12 @@ def test_zoo_entry_translates_the_conventions():
         assert z[k] == hp[k], k
 
 
-def _zoo_train(tmp_path, algo: str, n: int):
+def _zoo_train(tmp_path, algo: str, n: int, env_id: str = ENV):
     # find_spec, not importorskip: importing rl_zoo3 replaces Gymnasium's TimeLimit process-wide
     # (rl_zoo3.gym_patches), which would leak into every later test in this worker
     if importlib.util.find_spec("rl_zoo3") is None:
         pytest.skip("rl_zoo3 is not installed")
-    cmd = [sys.executable, "-m", "rl_zoo3.train", "--algo", algo, "--env", ENV,
+    cmd = [sys.executable, "-m", "rl_zoo3.train", "--algo", algo, "--env", env_id,
            "--gym-packages", "tss_gym", "-conf", str(ROOT / "hyperparams" / f"{algo}.yml"),
            "-n", str(n), "-f", str(tmp_path), "--seed", "0", "--num-threads", "1",
            "--verbose", "0"]
@@ -78,3 +92,19 @@ def test_rl_zoo3_builds_sac_from_the_committed_file(tmp_path):
     assert model.num_timesteps >= n
     assert model.batch_size == zoo["batch_size"] and model.gamma == zoo["gamma"]
     assert model.gradient_steps == zoo["gradient_steps"] and model.n_envs == zoo["n_envs"]
+
+
+def test_rl_zoo3_builds_tqc_from_the_committed_file(tmp_path):
+    """An ID whose sac entry names sb3-contrib's TQC trains with the zoo's --algo tqc."""
+    if "tqc" not in zoo_files():
+        pytest.skip("no entry names TQC")
+    from sb3_contrib import TQC
+    env_id = zoo_env_ids("tqc")[0]
+    zoo = yaml.safe_load((ROOT / "hyperparams" / "tqc.yml").read_text())[env_id]
+    run = _zoo_train(tmp_path, "tqc", 300, env_id)
+    name = env_id.replace("/", "-")
+    model = TQC.load(run / f"{name}.zip", device="cpu")
+    assert model.num_timesteps >= 300 and model.batch_size == zoo["batch_size"]
+    import torch.nn as nn
+    pk = eval(zoo["policy_kwargs"], {"nn": nn})
+    assert model.policy.critic.n_quantiles == pk["n_quantiles"]
