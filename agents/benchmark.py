@@ -86,7 +86,10 @@ COLUMNS = (["task", "algo", "seed", "episode", "episode_seed", "cost", "success"
            # appended later (an older CSV without them still loads and is extended):
            # the solver baselines' status, warm start, IPOPT iterations and time (s, episode)
            + ["solver_status", "warm_start", "solver_iterations", "solver_s", "mpc_horizon"]
-           + [f"mpc_{k}" for k in MPC_COUNTS])
+           + [f"mpc_{k}" for k in MPC_COUNTS]
+           # the class a learned run trained (an sb3-contrib successor of SAC where the task's
+           # yaml entry names one; blank in rows written before the column: the algo's own)
+           + ["algo_class"])
 PAGE = "benchmark.md"
 PROFILE_PNG = "docs/figures/benchmark_profile.png"
 
@@ -428,7 +431,10 @@ def evaluate(sweep_dir, out_dir, csv_path=None, n_episodes: int = DEFAULT_TEST_E
                 continue
             cls = algo_class(r["algo"], (r.get("hyperparams") or {}).get("algo_class"))
             model = cls.load(Path(r["run_dir"]) / r["model"], device="cpu")
-            put(task, r["algo"], r["seed"], play_test_episodes(model, env_id, n_episodes, env_kwargs))
+            rows = play_test_episodes(model, env_id, n_episodes, env_kwargs)
+            for row in rows:
+                row["algo_class"] = cls.__name__
+            put(task, r["algo"], r["seed"], rows)
     picks = pick_by_validation(runs)
     candidates = {}
     for r in runs:
@@ -528,6 +534,21 @@ def _mean_on(by_episode: dict, keys) -> float | None:
     return float(np.mean([c for k in keys for c in by_episode[k]]))
 
 
+def policy_labels(rows) -> dict:
+    """{(task, algo): label}: the algo, with the class in parentheses where its runs trained
+    another one than the algo's own (``sac (TQC)``)."""
+    classes = {}
+    for r in rows:
+        if r.get("algo_class"):
+            classes.setdefault((r["task"], r["algo"]), set()).add(r["algo_class"])
+    out = {}
+    for (t, a), cls in classes.items():
+        other = sorted(c for c in cls if c.lower() != a.lower())
+        if other:
+            out[(t, a)] = f"{a} ({', '.join(other)})"
+    return out
+
+
 def _episodes_text(counts) -> str:
     lo, hi = min(counts), max(counts)
     return str(lo) if lo == hi else f"{lo}-{hi}"
@@ -543,6 +564,7 @@ def report(csv_path, n_boot: int = 2000, figure=None) -> dict:
     scores, success = run_scores(rows)
     by_ep = _costs_by_episode(rows)
     gaps = optimality_gaps(rows)
+    labels = policy_labels(rows)
     tasks = sorted({t for t, _ in scores})
     algos = [a for a in REPORT_ORDER if any((t, a) in scores for t in tasks)]
     algos += sorted({a for _, a in scores} - set(algos))
@@ -574,7 +596,8 @@ def report(csv_path, n_boot: int = 2000, figure=None) -> dict:
             g = gaps.get((t, a))
             opt_txt = "-" if g is None else f"{g['optimal']:.4g}"
             gap_txt = "-" if g is None else f"{100 * g['gap']:.1f}% ({g['episodes']})"
-            lines.append(f"| {t} | {a} | {len(x)} | {_episodes_text(per_run[(t, a)].values())} | "
+            lines.append(f"| {t} | {labels.get((t, a), a)} | {len(x)} | "
+                         f"{_episodes_text(per_run[(t, a)].values())} | "
                          f"{_fmt_ci(*mean)} | {_fmt_ci(*iq)} | {success[(t, a)]:.0%} | {poi} | "
                          f"{opt_txt} | {gap_txt} |")
     per_task = "\n".join(lines) + (
@@ -586,7 +609,8 @@ def report(csv_path, n_boot: int = 2000, figure=None) -> dict:
         "mean over the episodes of the row's gap; gap to optimal: the mean over the row's "
         "(run, episode) pairs that have an optimum of (cost - optimal) / optimal, in "
         "parentheses the number of those episodes (per run); a negative gap would be a policy "
-        "beating that local optimum.")
+        "beating that local optimum. A class in parentheses: the task's yaml entry trains that "
+        "sb3-contrib successor of the algorithm (`algo_class`).")
     # SDRE-normalised score: per task, 0 = zero torque's mean test cost, 1 = tuned SDRE's, both
     # on the policy's own episodes (all test episodes for the runs, the first M / N for mpc and
     # optimal)
@@ -712,6 +736,7 @@ def headline(csv_path, n_boot: int = 2000) -> str:
     rows = read_rows(csv_path)
     scores, _ = run_scores(rows)
     gaps = optimality_gaps(rows)
+    labels = policy_labels(rows)
     tasks = sorted({t for t, _ in scores})
     learned = [a for a in LEARNED if any((t, a) in scores for t in tasks)]
     head = (["task"] + [f"{a.upper()} (runs)" for a in learned]
@@ -725,7 +750,9 @@ def headline(csv_path, n_boot: int = 2000) -> str:
         x = np.array(list(scores[(t, a)].values()))
         if len(x) == 1:
             return f"{x[0]:.4g}"
-        return f"{_fmt_ci(*_interval(x, stats.mean_over_tasks, n_boot))} ({len(x)})"
+        cls = labels.get((t, a), a)[len(a):].strip()  # "(TQC)" where another class trained
+        return (f"{_fmt_ci(*_interval(x, stats.mean_over_tasks, n_boot))} ({len(x)})"
+                + (f" {cls}" if cls else ""))
 
     def eps(t, a):
         return sum(1 for r in rows if r["task"] == t and r["algo"] == a)
@@ -747,7 +774,8 @@ def headline(csv_path, n_boot: int = 2000) -> str:
         "runs (one run's score: its mean test cost) with a 95% bootstrap interval; tuned SDRE: alpha "
         "chosen on validation episodes; MPC and the optimum (open loop, full knowledge, a local "
         "optimum) on the first test episodes only, their count in parentheses; gap to optimum: "
-        "mean (cost - optimal) / optimal on those episodes. Full tables: "
+        "mean (cost - optimal) / optimal on those episodes; a class in parentheses after a cell: "
+        "that task's runs trained this sb3-contrib successor of SAC. Full tables: "
         "[docs/benchmark.md](docs/benchmark.md).")
 
 

@@ -341,3 +341,23 @@ def test_headline_on_synthetic_rows(tmp_path):
     assert cells[3] == "12 (1)" and cells[4] == "10 (2)"
     assert cells[5] == "+50%" and cells[6] == "+100%"  # ppo: (15-10)/10 averaged; SDRE: 1.0
     assert "4 test episodes" in text
+
+
+def test_a_successor_class_is_named_beside_its_algo(tmp_path):
+    """Runs of a task whose sac entry trains TQC are labelled ``sac (TQC)``; SAC runs, and rows
+    written before the class column (blank), keep the plain name."""
+    rows = [_row("T-v0", "sdre_tuned", -1, e, 20.0, sdre_alpha=0.0) for e in range(2)]
+    rows += [_row("T-v0", "sac", s, e, 10.0 + s, algo_class="TQC") for s in range(2)
+             for e in range(2)]
+    rows += [_row("U-v0", "sac", s, e, 10.0 + s, algo_class="SAC") for s in range(2)
+             for e in range(2)]
+    rows += [_row("U-v0", "ppo", s, e, 10.0 + s) for s in range(2) for e in range(2)]
+    csv_path = tmp_path / "c.csv"
+    benchmark.append_rows(csv_path, rows)
+    assert benchmark.policy_labels(benchmark.read_rows(csv_path)) == {("T-v0", "sac"): "sac (TQC)"}
+    rep = benchmark.report(csv_path, n_boot=50)
+    assert "| T-v0 | sac (TQC) |" in rep["per_task"] and "| U-v0 | sac |" in rep["per_task"]
+    text = benchmark.headline(csv_path, n_boot=50).splitlines()
+    col = [c.strip() for c in text[0].split("|")].index("SAC (runs)")
+    (line,) = [ln for ln in text if ln.startswith("| T-v0 |")]
+    assert line.split("|")[col].strip().endswith("(2) (TQC)")
