@@ -17,6 +17,12 @@ second invocation skips what is there (``--force`` reruns). ``--docs`` writes th
     python benchmarks/time_to_sdre.py --algo ppo                  # every ID
     python benchmarks/time_to_sdre.py --algo sac --env tss_gym/Libration-A-v0 tss_gym/Libration-C-v0
     python benchmarks/time_to_sdre.py --docs --table-only         # table and figures from the JSON
+    python benchmarks/time_to_sdre.py --from-sweep runs/sweep --algo sac   # import, no training
+
+``--from-sweep DIR`` takes the runs of a finished ``agents.sweep`` (its ``runs/*/run.json``: the
+same ``train()`` with the yaml defaults and the same held-out curve) instead of training again;
+their load column says ``sweep`` (trials ran one per core beside each other, so their wall time
+can exceed their CPU time).
 """
 from __future__ import annotations
 
@@ -96,6 +102,25 @@ def train_run(env_id: str, algo: str, seed: int, n_episodes: int, eval_freq: int
             "loadavg_before": before, "loadavg_after": loadavg(), "cpus": os.cpu_count()}
 
 
+def sweep_run(sweep_dir, env_id: str, algo: str, seed: int, n_episodes: int) -> dict | None:
+    """The entry of one finished sweep trial (``agents.sweep``'s run directory), or None when the
+    sweep has no such run or it evaluated on another number of held-out episodes."""
+    path = Path(sweep_dir) / "runs" / f"{algo}_{env_id.split('/')[-1]}_seed{int(seed)}" / "run.json"
+    if not path.exists():
+        return None
+    info = json.loads(path.read_text())
+    if not info.get("curve") or int(info.get("eval_episodes", -1)) != int(n_episodes):
+        return None
+    return {"env_id": env_id, "algo": algo, "seed": int(seed), "curve": info["curve"],
+            "wall_s": info["wall_s"], "eval_wall_s": info.get("eval_wall_s"),
+            "cpu_s": info.get("cpu_s"), "num_timesteps": info["num_timesteps"],
+            "n_envs": info["n_envs"], "vec": info["vec"], "hyperparams": info["hyperparams"],
+            "algo_class": info["hyperparams"].get("algo_class", algo.upper()),
+            "command": info.get("command"), "git_commit": info.get("git_commit"),
+            "source": "sweep", "eval_freq": info.get("eval_freq"),
+            "loadavg_before": None, "loadavg_after": None, "cpus": os.cpu_count()}
+
+
 def first_reach(curve: list[dict], level: float):
     """The first curve point with cost <= level, or None."""
     for p in curve:
@@ -124,8 +149,8 @@ def table(data: dict) -> str:
             c, sd = r["curve"], ref["cost"]
             reach, near = first_reach(c, sd), first_reach(c, (1 + WITHIN) * sd)
             best = min(p["cost"] for p in c)
-            la = r.get("loadavg_before") or ["?"]
-            lb = r.get("loadavg_after") or ["?"]
+            la = r.get("loadavg_before") or [r.get("source", "?")]
+            lb = r.get("loadavg_after") or [r.get("source", "?")]
             rows.append(
                 f"| {env_id.split('/')[-1]} | {r['algo_class']} (seed {r['seed']}) | {sd:.4g} | "
                 f"{c[-1]['cost']:.4g} ({c[-1]['cost'] / sd:.3f} x) | {best:.4g} | "
@@ -143,7 +168,9 @@ def table(data: dict) -> str:
              "(> 1 means other work shared the cores and the times are longer than on a quiet "
              "machine). \"Time to\" = the first periodic evaluation at or below the level "
              f"(evaluations every {EVAL_FREQ['ppo']:,} steps for PPO, {EVAL_FREQ['sac']:,} for "
-             "SAC)."]
+             "SAC; a run whose load column says `sweep` comes from the benchmark's sweep, "
+             "`--from-sweep`: its evaluation interval is the yaml's `eval_freq`, and it shared the "
+             "machine with a second trial, so read its CPU time)."]
     return "\n".join(rows)
 
 
@@ -213,6 +240,8 @@ def main(argv=None):
     ap.add_argument("--table-only", action="store_true", help="no runs: table/figures from JSON")
     ap.add_argument("--docs", action="store_true", help="write docs/agents.md's block and figures")
     ap.add_argument("--json", default=str(JSON))
+    ap.add_argument("--from-sweep", default=None, metavar="DIR",
+                    help="import the runs of an agents.sweep directory instead of training")
     ap.add_argument("--train-args", nargs=argparse.REMAINDER, default=[],
                     help="passed on to train.py (e.g. --timesteps 200000)")
     a = ap.parse_args(argv)
@@ -233,14 +262,24 @@ def main(argv=None):
                     if key in data["runs"] and not a.force:
                         print(f"skip {key}: in {a.json} (--force reruns)")
                         continue
-                    data["runs"][key] = train_run(env_id, algo, seed, a.episodes,
-                                                  EVAL_FREQ[algo], a.train_args)
+                    if a.from_sweep:
+                        run = sweep_run(a.from_sweep, env_id, algo, seed, a.episodes)
+                        if run is None:
+                            print(f"skip {key}: no finished run with {a.episodes} held-out "
+                                  f"episodes in {a.from_sweep}")
+                            continue
+                        data["runs"][key] = run
+                    else:
+                        data["runs"][key] = train_run(env_id, algo, seed, a.episodes,
+                                                      EVAL_FREQ[algo], a.train_args)
                     write_json(data, a.json)
                     r, sd = data["runs"][key], data["sdre"][env_id]["cost"]
-                    print(f"{key}: learning {r['wall_s']:.0f} s, process {r['process_s']:.0f} s, "
+                    print(f"{key}: learning {r['wall_s']:.0f} s, process "
+                          f"{r.get('process_s', float('nan')):.0f} s, "
                           f"final cost {r['curve'][-1]['cost']:.4g} (SDRE {sd:.4g}), time to "
                           f"SDRE {_reach_text(first_reach(r['curve'], sd))}, load "
-                          f"{r['loadavg_before'][:1]} -> {r['loadavg_after'][:1]}", flush=True)
+                          f"{(r['loadavg_before'] or [r.get('source')])[:1]} -> "
+                          f"{(r['loadavg_after'] or [r.get('source')])[:1]}", flush=True)
     print(table(data))
     print(f"total {time.time() - t_all:.0f} s")
     if a.docs:
