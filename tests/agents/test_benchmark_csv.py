@@ -55,16 +55,34 @@ def test_sdre_baseline_replays_its_csv_row(rows):
     assert cost == pytest.approx(float(row["cost"]), rel=1e-6)
 
 
-def test_every_task_has_five_ppo_seeds_of_100_test_episodes(rows):
+@pytest.mark.parametrize("algo", ["ppo", "sac"])
+def test_every_task_has_five_seeds_of_100_test_episodes(rows, algo):
     for env_id in tss_gym.ENV_IDS:
         task = env_id.split("/")[1]
-        ppo = [r for r in rows if r["task"] == task and r["algo"] == "ppo"]
-        seeds = {int(r["seed"]) for r in ppo}
+        runs = [r for r in rows if r["task"] == task and r["algo"] == algo]
+        seeds = {int(r["seed"]) for r in runs}
         assert len(seeds) >= 5, task
         for s in seeds:
-            assert sorted(int(r["episode"]) for r in ppo if int(r["seed"]) == s) == list(range(100))
+            assert sorted(int(r["episode"]) for r in runs if int(r["seed"]) == s) == list(range(100))
+            # every seed's agent is committed beside the CSV
+            assert (PRETRAINED / "seeds" / f"{algo}_{task}_seed{s}.zip").exists(), (task, s)
         for base in ("zero", "pd", "sdre", "sdre_tuned"):
             assert sum(r["task"] == task and r["algo"] == base for r in rows) == 100, (task, base)
+
+
+def test_a_successor_class_seed_agent_replays_its_csv_row(rows):
+    """Libration-C's sac runs train TQC (the yaml's algo_class): the CSV names the class, and the
+    validation pick's agent, loaded by that class, replays test episode 1 to the CSV."""
+    from agents.training import algo_class, get_hyperparams
+    cls = algo_class("sac", get_hyperparams("tss_gym/Libration-C-v0", "sac").get("algo_class"))
+    pick = json.loads((PRETRAINED / "picks.json").read_text())["sac_Libration-C-v0"]
+    seed = int(pick["seed"])
+    (row,) = [r for r in rows if r["task"] == "Libration-C-v0" and r["algo"] == "sac"
+              and int(r["seed"]) == seed and int(r["episode"]) == 1]
+    assert row["algo_class"] == cls.__name__
+    model = cls.load(PRETRAINED / "seeds" / f"sac_Libration-C-v0_seed{seed}.zip", device="cpu")
+    cost = _episode_cost(model, "tss_gym/Libration-C-v0", int(row["episode_seed"]))
+    assert cost == pytest.approx(float(row["cost"]), rel=1e-6)
 
 
 def test_rows_are_test_seeds_only(rows):
