@@ -262,9 +262,30 @@ def evaluate_policy_on(policy, env_id: str, n_episodes: int = 20, seed: int = EV
 
 
 # ----------------------------------------------------------------------------- policies
+def saved_class_module(path) -> str:
+    """The module of the policy class an SB3 zip was saved with (e.g. ``sb3_contrib.tqc.policies``),
+    from its ``data`` entry; '' if the zip does not say."""
+    import json
+    import zipfile
+    try:
+        with zipfile.ZipFile(path) as z:
+            data = json.loads(z.read("data"))
+        return str(data.get("policy_class", {}).get("__module__", ""))
+    except (OSError, KeyError, ValueError, zipfile.BadZipFile):
+        return ""
+
+
 def load_agent(path: str, env=None):
-    """Load an SB3 zip; the algorithm is read from the file name (ppo_/sac_...) or tried."""
+    """Load an SB3 zip: an sb3-contrib class (TQC, CrossQ) where the zip's policy class comes from
+    one, else PPO or SAC, read from the file name (ppo_/sac_...) or tried."""
     from stable_baselines3 import PPO, SAC
+    module = saved_class_module(path)
+    if module.startswith("sb3_contrib."):
+        import sb3_contrib
+        name = {"tqc": "TQC", "crossq": "CrossQ"}.get(module.split(".")[1])
+        if name is None:
+            raise ValueError(f"{path}: saved with {module}, not one of sb3-contrib's TQC, CrossQ")
+        return getattr(sb3_contrib, name).load(path, device="cpu")
     name = Path(path).name.lower()
     order = [SAC, PPO] if name.startswith("sac") else [PPO, SAC]
     err = None

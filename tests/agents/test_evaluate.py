@@ -5,6 +5,8 @@ import math
 
 import numpy as np
 import pytest
+
+import tss_gym
 import torch
 
 torch.set_num_threads(1)
@@ -111,8 +113,8 @@ def test_readme_block_generated_in_place(tmp_path):
     assert text.index("| t2 |") < text.index("<!-- END agents -->") < text.index("tail")
 
 
-SHIPPED = [f"{algo}_{task}-{f}-v0" for task in ("Libration", "ClimberTransfer")
-           for f in ("A", "C") for algo in ("ppo", "sac")]
+SHIPPED = [f"{algo}_{env_id.split('/')[1]}" for env_id in tss_gym.ENV_IDS
+           for algo in ("ppo", "sac")]
 
 
 @pytest.mark.parametrize("name", SHIPPED)
@@ -120,14 +122,18 @@ def test_shipped_agent_loads_and_runs(name):
     import json
     from pathlib import Path
 
-    from stable_baselines3 import PPO, SAC
+    from stable_baselines3 import PPO
     root = Path(__file__).resolve().parents[2] / "agents" / "pretrained"
     path = root / f"{name}.zip"
     if not path.exists():
         pytest.skip(f"{path.relative_to(root.parents[1])} is not shipped (not trained yet)")
+    from agents.evaluate import load_agent
     algo, task = name.split("_", 1)
-    model = (PPO if algo == "ppo" else SAC).load(path, device="cpu")
     meta = json.loads((root / f"{name}.json").read_text())
+    model = load_agent(str(path))
+    # the class it trained: the algo's own, or the sb3-contrib successor its hyperparameters name
+    assert type(model).__name__ == (meta["hyperparams"].get("algo_class") or algo.upper())
+    assert isinstance(model, PPO) == (algo == "ppo")
     for key in ("command", "seed", "num_timesteps", "wall_s", "git_commit"):
         assert key in meta, key
     assert model.num_timesteps == meta["num_timesteps"]
