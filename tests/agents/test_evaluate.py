@@ -5,8 +5,6 @@ import math
 
 import numpy as np
 import pytest
-
-import tss_gym
 import torch
 
 torch.set_num_threads(1)
@@ -113,8 +111,8 @@ def test_readme_block_generated_in_place(tmp_path):
     assert text.index("| t2 |") < text.index("<!-- END agents -->") < text.index("tail")
 
 
-SHIPPED = [f"{algo}_{env_id.split('/')[1]}" for env_id in tss_gym.ENV_IDS
-           for algo in ("ppo", "sac")]
+SHIPPED = [f"{algo}_{task}-{f}-v0" for task in ("Libration", "ClimberTransfer")
+           for f in ("A", "C") for algo in ("ppo", "sac")]
 
 
 @pytest.mark.parametrize("name", SHIPPED)
