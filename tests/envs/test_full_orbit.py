@@ -56,9 +56,7 @@ def test_trajectory_equals_simulate_rk4(formulation):
     n = len(xs) - 1
     sim = simulate(env.model, x0, n * env.dt, env.dt, method="rk4", substeps=env.task.substeps)
     assert sim.status == "ok" and sim.x.shape == xs.shape
-    # the same RK4 in two compiled kernels: equal up to fused multiply-adds, i.e. rounding at
-    # each component's scale (its largest magnitude along the trajectory)
-    assert np.all(np.abs(sim.x - xs) <= 1e-12 * np.abs(xs).max(axis=0))
+    np.testing.assert_array_equal(sim.x, xs)
 
 
 def test_no_angle_bound_by_default_and_orbit_not_in_cost():

@@ -18,16 +18,7 @@ def _pair(env_id, **kw):
     return fused, ref
 
 
-def _assert_close(v1, v2, atol, where):
-    """|v1 - v2| <= atol + RTOL |v2| elementwise (``atol`` may be per component)."""
-    v1, v2 = np.asarray(v1, dtype=float), np.asarray(v2, dtype=float)
-    bad = ~(np.abs(v1 - v2) <= atol + RTOL * np.abs(v2))
-    assert not bad.any(), f"{where}: {v1[bad]} vs {v2[bad]}"
-
-
-def _assert_same_step(s1, s2, where, state_scale=None):
-    """``state_scale``: per component, the largest magnitude the state had so far: an integrated
-    quantity's rounding scales with it, not with its current (possibly near-zero) value."""
+def _assert_same_step(s1, s2, where):
     obs1, r1, te1, tr1, info1 = s1
     obs2, r2, te2, tr2, info2 = s2
     assert obs1.dtype == obs2.dtype == np.float32, where
@@ -38,8 +29,7 @@ def _assert_same_step(s1, s2, where, state_scale=None):
     for key, v2 in info2.items():
         v1 = info1[key]
         if isinstance(v2, np.ndarray):
-            atol = RTOL * state_scale if key == "state" and state_scale is not None else 0.0
-            _assert_close(v1, v2, atol, f"{where}: {key}")
+            np.testing.assert_allclose(v1, v2, rtol=RTOL, atol=0, err_msg=f"{where}: {key}")
         elif isinstance(v2, float):
             assert v1 == pytest.approx(v2, rel=RTOL, abs=1e-12), f"{where}: {key}"
         else:
@@ -65,12 +55,10 @@ def test_random_episodes_match(env_id):
     o2, _ = ref.reset(seed=5)
     np.testing.assert_array_equal(o1, o2)
     ends = set()
-    scale = 0.0
     for k in range(300):
         a = rng.uniform(-1.5, 1.5, fused.action_space.shape).astype(np.float32)
         s1, s2 = fused.step(a), ref.step(a)
-        scale = np.maximum(scale, np.abs(s2[4]["state"]))
-        _assert_same_step(s1, s2, f"{env_id} step {k}", scale)
+        _assert_same_step(s1, s2, f"{env_id} step {k}")
         if s1[2] or s1[3]:
             ends.add(s1[4]["termination"] or "truncated")
             fused.reset(seed=k)
@@ -167,7 +155,7 @@ def _vector_pair(env_id, n, **kw):
     return fused, ref
 
 
-def _assert_same_vector_step(s1, s2, where, state_scale=None):
+def _assert_same_vector_step(s1, s2, where):
     for k, (v1, v2) in enumerate(zip(s1[:4], s2[:4])):
         np.testing.assert_allclose(v1, v2, rtol=1e-6 if k == 0 else RTOL, atol=1e-9,
                                    err_msg=f"{where}: item {k}")
@@ -176,8 +164,7 @@ def _assert_same_vector_step(s1, s2, where, state_scale=None):
     for key in ("state", "time", "forces", "cost_state", "cost_action", "penalty", "step",
                 "positions", "velocities", "target"):
         if key in i2:
-            atol = RTOL * state_scale if key == "state" and state_scale is not None else 0.0
-            _assert_close(i1[key], i2[key], atol, f"{where}: {key}")
+            np.testing.assert_allclose(i1[key], i2[key], rtol=RTOL, atol=0, err_msg=f"{where}: {key}")
     assert list(i1["termination"]) == list(i2["termination"]), where
     if "final_info" in i2:
         assert list(i1["final_info"]["termination"]) == list(i2["final_info"]["termination"])
@@ -198,12 +185,10 @@ def test_vector_fused_step_matches_the_reference(env_id, threaded, monkeypatch):
     np.testing.assert_array_equal(o1, o2)
     rng = np.random.default_rng(0)
     done = 0
-    scale = 0.0
     for k in range(40):
         a = rng.uniform(-1.2, 1.2, fused.action_space.shape)
         s1, s2 = fused.step(a), ref.step(a)
-        scale = np.maximum(scale, np.abs(s2[4]["state"]).max(axis=0))
-        _assert_same_vector_step(s1, s2, f"{env_id} step {k}", scale)
+        _assert_same_vector_step(s1, s2, f"{env_id} step {k}")
         done += int(np.sum(s1[2] | s1[3]))
     assert done > 0
     assert fused._compiled_step and ref._compiled_step is False
