@@ -281,11 +281,9 @@ def load_agent(path: str, env=None):
     from stable_baselines3 import PPO, SAC
     module = saved_class_module(path)
     if module.startswith("sb3_contrib."):
-        import sb3_contrib
-        name = {"tqc": "TQC", "crossq": "CrossQ"}.get(module.split(".")[1])
-        if name is None:
-            raise ValueError(f"{path}: saved with {module}, not one of sb3-contrib's TQC, CrossQ")
-        return getattr(sb3_contrib, name).load(path, device="cpu")
+        from agents.training import algo_class
+        name = {"tqc": "TQC", "crossq": "CrossQ"}.get(module.split(".")[1], module)
+        return algo_class("sac", name).load(path, device="cpu")  # raises for another class
     name = Path(path).name.lower()
     order = [SAC, PPO] if name.startswith("sac") else [PPO, SAC]
     err = None

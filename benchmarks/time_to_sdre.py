@@ -92,14 +92,20 @@ def train_run(env_id: str, algo: str, seed: int, n_episodes: int, eval_freq: int
     if proc.returncode != 0:
         raise RuntimeError(f"train.py exited with {proc.returncode}: {' '.join(cmd)}")
     info = json.loads((out / "run.json").read_text())
-    return {"env_id": env_id, "algo": algo, "seed": seed, "curve": info["curve"],
-            "wall_s": info["wall_s"], "eval_wall_s": info["eval_wall_s"],
-            "cpu_s": info.get("cpu_s"),
-            "process_s": round(time.time() - t, 1), "num_timesteps": info["num_timesteps"],
+    return {**_entry(info, env_id, algo, seed), "process_s": round(time.time() - t, 1),
+            "command": "python train.py " + " ".join(cmd[2:]),
+            "loadavg_before": before, "loadavg_after": loadavg()}
+
+
+def _entry(info: dict, env_id: str, algo: str, seed: int) -> dict:
+    """The JSON entry of one run from its ``run.json``."""
+    return {"env_id": env_id, "algo": algo, "seed": int(seed), "curve": info["curve"],
+            "wall_s": info["wall_s"], "eval_wall_s": info.get("eval_wall_s"),
+            "cpu_s": info.get("cpu_s"), "num_timesteps": info["num_timesteps"],
             "n_envs": info["n_envs"], "vec": info["vec"], "hyperparams": info["hyperparams"],
             "algo_class": info["hyperparams"].get("algo_class", algo.upper()),
-            "command": "python train.py " + " ".join(cmd[2:]), "git_commit": info["git_commit"],
-            "loadavg_before": before, "loadavg_after": loadavg(), "cpus": os.cpu_count()}
+            "command": info.get("command"), "git_commit": info.get("git_commit"),
+            "cpus": os.cpu_count()}
 
 
 def sweep_run(sweep_dir, env_id: str, algo: str, seed: int, n_episodes: int) -> dict | None:
@@ -111,14 +117,8 @@ def sweep_run(sweep_dir, env_id: str, algo: str, seed: int, n_episodes: int) -> 
     info = json.loads(path.read_text())
     if not info.get("curve") or int(info.get("eval_episodes", -1)) != int(n_episodes):
         return None
-    return {"env_id": env_id, "algo": algo, "seed": int(seed), "curve": info["curve"],
-            "wall_s": info["wall_s"], "eval_wall_s": info.get("eval_wall_s"),
-            "cpu_s": info.get("cpu_s"), "num_timesteps": info["num_timesteps"],
-            "n_envs": info["n_envs"], "vec": info["vec"], "hyperparams": info["hyperparams"],
-            "algo_class": info["hyperparams"].get("algo_class", algo.upper()),
-            "command": info.get("command"), "git_commit": info.get("git_commit"),
-            "source": "sweep", "eval_freq": info.get("eval_freq"),
-            "loadavg_before": None, "loadavg_after": None, "cpus": os.cpu_count()}
+    return {**_entry(info, env_id, algo, seed), "source": "sweep",
+            "eval_freq": info.get("eval_freq"), "loadavg_before": None, "loadavg_after": None}
 
 
 def first_reach(curve: list[dict], level: float):
