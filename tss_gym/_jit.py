@@ -6,7 +6,7 @@ Every compiled kernel of the project (dynamics, env step, Riccati, SDC) is decor
 - ``ENABLED``: numba is importable and ``TSS_GYM_NUMBA`` is not ``0``. Otherwise :func:`jit`
   returns the function unchanged: a kernel written once runs as plain Python (slow, but the same
   arithmetic), and the callers pick their numpy or scipy routes by this flag.
-- ``FASTMATH`` (``TSS_GYM_FASTMATH``, default on): the kernels that ask for it
+- ``FASTMATH`` (``TSS_GYM_FASTMATH=1``, default off): the kernels that ask for it
   (``jit(fastmath=True)``, the default) compile with :data:`FASTMATH_FLAGS`; the others, and all
   of them when it is off, with exact IEEE arithmetic.
 - ``CACHE``: compiled kernels are kept on disk (numba's cache, ``__pycache__`` or
@@ -16,15 +16,19 @@ Every compiled kernel of the project (dynamics, env step, Riccati, SDC) is decor
 - ``PARALLEL_MIN_ROWS`` (``TSS_GYM_NUMBA_PARALLEL=1``): batches of at least this many rows run
   on numba's threads; ``None`` (the default): always the serial kernels.
 
-Fast-math and reproducibility. The flags are ``contract`` (fused multiply-add), ``afn``
-(approximate-function identities), ``arcp`` (reciprocals) and ``nsz`` (the sign of zero): the
-results differ from the numpy routes at rounding level (the tests check the agreement). No
-``reassoc``: a compiled kernel links its callees in and optimizes them again in its own module,
-but where the callee was compiled first in the same process, the call runs the callee's own
-copy, whereas a kernel loaded from the disk cache runs its re-optimized copy; with reassociation
-the two copies sum in different orders, so the same seed gave different last bits in a process
-that compiled the kernels and in one that loaded them (``tests/dynamics/test_numba_cache.py``
-checks both give the same bytes). No ``nnan``/``ninf`` either: the NaN and inf checks stay valid.
+Fast-math and reproducibility: off by default, because it makes the last bits of a trajectory
+depend on how the kernels were compiled. A compiled kernel links its callees in and optimizes
+them again in its own module, but where the callee was compiled first in the same process the
+call runs the callee's own copy, whereas a kernel loaded from the disk cache runs its re-optimized
+copy. With ``contract`` (fused multiply-add) the two copies fuse different products, so two
+kernels of the same RK4 (the env's fused step and ``simulate(..., "rk4")``), or the same kernel in
+two processes, differed by 1e-12 of a near-zero state component, depending on which process had
+compiled what first; on a tumbling trajectory that grows to any size. With exact IEEE arithmetic
+every route gives the same bytes for the same seed, at about the same speed (``benchmarks/run.py``
+states the switch beside its numbers). ``TSS_GYM_FASTMATH=1`` opts in to :data:`FASTMATH_FLAGS`:
+``contract``, ``afn`` (approximate-function identities), ``arcp`` (reciprocals) and ``nsz``
+(the sign of zero), never ``reassoc`` (summation order) nor ``nnan``/``ninf`` (the NaN and inf
+checks stay valid); the results then agree with the numpy routes at rounding level only.
 """
 from __future__ import annotations
 
@@ -38,10 +42,10 @@ except ImportError:  # pragma: no cover - numba is a core dependency; kept for b
 #: Compile the kernels (numba importable and ``TSS_GYM_NUMBA`` not ``0``).
 ENABLED: bool = numba is not None and os.environ.get("TSS_GYM_NUMBA", "1") != "0"
 
-#: Fast-math on the kernels that allow it (``TSS_GYM_FASTMATH``, default on).
-FASTMATH: bool = os.environ.get("TSS_GYM_FASTMATH", "1") != "0"
+#: Fast-math on the kernels that allow it (``TSS_GYM_FASTMATH=1``; default off, see above).
+FASTMATH: bool = os.environ.get("TSS_GYM_FASTMATH", "0") == "1"
 
-#: LLVM fast-math flags of ``jit(fastmath=True)`` when :data:`FASTMATH` (see the module docstring).
+#: LLVM fast-math flags of ``jit(fastmath=True)`` when :data:`FASTMATH` is on.
 FASTMATH_FLAGS: frozenset = frozenset({"nsz", "arcp", "contract", "afn"})
 
 #: With ``TSS_GYM_NUMBA_PARALLEL=1``, batches of at least this many rows run on numba's threads

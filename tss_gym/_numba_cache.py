@@ -49,7 +49,7 @@ def dependency_stamp(py_file: str) -> bytes:
     if key not in _MEMO:
         _MEMO[key] = _digest(tuple(files))
     # the compile flags that the environment chooses are part of what a kernel inlines
-    return _MEMO[key] + os.environ.get("TSS_GYM_FASTMATH", "1").encode()
+    return _MEMO[key] + os.environ.get("TSS_GYM_FASTMATH", "0").encode()
 
 
 if _BASE is not None:

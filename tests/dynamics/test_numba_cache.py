@@ -36,7 +36,7 @@ def test_stamp_follows_dependencies(tmp_path, monkeypatch):
     (envs / "other.py").write_text("x = 2\n")  # a module beside the kernel
     s2 = _numba_cache.dependency_stamp(kernel_file)
     assert s2 not in (s0, s1)
-    monkeypatch.setenv("TSS_GYM_FASTMATH", "0")  # compile flags chosen by the environment
+    monkeypatch.setenv("TSS_GYM_FASTMATH", "1")  # compile flags chosen by the environment
     assert _numba_cache.dependency_stamp(kernel_file) != s2
 
 
