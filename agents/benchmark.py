@@ -11,11 +11,13 @@ one row per episode is appended to the CSV (:data:`COLUMNS`). Baselines (``seed 
   ``agents.seeds.VALIDATION.start + i``) from a grid of multiples of the orbit rate omega0
   (:data:`ALPHA_GRID`): the alpha of the lowest mean validation cost (ties: the smaller alpha).
   The grid, every point's validation cost and the choice go to ``OUT/sdre_tuning.json``.
-- ``mpc``: nonlinear MPC (``agents.MPCPolicy``, horizon ``mpc_horizon`` control intervals,
-  alpha = 0, the env's nominal model) on the first ``mpc_episodes`` (M) test episodes only (a
+- ``mpc``: nonlinear MPC (``agents.MPCPolicy``, its horizon chosen on validation episodes from
+  ``mpc_horizon`` control intervals, see below; alpha = 0, the env's nominal model, the
+  terminal climber constraint at its default deceleration) on the first ``mpc_episodes`` (M) test episodes only (a
   decision takes 0.07-0.6 s at horizon 30: docs/optimal.md); its rows carry the horizon, the IPOPT iterations and
-  time summed over the episode's decisions and the count of every solver outcome
-  (``mpc_<outcome>``, see ``MPC_COUNTS``).
+  time summed over the episode's decisions, the climber constraint's deceleration
+  (``mpc_climber_brake``) and the count of every solver outcome (``mpc_<outcome>``, see
+  ``MPC_COUNTS``).
 - ``optimal``: the open-loop optimum (``agents.optimal.solve_optimal``: direct multiple shooting,
   IPOPT, perfect knowledge of the start and the model) on the first ``optimal_episodes`` (N) test
   episodes; its actions are replayed through the same evaluation loop (so the row has every
@@ -25,7 +27,14 @@ one row per episode is appended to the CSV (:data:`COLUMNS`). Baselines (``seed 
   improve), the warm start, IPOPT's iterations and time.
 
 M = 0 or N = 0 leaves that baseline out. Both are incremental per episode: a larger M or N adds
-the missing episodes only; another MPC horizon than the one in the CSV is refused.
+the missing episodes only (each MPC episode is written when it ends); MPC rows of another
+horizon or climber constraint than the current choice are refused, not mixed.
+
+MPC's horizon is tuned like SDRE's alpha: given several horizons (``--mpc-horizon 30 60``, the
+default), each task's MPC plays ``--mpc-validation-episodes`` validation episodes per horizon
+(:func:`tune_mpc_horizon`) and the test rows use the horizon of the lowest validation cost; the
+points and the choice go to ``OUT/mpc_tuning.json`` (kept per point: an interrupted tuning
+resumes).
 
 SDRE rows carry the episode's gain-route counts (``route_<name>``, see ``agents.sdre.GAIN_ROUTES``).
 Every episode's termination reason (``info['termination']`` at its last step; ``''`` for a
@@ -54,6 +63,7 @@ import argparse
 import csv
 import json
 import math
+import os
 import shutil
 import time
 from pathlib import Path
@@ -72,7 +82,9 @@ LEARNED = ("ppo", "sac")
 #: the solver baselines, on the first M / N test episodes of a task
 MPC, OPTIMAL = "mpc", "optimal"
 DEFAULT_MPC_EPISODES = 5
-DEFAULT_MPC_HORIZON = 30
+#: MPC horizons (control intervals) tried on validation episodes; one value: no tuning
+DEFAULT_MPC_HORIZON = (30, 60)
+DEFAULT_MPC_VALIDATION_EPISODES = 1
 DEFAULT_OPTIMAL_EPISODES = 5
 #: MPC solver outcomes counted per episode (``MPCPolicy.stats``), columns ``mpc_<name>``
 MPC_COUNTS = ("solved", "acceptable", "failed", "retry_cold", "fallback_shift", "fallback_sdre")
@@ -89,7 +101,9 @@ COLUMNS = (["task", "algo", "seed", "episode", "episode_seed", "cost", "success"
            + [f"mpc_{k}" for k in MPC_COUNTS]
            # the class a learned run trained (an sb3-contrib successor of SAC where the task's
            # yaml entry names one; blank in rows written before the column: the algo's own)
-           + ["algo_class"])
+           + ["algo_class"]
+           # MPC's terminal climber deceleration (m/s^2; blank: no such constraint)
+           + ["mpc_climber_brake"])
 PAGE = "benchmark.md"
 PROFILE_PNG = "docs/figures/benchmark_profile.png"
 
@@ -155,6 +169,8 @@ def play_test_episodes(policy, env_id: str, n_episodes: int, env_kwargs=None, fi
                 diff = {k: int(v) - int(before.get(k, 0)) for k, v in policy.stats.items()}
                 row.update({f"mpc_{k}": diff.get(k, 0) for k in MPC_COUNTS},
                            mpc_horizon=policy.horizon, solver_iterations=diff.get("iterations", 0),
+                           mpc_climber_brake=("" if policy.climber_brake is None
+                                              else policy.climber_brake),
                            solver_s=round(policy.solve_time - t_before, 3))
             rows.append(row)
     finally:
@@ -191,6 +207,57 @@ def tune_sdre_alpha(env_id: str, grid=ALPHA_GRID, n_episodes: int = DEFAULT_VALI
             "first_validation_seed": seed_ranges.VALIDATION.start, "points": points,
             "chosen_alpha_omega0": points[best]["alpha_omega0"],
             "chosen_alpha_per_s": points[best]["alpha_per_s"]}
+
+
+def tune_mpc_horizon(env_id: str, horizons=DEFAULT_MPC_HORIZON,
+                     n_episodes: int = DEFAULT_MPC_VALIDATION_EPISODES, env_kwargs=None,
+                     previous: dict | None = None, save=None, printer=None) -> dict:
+    """MPC's horizon on validation episodes (reset seeds ``VALIDATION.start + i``): every
+    horizon's mean cost, its decisions' outcomes and IPOPT time, and the choice (the lowest cost;
+    ties: the shorter horizon). Incremental: the points of ``previous`` (an earlier result of the
+    same task) made with the same episodes and climber constraint are kept, and ``save(result)``
+    is called after every new point (an interrupted tuning resumes)."""
+    from .evaluate import make_env, rollout
+    from .mpc import MPCPolicy
+    horizons = [int(h) for h in horizons]
+    seed_ranges.VALIDATION.check(seed_ranges.VALIDATION.start, n_episodes,
+                                 what=f"{n_episodes} MPC validation episodes")
+    env = make_env(env_id, env_kwargs)
+    first = seed_ranges.VALIDATION.start
+    points = {}
+    try:
+        for h in horizons:
+            policy = MPCPolicy(env, horizon=h)
+            old = [p for p in (previous or {}).get("points", []) if int(p["horizon"]) == h
+                   and p.get("validation_episodes") == int(n_episodes)
+                   and p.get("climber_brake") == policy.climber_brake]
+            if old:
+                points[h] = old[0]
+                continue
+            costs = [float(rollout(policy, env, first + i)["cost"]) for i in range(int(n_episodes))]
+            points[h] = {"horizon": h, "validation_cost": float(np.mean(costs)), "costs": costs,
+                         "validation_episodes": int(n_episodes),
+                         "climber_brake": policy.climber_brake,
+                         "decisions": int(policy.stats["decisions"]),
+                         "solve_s": round(float(policy.solve_time), 3),
+                         **{k: int(policy.stats[k]) for k in MPC_COUNTS}}
+            if printer:
+                printer(f"{task_name(env_id)} mpc horizon {h}: validation cost "
+                        f"{points[h]['validation_cost']:.4g} ({points[h]['solve_s']:.0f} s IPOPT)")
+            if save:
+                save(_mpc_tuning_result(env_id, horizons, n_episodes, first, points))
+    finally:
+        env.close()
+    return _mpc_tuning_result(env_id, horizons, n_episodes, first, points)
+
+
+def _mpc_tuning_result(env_id, horizons, n_episodes, first, points) -> dict:
+    done = [h for h in horizons if h in points]
+    res = {"env_id": env_id, "horizons": list(horizons), "validation_episodes": int(n_episodes),
+           "first_validation_seed": int(first), "points": [points[h] for h in done]}
+    if len(done) == len(horizons):
+        res["chosen_horizon"] = min(done, key=lambda h: (points[h]["validation_cost"], h))
+    return res
 
 
 def optimal_test_rows(env_id: str, episodes, env_kwargs=None, printer=None) -> list[dict]:
@@ -334,22 +401,31 @@ def evaluate(sweep_dir, out_dir, csv_path=None, n_episodes: int = DEFAULT_TEST_E
              validation_episodes: int = DEFAULT_VALIDATION_EPISODES, grid=ALPHA_GRID,
              ship: bool = False, env_kwargs=None, printer=print, ship_seeds: bool = False,
              optimal_episodes: int = DEFAULT_OPTIMAL_EPISODES,
-             mpc_episodes: int = DEFAULT_MPC_EPISODES, mpc_horizon: int = DEFAULT_MPC_HORIZON,
-             mpc_tasks=None) -> dict:
+             mpc_episodes: int = DEFAULT_MPC_EPISODES, mpc_horizon=DEFAULT_MPC_HORIZON,
+             mpc_tasks=None,
+             mpc_validation_episodes: int = DEFAULT_MPC_VALIDATION_EPISODES) -> dict:
     """See the module doc. ``optimal_episodes`` (N), ``mpc_episodes`` (M): the solver baselines on
     the first N / M of the ``n_episodes`` test episodes (0: left out; at most ``n_episodes``,
     larger values are clipped to it); ``mpc_tasks``: the task names or IDs MPC runs on (default
     every task of the sweep; MPC on the free orbit is slow, docs/optimal.md); ``mpc_horizon``: MPC's
-    horizon, control intervals. Returns {"rows_added", "picks", "tuning", "wall_s"}."""
+    horizon, control intervals, or several, chosen per task on ``mpc_validation_episodes``
+    validation episodes (:func:`tune_mpc_horizon`, ``OUT/mpc_tuning.json``).
+    Returns {"rows_added", "picks", "tuning", "wall_s"}."""
     import torch
 
     from .training import algo_class
     optimal_episodes = _check_count("optimal_episodes", optimal_episodes, int(n_episodes))
     mpc_episodes = _check_count("mpc_episodes", mpc_episodes, int(n_episodes))
-    if isinstance(mpc_horizon, bool) or not isinstance(mpc_horizon, (int, np.integer)) \
-            or mpc_horizon < 1:
+    horizons = ((mpc_horizon,) if isinstance(mpc_horizon, (int, np.integer, bool))
+                else tuple(mpc_horizon))
+    if not horizons or any(isinstance(h, bool) or not isinstance(h, (int, np.integer)) or h < 1
+                           for h in horizons):
         raise ValueError(f"mpc_horizon = {mpc_horizon!r} must be an integer in [1, inf) "
-                         "control intervals")
+                         "control intervals, or a sequence of them")
+    horizons = tuple(sorted({int(h) for h in horizons}))
+    if len(horizons) > 1:
+        seed_ranges.VALIDATION.check(seed_ranges.VALIDATION.start, int(mpc_validation_episodes),
+                                     what=f"mpc_validation_episodes = {mpc_validation_episodes!r}")
     mpc_only = None if mpc_tasks is None else {task_name(t) for t in mpc_tasks}
     torch.set_num_threads(1)
     out_dir = Path(out_dir)
@@ -365,6 +441,8 @@ def evaluate(sweep_dir, out_dir, csv_path=None, n_episodes: int = DEFAULT_TEST_E
     done = _done_keys(old_rows)
     tuning_path = out_dir / "sdre_tuning.json"
     tuning = json.loads(tuning_path.read_text()) if tuning_path.exists() else {}
+    mpc_tuning_path = out_dir / "mpc_tuning.json"
+    mpc_tuning = json.loads(mpc_tuning_path.read_text()) if mpc_tuning_path.exists() else {}
     t0 = time.perf_counter()
     added = 0
 
@@ -407,20 +485,40 @@ def evaluate(sweep_dir, out_dir, csv_path=None, n_episodes: int = DEFAULT_TEST_E
                 policy = make_policy(algo, env_id, env_kwargs, tk["chosen_alpha_per_s"])
                 put(task, algo, -1, play_test_episodes(policy, env_id, n_episodes, env_kwargs))
         if mpc_episodes and (mpc_only is None or task in mpc_only):
-            old_h = {int(float(r["mpc_horizon"])) for r in old_rows
-                     if r["task"] == task and r["algo"] == MPC and r.get("mpc_horizon")}
-            if old_h and old_h != {int(mpc_horizon)}:
-                raise ValueError(f"{csv_path}: the mpc rows of {task} used horizon {old_h}, "
-                                 f"not {mpc_horizon}: use a new CSV")
-            todo = missing(task, MPC, mpc_episodes)
-            if todo:
-                from .evaluate import make_env
-                from .mpc import MPCPolicy
-                menv = make_env(env_id, env_kwargs)
-                policy = MPCPolicy(menv, horizon=int(mpc_horizon))
-                menv.close()
-                put(task, MPC, -1, play_test_episodes(policy, env_id, 0, env_kwargs,
-                                                      episodes=todo))
+            from .evaluate import make_env
+            from .mpc import MPCPolicy
+            horizon = horizons[0]
+            if len(horizons) > 1:
+                def save_mpc(res, task=task):
+                    # merged into the file as it is now: evaluations of other tasks (other
+                    # --mpc-tasks) may run beside this one
+                    now = (json.loads(mpc_tuning_path.read_text())
+                           if mpc_tuning_path.exists() else {})
+                    now[task] = mpc_tuning[task] = res
+                    tmp = mpc_tuning_path.with_suffix(f".{os.getpid()}.tmp")
+                    tmp.write_text(json.dumps(now, indent=1))
+                    os.replace(tmp, mpc_tuning_path)
+                prev = mpc_tuning.get(task)
+                mt = tune_mpc_horizon(env_id, horizons, mpc_validation_episodes, env_kwargs,
+                                      previous=prev, save=save_mpc, printer=printer)
+                save_mpc(mt)
+                horizon = mt["chosen_horizon"]
+                printer(f"{task} mpc: horizon {horizon} (validation costs "
+                        f"{[round(p['validation_cost'], 4) for p in mt['points']]})")
+            menv = make_env(env_id, env_kwargs)
+            policy = MPCPolicy(menv, horizon=int(horizon))
+            menv.close()
+            brake = "" if policy.climber_brake is None else float(policy.climber_brake)
+            old_cfg = {(int(float(r["mpc_horizon"])),
+                        float(r["mpc_climber_brake"]) if r.get("mpc_climber_brake") else "")
+                       for r in old_rows
+                       if r["task"] == task and r["algo"] == MPC and r.get("mpc_horizon")}
+            if old_cfg and old_cfg != {(int(horizon), brake)}:
+                raise ValueError(f"{csv_path}: the mpc rows of {task} used (horizon, climber "
+                                 f"brake) {sorted(old_cfg, key=str)}, not ({horizon}, {brake!r}): "
+                                 "use a new CSV, or remove those rows")
+            for i in missing(task, MPC, mpc_episodes):  # one at a time: each is kept when done
+                put(task, MPC, -1, play_test_episodes(policy, env_id, 0, env_kwargs, episodes=[i]))
         if optimal_episodes:
             todo = missing(task, OPTIMAL, optimal_episodes)
             if todo:
@@ -689,7 +787,10 @@ def _solver_table(rows) -> str:
         else:
             tot = {k: sum(int(r.get(f"mpc_{k}") or 0) for r in rs) for k in MPC_COUNTS}
             hs = sorted({r.get("mpc_horizon") or "?" for r in rs})
-            outcomes = f"horizon {', '.join(hs)}; decisions " + ", ".join(
+            brakes = sorted({r.get("mpc_climber_brake") or "" for r in rs} - {""})
+            brake = ("; climber brake " + ", ".join(f"{float(b):.3g}" for b in brakes)
+                     + " m/s^2") if brakes else ""
+            outcomes = f"horizon {', '.join(hs)}{brake}; decisions " + ", ".join(
                 f"{k}: {v}" for k, v in tot.items())
             warm = "-"
         it = [float(r["solver_iterations"]) for r in rs if r.get("solver_iterations")]
@@ -726,6 +827,20 @@ def tuning_table(tuning: dict) -> str:
         lines.append(f"| {t} | {', '.join(f'{k:g}' for k in tk['grid_omega0'])} | "
                      + ", ".join(f"{p['validation_cost']:.4g}" for p in tk["points"])
                      + f" | {tk['chosen_alpha_omega0']:g} omega0 |")
+    return "\n".join(lines)
+
+
+def mpc_tuning_table(mpc_tuning: dict) -> str:
+    """MPC's horizons, each one's validation cost, decisions solved / failed and IPOPT time, and
+    the choice, per task."""
+    lines = ["| task | horizon | validation episodes | validation cost | decisions solved, "
+             "acceptable, failed (retried cold) | IPOPT s | chosen |", "|---|---:|---:|---:|---|---:|---|"]
+    for t, mt in sorted(mpc_tuning.items()):
+        for p in mt["points"]:
+            chosen = "yes" if mt.get("chosen_horizon") == p["horizon"] else ""
+            lines.append(f"| {t} | {p['horizon']} | {p['validation_episodes']} | "
+                         f"{p['validation_cost']:.4g} | {p['solved']}, {p['acceptable']}, "
+                         f"{p['failed']} ({p['retry_cold']}) | {p['solve_s']:.0f} | {chosen} |")
     return "\n".join(lines)
 
 
@@ -780,7 +895,7 @@ def headline(csv_path, n_boot: int = 2000) -> str:
 
 
 def write_docs(rep: dict, tuning: dict | None, command: str, root=None,
-               csv_path=None) -> Path:
+               csv_path=None, mpc_tuning: dict | None = None) -> Path:
     """Rewrite the generated blocks of ``docs/benchmark.md`` (and, given the CSV, the README's
     ``benchmark-headline`` block)."""
     from tss_gym.readme_blocks import ROOT, relative_link, update_doc
@@ -796,7 +911,10 @@ def write_docs(rep: dict, tuning: dict | None, command: str, root=None,
     update_doc(PAGE, "benchmark-sdre",
                f"{note}\n\n{tune}\n\nGain routes of the SDRE test episodes (decisions):\n\n"
                f"{rep['routes']}", root=root)
-    update_doc(PAGE, "benchmark-solvers", f"{note}\n\n{rep['solvers']}", root=root)
+    mpc_tune = ("\n\nMPC's horizon, chosen per task on validation episodes (reset seeds from "
+                f"{seed_ranges.VALIDATION.start:,}; `mpc_tuning.json`):\n\n"
+                + mpc_tuning_table(mpc_tuning)) if mpc_tuning else ""
+    update_doc(PAGE, "benchmark-solvers", f"{note}\n\n{rep['solvers']}{mpc_tune}", root=root)
     return root / "docs" / PAGE
 
 
@@ -819,8 +937,12 @@ def main(argv=None) -> int:
                          "of each task (0: none; about 5-60 s of IPOPT each, docs/optimal.md)")
     ev.add_argument("--mpc-episodes", type=int, default=DEFAULT_MPC_EPISODES, metavar="M",
                     help="MPCPolicy on the first M test episodes of each task (0: none)")
-    ev.add_argument("--mpc-horizon", type=int, default=DEFAULT_MPC_HORIZON, metavar="H",
-                    help="MPC horizon, control intervals")
+    ev.add_argument("--mpc-horizon", type=int, nargs="+", default=list(DEFAULT_MPC_HORIZON),
+                    metavar="H", help="MPC horizon, control intervals; several: chosen per task "
+                                      "on validation episodes (OUT/mpc_tuning.json)")
+    ev.add_argument("--mpc-validation-episodes", type=int,
+                    default=DEFAULT_MPC_VALIDATION_EPISODES, metavar="K",
+                    help="validation episodes per MPC horizon (when several are given)")
     ev.add_argument("--mpc-tasks", nargs="+", default=None, metavar="TASK",
                     help="run MPC on these tasks only (names or IDs; default: every task)")
     ev.add_argument("--ship", action="store_true",
@@ -837,18 +959,23 @@ def main(argv=None) -> int:
     if args.cmd == "evaluate":
         res = evaluate(args.sweep, args.out, args.csv, args.episodes, args.validation_episodes,
                        tuple(args.alpha_grid), args.ship, optimal_episodes=args.optimal_episodes,
-                       mpc_episodes=args.mpc_episodes, mpc_horizon=args.mpc_horizon,
-                       mpc_tasks=args.mpc_tasks, ship_seeds=args.ship_seeds)
+                       mpc_episodes=args.mpc_episodes,
+                       mpc_horizon=(args.mpc_horizon[0] if len(args.mpc_horizon) == 1
+                                    else tuple(args.mpc_horizon)),
+                       mpc_tasks=args.mpc_tasks, ship_seeds=args.ship_seeds,
+                       mpc_validation_episodes=args.mpc_validation_episodes)
         print(f"{res['rows_added']} rows added in {res['wall_s']:.1f} s")
         return 0
     tuning_path = Path(args.tuning) if args.tuning else Path(args.csv).parent / "sdre_tuning.json"
     tuning = json.loads(tuning_path.read_text()) if tuning_path.exists() else None
+    mpc_tuning_path = Path(args.csv).parent / "mpc_tuning.json"
+    mpc_tuning = (json.loads(mpc_tuning_path.read_text()) if mpc_tuning_path.exists() else None)
     from tss_gym.readme_blocks import ROOT
     rep = report(args.csv, args.n_boot, figure=ROOT / PROFILE_PNG if args.docs else None)
     print(rep["per_task"], rep["aggregate"], rep["routes"], rep["solvers"], sep="\n\n")
     if args.docs:
         cmd = f"python -m agents.benchmark report --csv {args.csv} --docs"
-        print(f"wrote {write_docs(rep, tuning, cmd, csv_path=args.csv)}")
+        print(f"wrote {write_docs(rep, tuning, cmd, csv_path=args.csv, mpc_tuning=mpc_tuning)}")
     return 0
 
 

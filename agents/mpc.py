@@ -17,6 +17,15 @@ weighting rate is ``alpha + task.stability_alpha`` (the env's weight at the deci
 is a constant factor ``exp(2 stability_alpha t0)``, which does not change the minimizer), so with
 ``alpha = 0`` the horizon problem is the env's own cost truncated, with its weighted tail.
 
+Terminal climber constraint (the tasks whose climber is a state: ClimberTransfer, FullOrbit): the
+plan must end with the climber able to stop inside its limits (``ShootingNLP``'s
+``climber_brake``), at a deceleration ``climber_brake`` m/s^2, by default
+:func:`default_climber_brake`: half of what the climber force can do against the gravity-gradient
+pull at a tether end. Without it the plans use the climber's motion to damp the librations and end
+near a limit at high outward speed, which the Riccati terminal cost barely charges, so the next,
+one interval longer, problem is nearly infeasible and IPOPT stops converging (seen on the free
+orbit).
+
 Warm start: the previous solution shifted by one interval (the last action repeated, the last state
 held); a cold start (first call, ``episode_start``) starts from the
 decoded state held and zero action. Where IPOPT fails from the shifted plan, it solves once more
@@ -40,6 +49,27 @@ from .sdre import SDREController
 MPC_IPOPT_OPTIONS = {"tol": 1e-6, "acceptable_tol": 1e-4, "max_iter": 200}
 
 
+def default_climber_brake(task) -> float | None:
+    """Deceleration (m/s^2) that the terminal climber constraint assumes: half of the smaller of
+    the two accelerations away from a limit that the full climber force (the task's last action)
+    gives at rest at that limit, on the reference (radial tether), where the gravity-gradient
+    pull against it is largest (the model's own derivative, so the formulation's mass coupling
+    is in it). Half: the librations' centrifugal part and the orbit's eccentricity add to the
+    pull along the way. None when the climber is not a state, or the force cannot beat the pull."""
+    if task.climber_index is None:
+        return None
+    i, j = task.climber_index
+    p = task.params
+    worst = np.inf
+    for limit, away in ((p.tether_length - p.l_min, -1.0), (p.l_min, 1.0)):
+        x = np.array(task.reference(0.0, limit), dtype=float)
+        x[i], x[j] = limit, 0.0
+        a = np.zeros(task.n_act)
+        a[-1] = away
+        worst = min(worst, away * float(task.model.derivative(0.0, x, task.forces(a))[j]))
+    return 0.5 * worst if worst > 0 else None
+
+
 class MPCPolicy:
     """Nonlinear MPC with SB3's ``predict`` signature (see the module docstring).
 
@@ -53,10 +83,13 @@ class MPCPolicy:
             model, ``info["params"]`` after a reset the oracle).
         ipopt_options: overrides of ``MPC_IPOPT_OPTIONS`` (IPOPT's names).
         terminal: use the Riccati terminal cost (default True).
+        climber_brake: deceleration, m/s^2 (> 0), of the terminal climber constraint; ``"auto"``
+            (default): :func:`default_climber_brake`; None: no constraint.
     """
 
     def __init__(self, env, horizon: int = 30, alpha: float = 0.0, params=None,
-                 ipopt_options: dict | None = None, terminal: bool = True):
+                 ipopt_options: dict | None = None, terminal: bool = True,
+                 climber_brake="auto"):
         if isinstance(horizon, bool) or not isinstance(horizon, (int, np.integer)) or horizon < 1:
             raise ValueError(f"horizon = {horizon!r} must be an integer in [1, inf) control intervals")
         alpha = float(alpha)
@@ -69,9 +102,16 @@ class MPCPolicy:
         self.observation_dim = self.task.obs_dim
         #: weighting rate of the horizon problem, 1/s: the prescribed one plus the env's own
         self.weight_alpha = alpha + float(getattr(self.task, "stability_alpha", 0.0))
+        if isinstance(climber_brake, str):
+            if climber_brake != "auto":
+                raise ValueError(f"climber_brake = {climber_brake!r} must be 'auto', None or a "
+                                 "deceleration in (0, inf) m/s^2")
+            climber_brake = default_climber_brake(self.task)
         self.nlp = ShootingNLP(self.task, self.horizon, self.angle_bound, self.task.params.l_min,
                                None, {**MPC_IPOPT_OPTIONS, **(ipopt_options or {})},
-                               self.weight_alpha)
+                               self.weight_alpha, climber_brake=climber_brake)
+        #: deceleration of the terminal climber constraint, m/s^2 (None: no constraint)
+        self.climber_brake = self.nlp.climber_brake
         self._sdre = SDREController(self.task, alpha=self.weight_alpha)
         self._P_cache = {}
         self._memory = {}  # batch slot -> (w, multipliers) of its last solution
@@ -169,6 +209,12 @@ class MPCPolicy:
                                  slot=i, cold=bool(starts[i]))
         a = out.astype(np.float32)
         return (a[0] if single else a), state
+
+    def plan(self, slot: int = 0):
+        """The last solved horizon plan of batch slot ``slot``: (states (horizon + 1, n) SI,
+        actions (horizon, n_act)), or None before the first solved decision or after a reset."""
+        mem = self._memory.get(slot)
+        return None if mem is None else self.nlp.unpack(mem[0])
 
     def reset(self):
         """Forget the warm starts (the counters stay)."""

@@ -180,10 +180,20 @@ class ShootingNLP:
     and a terminal weight matrix ``P`` (scaled error, cost ``w_N e_N' P e_N``; zero for the episode
     problem); the start state is fixed through the bounds of node 0. ``alpha`` (1/s) weights the
     cost at time ``t`` after the start by ``exp(2 alpha t)`` (the prescribed degree of stability;
-    0 for the env's own cost)."""
+    0 for the env's own cost).
+
+    ``climber_brake`` (m/s^2, for a task whose climber is a state): a terminal constraint that
+    the plan leaves the climber able to stop inside its limits at that deceleration, i.e. its
+    stopping point ``l1_N + v_N |v_N| / (2 climber_brake)`` (``|v|`` smoothed by 1e-3 m/s) inside
+    the climber bounds. None: no such constraint (the episode problem needs none: the episode ends
+    at its last node)."""
+
+    #: speed (m/s) that smooths ``|v|`` in the stopping-point constraint
+    BRAKE_SPEED_SMOOTHING = 1e-3
 
     def __init__(self, task, steps: int, angle_bound, l_min: float, params=None,
-                 ipopt_options: dict | None = None, alpha: float = 0.0, expand: bool = False):
+                 ipopt_options: dict | None = None, alpha: float = 0.0, expand: bool = False,
+                 climber_brake: float | None = None):
         import casadi as ca
 
         from tss_gym.dynamics.casadi_model import CasadiModel
@@ -220,7 +230,25 @@ class ShootingNLP:
         w = ca.vertcat(ca.vec(Z), ca.vec(U))
         p = ca.vertcat(ca.vec(REF), ca.vec(S), ca.vec(P))
         self._cost_fn = ca.Function("J", [w, p], [J])
-        nlp = {"x": w, "p": p, "f": J, "g": ca.vec(defect)}
+        g = ca.vec(defect)
+        self.climber_brake = None
+        L = task.params.tether_length
+        span = L - 2 * l_min
+        climber_lo, climber_hi = l_min + BOUND_MARGIN * span, L - l_min - BOUND_MARGIN * span
+        self._glo = np.zeros(int(g.numel()))
+        self._ghi = np.zeros(int(g.numel()))
+        if climber_brake is not None and task.climber_index is not None:
+            climber_brake = float(climber_brake)
+            if not (np.isfinite(climber_brake) and climber_brake > 0):
+                raise ValueError(f"climber_brake = {climber_brake!r} must lie in (0, inf) m/s^2")
+            self.climber_brake = climber_brake
+            i, j = task.climber_index
+            l_N, v_N = X[i, N], X[j, N]
+            stop = l_N + v_N * ca.sqrt(v_N ** 2 + self.BRAKE_SPEED_SMOOTHING ** 2) / (2 * climber_brake)
+            g = ca.vertcat(g, stop / self.scale[i])
+            self._glo = np.append(self._glo, climber_lo / self.scale[i])
+            self._ghi = np.append(self._ghi, climber_hi / self.scale[i])
+        nlp = {"x": w, "p": p, "f": J, "g": g}
         opts = {"ipopt": {**IPOPT_OPTIONS, **(ipopt_options or {})}, "print_time": False,
                 "expand": expand}
         self.solver = ca.nlpsol("shooting", "ipopt", nlp, opts)
@@ -233,14 +261,11 @@ class ShootingNLP:
                 lo[i, 1:], hi[i, 1:] = -keep * angle_bound / self.scale[i], keep * angle_bound / self.scale[i]
         if task.climber_index is not None:
             i = task.climber_index[0]
-            L = task.params.tether_length
-            span = L - 2 * l_min
-            lo[i, 1:] = (l_min + BOUND_MARGIN * span) / self.scale[i]
-            hi[i, 1:] = (L - l_min - BOUND_MARGIN * span) / self.scale[i]
+            lo[i, 1:], hi[i, 1:] = climber_lo / self.scale[i], climber_hi / self.scale[i]
         self._lo, self._hi = lo, hi
         self.build_time = time.perf_counter() - t_build
         self.n_variables = int(w.numel())
-        self.n_constraints = int(defect.numel())
+        self.n_constraints = int(g.numel())
 
     def parameters(self, target, t0: float = 0.0, P=None):
         """The parameter vector of a solve starting at ``t0`` s (``P``: terminal weight)."""
@@ -274,7 +299,7 @@ class ShootingNLP:
         w0 = np.clip(np.asarray(w0, dtype=float), lbx, ubx)
         kw = {} if lam is None else {"lam_x0": lam[0], "lam_g0": lam[1]}
         t0 = time.perf_counter()
-        sol = self.solver(x0=w0, lbx=lbx, ubx=ubx, lbg=0.0, ubg=0.0, p=p, **kw)
+        sol = self.solver(x0=w0, lbx=lbx, ubx=ubx, lbg=self._glo, ubg=self._ghi, p=p, **kw)
         wall = time.perf_counter() - t0
         st = self.solver.stats()
         return (np.asarray(sol["x"]).reshape(-1), float(sol["f"]), str(st.get("return_status")),

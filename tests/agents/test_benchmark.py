@@ -311,12 +311,18 @@ def test_cli_solver_options(monkeypatch):
     benchmark.main(["evaluate", "--sweep", "s", "--optimal-episodes", "2", "--mpc-episodes", "0",
                     "--mpc-horizon", "12"])
     assert seen["kwargs"] == {"optimal_episodes": 2, "mpc_episodes": 0, "mpc_horizon": 12,
-                              "mpc_tasks": None, "ship_seeds": False}
+                              "mpc_tasks": None, "ship_seeds": False,
+                              "mpc_validation_episodes": benchmark.DEFAULT_MPC_VALIDATION_EPISODES}
     benchmark.main(["evaluate", "--sweep", "s", "--mpc-tasks", "Libration-A-v0"])
     assert seen["kwargs"] == {"optimal_episodes": benchmark.DEFAULT_OPTIMAL_EPISODES,
                               "mpc_episodes": benchmark.DEFAULT_MPC_EPISODES,
                               "mpc_horizon": benchmark.DEFAULT_MPC_HORIZON,
-                              "mpc_tasks": ["Libration-A-v0"], "ship_seeds": False}
+                              "mpc_tasks": ["Libration-A-v0"], "ship_seeds": False,
+                              "mpc_validation_episodes": benchmark.DEFAULT_MPC_VALIDATION_EPISODES}
+    benchmark.main(["evaluate", "--sweep", "s", "--mpc-horizon", "20", "40",
+                    "--mpc-validation-episodes", "3"])
+    assert seen["kwargs"]["mpc_horizon"] == (20, 40)
+    assert seen["kwargs"]["mpc_validation_episodes"] == 3
     with pytest.raises(ValueError, match="optimal_episodes"):
         benchmark._check_count("optimal_episodes", -1, 5)
     assert benchmark._check_count("mpc_episodes", 9, 5) == 5  # at most the test episodes
@@ -361,3 +367,52 @@ def test_a_successor_class_is_named_beside_its_algo(tmp_path):
     col = [c.strip() for c in text[0].split("|")].index("SAC (runs)")
     (line,) = [ln for ln in text if ln.startswith("| T-v0 |")]
     assert line.split("|")[col].strip().endswith("(2) (TQC)")
+
+
+def test_mpc_horizon_is_chosen_on_validation_episodes(monkeypatch, tmp_path):
+    """tune_mpc_horizon plays validation seeds only, keeps every point, chooses the lowest cost,
+    and resumes from a saved result without playing the saved points again."""
+    pytest.importorskip("casadi", reason="casadi is not installed (extra 'control')")
+    from agents import evaluate as evaluate_module
+    played = []
+    real = evaluate_module.rollout
+
+    def spy(policy, env, seed, record=False):
+        played.append((policy.horizon, int(seed)))
+        return real(policy, env, seed, record)
+    monkeypatch.setattr(evaluate_module, "rollout", spy)
+    saved = []
+    kw = {"episode_steps": 6}
+    res = benchmark.tune_mpc_horizon(ENV, (3, 6), 2, kw, save=saved.append)
+    assert played == [(h, seeds.VALIDATION.start + i) for h in (3, 6) for i in range(2)]
+    assert [p["horizon"] for p in res["points"]] == [3, 6]
+    costs = {p["horizon"]: p["validation_cost"] for p in res["points"]}
+    assert res["chosen_horizon"] == min(costs, key=lambda h: (costs[h], h))
+    for p in res["points"]:
+        assert p["decisions"] == 2 * kw["episode_steps"] == p["solved"] + p["acceptable"] + p["failed"]
+        assert p["validation_cost"] == pytest.approx(np.mean(p["costs"]), rel=1e-12)
+    # saved after every point; the first save has no choice yet
+    assert len(saved) == 2 and "chosen_horizon" not in saved[0]
+    played.clear()
+    again = benchmark.tune_mpc_horizon(ENV, (3, 6), 2, kw, previous=saved[0])
+    assert played == [(6, seeds.VALIDATION.start), (6, seeds.VALIDATION.start + 1)]
+    assert again["points"][0] == res["points"][0]
+    assert again["points"][1]["costs"] == res["points"][1]["costs"]  # deterministic
+    played.clear()  # another episode count is another tuning: nothing kept
+    benchmark.tune_mpc_horizon(ENV, (3,), 1, kw, previous=res)
+    assert played == [(3, seeds.VALIDATION.start)]
+
+
+def test_evaluate_runs_mpc_at_the_validated_horizon(sweep_dir, tmp_path):
+    pytest.importorskip("casadi", reason="casadi is not installed (extra 'control')")
+    out = tmp_path / "pre"
+    benchmark.evaluate(sweep_dir, out, n_episodes=1, validation_episodes=2, grid=(0.0,),
+                       env_kwargs=TASK_KW, printer=lambda *a: None, optimal_episodes=0,
+                       mpc_episodes=1, mpc_horizon=(8, 4), mpc_validation_episodes=1)
+    tuning = json.loads((out / "mpc_tuning.json").read_text())[TASK]
+    assert tuning["horizons"] == [4, 8] and tuning["validation_episodes"] == 1
+    assert tuning["first_validation_seed"] == seeds.VALIDATION.start
+    mpc, = [r for r in read_csv(out / "benchmark.csv") if r["algo"] == "mpc"]
+    assert int(mpc["mpc_horizon"]) == tuning["chosen_horizon"]
+    assert mpc["mpc_climber_brake"] == ""  # Libration's climber is not a state
+    assert int(mpc["episode_seed"]) == seeds.TEST.start

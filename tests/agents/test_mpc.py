@@ -105,3 +105,84 @@ def test_a_failed_shifted_start_is_solved_again_from_a_cold_start():
     fresh = MPCPolicy(env, horizon=6)
     np.testing.assert_allclose(a, fresh.predict(obs, episode_start=np.array([True]))[0],
                                rtol=1e-6, atol=1e-6)
+
+
+def _near_end_state(u, side: int, gap: float, speed: float):
+    """The radial configuration at rest except the climber: ``gap`` m inside the limit at the
+    tether end ``side`` (+1: D's end, -1: A's end), moving towards that end at ``speed`` m/s."""
+    task, p = u.task, u.params
+    i, j = task.climber_index
+    l1 = p.tether_length - p.l_min - gap if side > 0 else p.l_min + gap
+    x = (task.model.initial_state(l1=l1) if task.state_dim == 10
+         else task.model.initial_state())
+    x = np.array(x, dtype=float)
+    x[i], x[j] = l1, side * speed
+    return x
+
+
+CLIMBER_IDS = ["tss_gym/ClimberTransfer-A-v0", "tss_gym/ClimberTransfer-C-v0",
+               "tss_gym/FullOrbit-A-v0"]
+
+
+@pytest.mark.parametrize("env_id", CLIMBER_IDS)
+@pytest.mark.parametrize("side", [1, -1])
+def test_the_default_climber_brake_is_a_deceleration_the_climber_force_delivers(env_id, side):
+    """From the radial configuration, the climber 200 km inside a limit and moving towards it at
+    the speed whose stopping distance at ``default_climber_brake`` is 0.9 of the gap: the full
+    opposite force stops it inside the limit (the env runs on); with zero force it crosses."""
+    from agents.mpc import default_climber_brake
+    env = gym.make(env_id, episode_steps=12)
+    u = env.unwrapped
+    b = default_climber_brake(u.task)
+    assert b is not None and 0 < b < u.task.force_limits[-1] / u.params.m_B
+    gap = 200e3
+    x0 = _near_end_state(u, side, gap, np.sqrt(2 * b * 0.9 * gap))
+    for a2, crosses in ((-side, False), (0.0, True)):
+        env.reset(options={"state": x0})
+        ended, turned = False, False
+        for _ in range(12):
+            _, _, terminated, truncated, info = env.step(np.array([0.0, 0.0, a2], dtype=np.float32))
+            turned |= side * info["state"][u.task.climber_index[1]] < 0
+            if terminated:
+                ended = info.get("termination") == "climber_limit"
+                break
+        assert ended == crosses, (a2, info.get("termination"))
+        if not crosses:
+            assert turned  # stopped and came back
+
+
+def test_libration_has_no_climber_brake():
+    from agents.mpc import default_climber_brake
+    env = gym.make("tss_gym/Libration-A-v0")
+    assert default_climber_brake(env.unwrapped.task) is None
+    assert MPCPolicy(env, horizon=2).climber_brake is None
+
+
+@pytest.mark.parametrize("bad", ["fast", -0.1, 0.0, float("nan")])
+def test_a_bad_climber_brake_is_refused_by_name(bad):
+    env = gym.make("tss_gym/ClimberTransfer-A-v0")
+    with pytest.raises(ValueError, match="climber_brake"):
+        MPCPolicy(env, horizon=2, climber_brake=bad)
+
+
+def test_the_plan_ends_where_the_climber_can_stop():
+    """The terminal climber constraint holds at the solution and binds: at a small deceleration
+    (1e-5 m/s^2) the plan must end with the climber slow enough to stop before the limit, which
+    the unconstrained plan from the same state does not."""
+    env = gym.make("tss_gym/ClimberTransfer-A-v0", episode_steps=STEPS)
+    u = env.unwrapped
+    i, j = u.task.climber_index
+    hi = u.params.tether_length - u.params.l_min
+    x0 = _near_end_state(u, 1, 1_000e3, 40.0)
+    obs, _ = env.reset(options={"state": x0, "target": float(x0[i])})
+    stops = {}
+    for brake in (1e-5, None):
+        mpc = MPCPolicy(env, horizon=4, climber_brake=brake)
+        mpc.predict(obs, episode_start=np.array([True]))
+        assert mpc.stats["solved"] == 1, dict(mpc.stats)
+        X, _ = mpc.plan()
+        np.testing.assert_allclose(X[0], x0, rtol=1e-6, atol=1e-9)  # as the float32 obs says
+        v = X[-1, j]
+        stops[brake] = X[-1, i] + v * abs(v) / (2 * 1e-5)
+    assert stops[1e-5] <= hi * (1 + 1e-6)
+    assert stops[None] > hi  # without it the same plan ends unable to stop
