@@ -251,6 +251,32 @@ def tune_mpc_horizon(env_id: str, horizons=DEFAULT_MPC_HORIZON,
     return _mpc_tuning_result(env_id, horizons, n_episodes, first, points)
 
 
+def tune_mpc_into(out_dir, env_id: str, horizons=DEFAULT_MPC_HORIZON,
+                  n_episodes: int = DEFAULT_MPC_VALIDATION_EPISODES, env_kwargs=None,
+                  printer=print) -> dict:
+    """:func:`tune_mpc_horizon` resumed from and saved to ``OUT/mpc_tuning.json`` (after every
+    point; merged into the file as it is then, so tunings of other tasks may run beside it)."""
+    path = Path(out_dir) / "mpc_tuning.json"
+    task = task_name(env_id)
+
+    def load():
+        return json.loads(path.read_text()) if path.exists() else {}
+
+    def save(res):
+        now = load()
+        now[task] = res
+        tmp = path.with_suffix(f".{os.getpid()}.tmp")
+        tmp.write_text(json.dumps(now, indent=1))
+        os.replace(tmp, path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    res = tune_mpc_horizon(env_id, horizons, n_episodes, env_kwargs, previous=load().get(task),
+                           save=save, printer=printer)
+    save(res)
+    printer(f"{task} mpc: horizon {res['chosen_horizon']} (validation costs "
+            f"{[round(p['validation_cost'], 4) for p in res['points']]})")
+    return res
+
+
 def _mpc_tuning_result(env_id, horizons, n_episodes, first, points) -> dict:
     done = [h for h in horizons if h in points]
     res = {"env_id": env_id, "horizons": list(horizons), "validation_episodes": int(n_episodes),
@@ -441,8 +467,6 @@ def evaluate(sweep_dir, out_dir, csv_path=None, n_episodes: int = DEFAULT_TEST_E
     done = _done_keys(old_rows)
     tuning_path = out_dir / "sdre_tuning.json"
     tuning = json.loads(tuning_path.read_text()) if tuning_path.exists() else {}
-    mpc_tuning_path = out_dir / "mpc_tuning.json"
-    mpc_tuning = json.loads(mpc_tuning_path.read_text()) if mpc_tuning_path.exists() else {}
     t0 = time.perf_counter()
     added = 0
 
@@ -489,22 +513,8 @@ def evaluate(sweep_dir, out_dir, csv_path=None, n_episodes: int = DEFAULT_TEST_E
             from .mpc import MPCPolicy
             horizon = horizons[0]
             if len(horizons) > 1:
-                def save_mpc(res, task=task):
-                    # merged into the file as it is now: evaluations of other tasks (other
-                    # --mpc-tasks) may run beside this one
-                    now = (json.loads(mpc_tuning_path.read_text())
-                           if mpc_tuning_path.exists() else {})
-                    now[task] = mpc_tuning[task] = res
-                    tmp = mpc_tuning_path.with_suffix(f".{os.getpid()}.tmp")
-                    tmp.write_text(json.dumps(now, indent=1))
-                    os.replace(tmp, mpc_tuning_path)
-                prev = mpc_tuning.get(task)
-                mt = tune_mpc_horizon(env_id, horizons, mpc_validation_episodes, env_kwargs,
-                                      previous=prev, save=save_mpc, printer=printer)
-                save_mpc(mt)
-                horizon = mt["chosen_horizon"]
-                printer(f"{task} mpc: horizon {horizon} (validation costs "
-                        f"{[round(p['validation_cost'], 4) for p in mt['points']]})")
+                horizon = tune_mpc_into(out_dir, env_id, horizons, mpc_validation_episodes,
+                                        env_kwargs, printer)["chosen_horizon"]
             menv = make_env(env_id, env_kwargs)
             policy = MPCPolicy(menv, horizon=int(horizon))
             menv.close()
@@ -950,12 +960,24 @@ def main(argv=None) -> int:
                          "and every seed's agent to OUT/seeds/")
     ev.add_argument("--ship-seeds", action="store_true",
                     help="only copy every seed's agent to OUT/seeds/ (the shipped picks unchanged)")
+    tm = sub.add_parser("tune-mpc", help="MPC's horizon on validation episodes only "
+                                         "(OUT/mpc_tuning.json; evaluate reuses it)")
+    tm.add_argument("--env", nargs="+", required=True, metavar="ID", help="env IDs")
+    tm.add_argument("--out", default="agents/pretrained", help="output directory")
+    tm.add_argument("--mpc-horizon", type=int, nargs="+", default=list(DEFAULT_MPC_HORIZON),
+                    metavar="H", help="horizons tried, control intervals")
+    tm.add_argument("--mpc-validation-episodes", type=int,
+                    default=DEFAULT_MPC_VALIDATION_EPISODES, metavar="K")
     rp = sub.add_parser("report", help="tables and the profile figure from the CSV")
     rp.add_argument("--csv", default="agents/pretrained/benchmark.csv")
     rp.add_argument("--tuning", default=None, help="sdre_tuning.json (default beside the CSV)")
     rp.add_argument("--n-boot", type=int, default=2000)
     rp.add_argument("--docs", action="store_true", help="write docs/benchmark.md's blocks")
     args = ap.parse_args(argv)
+    if args.cmd == "tune-mpc":
+        for env_id in args.env:
+            tune_mpc_into(args.out, env_id, tuple(args.mpc_horizon), args.mpc_validation_episodes)
+        return 0
     if args.cmd == "evaluate":
         res = evaluate(args.sweep, args.out, args.csv, args.episodes, args.validation_episodes,
                        tuple(args.alpha_grid), args.ship, optimal_episodes=args.optimal_episodes,

@@ -24,7 +24,7 @@ copy. With ``contract`` (fused multiply-add) the two copies fuse different produ
 kernels of the same RK4 (the env's fused step and ``simulate(..., "rk4")``), or the same kernel in
 two processes, differed by 1e-12 of a near-zero state component, depending on which process had
 compiled what first; on a tumbling trajectory that grows to any size. With exact IEEE arithmetic
-every route gives the same bytes for the same seed, at about the same speed (``benchmarks/run.py``
+every route gives the same bytes for the same seed, within ~10% of the speed (``benchmarks/run.py``
 states the switch beside its numbers). ``TSS_GYM_FASTMATH=1`` opts in to :data:`FASTMATH_FLAGS`:
 ``contract``, ``afn`` (approximate-function identities), ``arcp`` (reciprocals) and ``nsz``
 (the sign of zero), never ``reassoc`` (summation order) nor ``nnan``/``ninf`` (the NaN and inf

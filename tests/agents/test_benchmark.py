@@ -416,3 +416,30 @@ def test_evaluate_runs_mpc_at_the_validated_horizon(sweep_dir, tmp_path):
     assert int(mpc["mpc_horizon"]) == tuning["chosen_horizon"]
     assert mpc["mpc_climber_brake"] == ""  # Libration's climber is not a state
     assert int(mpc["episode_seed"]) == seeds.TEST.start
+
+
+def test_tune_mpc_cli_merges_tasks_into_one_file(monkeypatch, tmp_path):
+    """``tune-mpc`` saves each task's tuning into OUT/mpc_tuning.json beside the others (as
+    evaluations of other tasks running beside it do), resuming from the task's saved entry."""
+    calls = []
+
+    def fake(env_id, horizons, n_episodes, env_kwargs, previous=None, save=None, printer=None):
+        calls.append((env_id, tuple(horizons), n_episodes, previous))
+        res = {"env_id": env_id, "horizons": list(horizons), "points": [
+            {"horizon": h, "validation_cost": float(h), "validation_episodes": n_episodes}
+            for h in horizons], "chosen_horizon": min(horizons)}
+        save(res)
+        return res
+    monkeypatch.setattr(benchmark, "tune_mpc_horizon", fake)
+    out = tmp_path / "pre"
+    benchmark.main(["tune-mpc", "--env", "tss_gym/Libration-A-v0", "tss_gym/Libration-C-v0",
+                    "--out", str(out), "--mpc-horizon", "7", "3", "--mpc-validation-episodes", "2"])
+    saved = json.loads((out / "mpc_tuning.json").read_text())
+    assert sorted(saved) == ["Libration-A-v0", "Libration-C-v0"]
+    assert saved["Libration-C-v0"]["chosen_horizon"] == 3
+    assert [c[:3] for c in calls] == [("tss_gym/Libration-A-v0", (7, 3), 2),
+                                      ("tss_gym/Libration-C-v0", (7, 3), 2)]
+    assert calls[0][3] is None
+    benchmark.main(["tune-mpc", "--env", "tss_gym/Libration-A-v0", "--out", str(out)])
+    assert calls[-1][3] == saved["Libration-A-v0"]  # resumed from its own entry
+    assert sorted(json.loads((out / "mpc_tuning.json").read_text())) == sorted(saved)
