@@ -396,20 +396,60 @@ def _upgrade_header(p: Path) -> None:
     tmp.replace(p)
 
 
+class csv_lock:
+    """An exclusive lock on ``CSV.lock`` beside the CSV: evaluations of other tasks may append
+    to the same CSV from other processes (``--mpc-tasks`` split over processes)."""
+
+    def __init__(self, csv_path):
+        self.path = Path(str(csv_path) + ".lock")
+
+    def __enter__(self):
+        import fcntl
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        self._f = self.path.open("a")
+        fcntl.flock(self._f, fcntl.LOCK_EX)
+        return self
+
+    def __exit__(self, *exc):
+        import fcntl
+        fcntl.flock(self._f, fcntl.LOCK_UN)
+        self._f.close()
+
+
 def append_rows(csv_path, rows: list[dict]) -> None:
     """Append rows (missing columns left empty); writes the header for a new file and extends
-    the header of a file written with fewer columns (``_upgrade_header``)."""
+    the header of a file written with fewer columns (``_upgrade_header``); under
+    :class:`csv_lock`."""
     p = Path(csv_path)
     p.parent.mkdir(parents=True, exist_ok=True)
-    new = not p.exists() or p.stat().st_size == 0
-    if not new:
-        _upgrade_header(p)
-    with p.open("a", newline="") as f:
-        w = csv.DictWriter(f, fieldnames=COLUMNS, extrasaction="raise")
-        if new:
+    with csv_lock(p):
+        new = not p.exists() or p.stat().st_size == 0
+        if not new:
+            _upgrade_header(p)
+        with p.open("a", newline="") as f:
+            w = csv.DictWriter(f, fieldnames=COLUMNS, extrasaction="raise")
+            if new:
+                w.writeheader()
+            for r in rows:
+                w.writerow({k: ("" if r.get(k) is None else r.get(k, "")) for k in COLUMNS})
+
+
+def remove_rows(csv_path, task: str, algo: str) -> int:
+    """Remove the rows of ``(task, algo)`` from the CSV (under :class:`csv_lock`); returns how
+    many were removed. For results made stale by a change of configuration (e.g. MPC rows of
+    another horizon), which ``evaluate`` refuses to mix with new ones."""
+    p = Path(csv_path)
+    with csv_lock(p):
+        rows = read_rows(p)
+        keep = [r for r in rows if not (r["task"] == task and r["algo"] == algo)]
+        tmp = p.with_suffix(f".{os.getpid()}.tmp")
+        with tmp.open("w", newline="") as f:
+            w = csv.DictWriter(f, fieldnames=COLUMNS, extrasaction="ignore")
             w.writeheader()
-        for r in rows:
-            w.writerow({k: ("" if r.get(k) is None else r.get(k, "")) for k in COLUMNS})
+            for r in keep:
+                w.writerow({k: r.get(k) or "" for k in COLUMNS})
+        os.replace(tmp, p)
+    return len(rows) - len(keep)
 
 
 def _done_keys(rows) -> set:
@@ -968,12 +1008,22 @@ def main(argv=None) -> int:
                     metavar="H", help="horizons tried, control intervals")
     tm.add_argument("--mpc-validation-episodes", type=int,
                     default=DEFAULT_MPC_VALIDATION_EPISODES, metavar="K")
+    rm = sub.add_parser("remove", help="remove the rows of (task, policy) from the CSV, e.g. "
+                                       "MPC rows of a previous horizon")
+    rm.add_argument("--csv", default="agents/pretrained/benchmark.csv")
+    rm.add_argument("--task", nargs="+", required=True, help="task names or IDs")
+    rm.add_argument("--algo", required=True, help="policy (algo column), e.g. mpc")
     rp = sub.add_parser("report", help="tables and the profile figure from the CSV")
     rp.add_argument("--csv", default="agents/pretrained/benchmark.csv")
     rp.add_argument("--tuning", default=None, help="sdre_tuning.json (default beside the CSV)")
     rp.add_argument("--n-boot", type=int, default=2000)
     rp.add_argument("--docs", action="store_true", help="write docs/benchmark.md's blocks")
     args = ap.parse_args(argv)
+    if args.cmd == "remove":
+        for t in args.task:
+            n = remove_rows(args.csv, task_name(t), args.algo)
+            print(f"{task_name(t)} {args.algo}: {n} rows removed from {args.csv}")
+        return 0
     if args.cmd == "tune-mpc":
         for env_id in args.env:
             tune_mpc_into(args.out, env_id, tuple(args.mpc_horizon), args.mpc_validation_episodes)

@@ -443,3 +443,15 @@ def test_tune_mpc_cli_merges_tasks_into_one_file(monkeypatch, tmp_path):
     benchmark.main(["tune-mpc", "--env", "tss_gym/Libration-A-v0", "--out", str(out)])
     assert calls[-1][3] == saved["Libration-A-v0"]  # resumed from its own entry
     assert sorted(json.loads((out / "mpc_tuning.json").read_text())) == sorted(saved)
+
+
+def test_remove_rows_of_one_task_and_policy(tmp_path):
+    p = tmp_path / "b.csv"
+    benchmark.append_rows(p, [_row(TASK, "mpc", -1, 0, 5.0, mpc_horizon=30),
+                              _row(TASK, "sdre", -1, 0, 6.0),
+                              _row("Libration-C-v0", "mpc", -1, 0, 7.0, mpc_horizon=30)])
+    assert benchmark.main(["remove", "--csv", str(p), "--task", ENV, "--algo", "mpc"]) == 0
+    rows = read_csv(p)
+    assert [(r["task"], r["algo"]) for r in rows] == [(TASK, "sdre"), ("Libration-C-v0", "mpc")]
+    assert list(rows[0]) == benchmark.COLUMNS and rows[1]["mpc_horizon"] == "30"
+    assert benchmark.remove_rows(p, TASK, "mpc") == 0
