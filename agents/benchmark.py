@@ -246,9 +246,18 @@ def tune_mpc_horizon(env_id: str, horizons=DEFAULT_MPC_HORIZON,
                         f"{points[h]['validation_cost']:.4g} ({points[h]['solve_s']:.0f} s IPOPT)")
             if save:
                 save(_mpc_tuning_result(env_id, horizons, n_episodes, first, points))
+        res = _mpc_tuning_result(env_id, horizons, n_episodes, first, points)
+        old_sdre = (previous or {}).get("sdre_validation_cost")
+        if old_sdre is not None and (previous or {}).get("validation_episodes") == int(n_episodes):
+            res["sdre_validation_cost"] = old_sdre
+        else:  # the yardstick on the same episodes: SDRE, alpha = 0
+            from .baselines import make_sdre
+            sdre = make_sdre(env, alpha=0.0)
+            res["sdre_validation_cost"] = float(np.mean(
+                [rollout(sdre, env, first + i)["cost"] for i in range(int(n_episodes))]))
     finally:
         env.close()
-    return _mpc_tuning_result(env_id, horizons, n_episodes, first, points)
+    return res
 
 
 def tune_mpc_into(out_dir, env_id: str, horizons=DEFAULT_MPC_HORIZON,
@@ -881,15 +890,19 @@ def tuning_table(tuning: dict) -> str:
 
 
 def mpc_tuning_table(mpc_tuning: dict) -> str:
-    """MPC's horizons, each one's validation cost, decisions solved / failed and IPOPT time, and
-    the choice, per task."""
-    lines = ["| task | horizon | validation episodes | validation cost | decisions solved, "
-             "acceptable, failed (retried cold) | IPOPT s | chosen |", "|---|---:|---:|---:|---|---:|---|"]
+    """MPC's horizons, each one's validation cost (and SDRE's on the same episodes), decisions
+    solved / failed and IPOPT time, and the choice, per task."""
+    lines = ["| task | horizon | validation episodes | validation cost | SDRE (alpha 0) on them | "
+             "decisions solved, acceptable, failed (retried cold) | IPOPT s | chosen |",
+             "|---|---:|---:|---:|---:|---|---:|---|"]
     for t, mt in sorted(mpc_tuning.items()):
+        sdre = mt.get("sdre_validation_cost")
         for p in mt["points"]:
             chosen = "yes" if mt.get("chosen_horizon") == p["horizon"] else ""
             lines.append(f"| {t} | {p['horizon']} | {p['validation_episodes']} | "
-                         f"{p['validation_cost']:.4g} | {p['solved']}, {p['acceptable']}, "
+                         f"{p['validation_cost']:.4g} | "
+                         f"{'-' if sdre is None else format(sdre, '.4g')} | "
+                         f"{p['solved']}, {p['acceptable']}, "
                          f"{p['failed']} ({p['retry_cold']}) | {p['solve_s']:.0f} | {chosen} |")
     return "\n".join(lines)
 

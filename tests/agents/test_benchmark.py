@@ -8,6 +8,7 @@ import importlib.util
 import json
 import shutil
 
+import gymnasium as gym
 import numpy as np
 import pytest
 import torch
@@ -378,7 +379,8 @@ def test_mpc_horizon_is_chosen_on_validation_episodes(monkeypatch, tmp_path):
     real = evaluate_module.rollout
 
     def spy(policy, env, seed, record=False):
-        played.append((policy.horizon, int(seed)))
+        if hasattr(policy, "horizon"):  # the MPC's (SDRE's yardstick rollouts aside)
+            played.append((policy.horizon, int(seed)))
         return real(policy, env, seed, record)
     monkeypatch.setattr(evaluate_module, "rollout", spy)
     saved = []
@@ -388,6 +390,12 @@ def test_mpc_horizon_is_chosen_on_validation_episodes(monkeypatch, tmp_path):
     assert [p["horizon"] for p in res["points"]] == [3, 6]
     costs = {p["horizon"]: p["validation_cost"] for p in res["points"]}
     assert res["chosen_horizon"] == min(costs, key=lambda h: (costs[h], h))
+    from agents.baselines import make_sdre
+    env = gym.make(ENV, **kw)
+    sdre = [evaluate_module.rollout(make_sdre(env), env, seeds.VALIDATION.start + i)["cost"]
+            for i in range(2)]
+    assert res["sdre_validation_cost"] == pytest.approx(np.mean(sdre), rel=1e-12)
+    played.clear()
     for p in res["points"]:
         assert p["decisions"] == 2 * kw["episode_steps"] == p["solved"] + p["acceptable"] + p["failed"]
         assert p["validation_cost"] == pytest.approx(np.mean(p["costs"]), rel=1e-12)
