@@ -7,7 +7,8 @@ same RK4 with the env's substeps, the action held over each interval, the trapez
 [-1, 1], the angle bound and the climber limits as constraints), plus a terminal cost
 ``e_N' P e_N`` on the regulated states, ``P`` the Riccati solution of the linearization at the
 reference (``SDREController.P_ref``, in the task's scaled units: cost per unit of ``tau = omega0 t``,
-the env's units). It applies the first action.
+the env's units; with a prescribed climber, ``SDREController.lqr_at`` the horizon's end, where the
+climber then is). It applies the first action.
 
 ``alpha`` (1/s): the prescribed degree of stability through the exponential weighting: the stage
 cost at ``t`` after the decision is weighted by ``exp(2 alpha t)`` and ``P`` solves the Riccati
@@ -119,24 +120,28 @@ class MPCPolicy:
         self.solve_time = 0.0
 
     # ---- terminal weight ------------------------------------------------------------------
-    def terminal_weight(self, target) -> np.ndarray:
+    def terminal_weight(self, target, t: float | None = None) -> np.ndarray:
         """(state_dim, state_dim) ``P`` on the scaled error (zero off the regulated states): the
-        Riccati solution at the reference of ``target`` (cached per target)."""
+        Riccati solution at the reference of ``target`` (cached per target); where the dynamics
+        depend on time (a prescribed climber: ``task.time_horizon``), at the reference at time
+        ``t`` s, the end of the horizon (the climber's position then), cached per time."""
         if not self.terminal:
             return np.zeros((self.task.state_dim,) * 2)
-        key = None if target is None else float(target)
+        timed = t is not None and getattr(self.task, "time_horizon", None) is not None
+        key = (None if target is None else float(target), float(t) if timed else None)
         P = self._P_cache.get(key)
         if P is None:
+            goal = key[0]
             saved = self.task.target
+            P = np.zeros((self.task.state_dim,) * 2)
             try:
-                if key is not None:
-                    self.task.target = key  # the controller linearizes at the task's target
-                ctl = self._sdre if key is None or key == saved else SDREController(
+                if goal is not None:
+                    self.task.target = goal  # the controller linearizes at the task's target
+                ctl = self._sdre if goal is None or goal == saved else SDREController(
                     self.task, alpha=self.weight_alpha)
+                P[np.ix_(ctl.S, ctl.S)] = ctl.lqr_at(float(t)) if timed else ctl.P_ref
             finally:
                 self.task.target = saved
-            P = np.zeros((self.task.state_dim,) * 2)
-            P[np.ix_(ctl.S, ctl.S)] = ctl.P_ref
             if len(self._P_cache) > 256:
                 self._P_cache.clear()
             self._P_cache[key] = P
@@ -157,7 +162,7 @@ class MPCPolicy:
             Xs = np.concatenate([Xp[1:], Xp[-1:]])
             Xs[0] = x
             w0 = nlp.pack(Xs, np.concatenate([Up[1:], Up[-1:]]))
-        p = nlp.parameters(target, t, self.terminal_weight(target))
+        p = nlp.parameters(target, t, self.terminal_weight(target, t + N * self.task.dt))
         # IPOPT's multiplier warm start did not pay off here: primal shift only
         w, _, rstatus, success, iters, wall, mult = nlp.solve_from(x, w0, p, None)
         self.stats["decisions"] += 1

@@ -222,16 +222,8 @@ class SDREController:
         self._xr0_S = refs[0].copy()
         self._rs = 1.0 / (self.scale_S * self.omega0)
         # LQR at the reference (t = 0, the task's current target): warm start and fallback.
-        t0 = np.zeros(1)
-        x0 = self._reference(t0, None)
-        fac = self.factorize(t0, x0)
-        P, info = solve_care(fac.A + self.alpha_s * np.eye(self.m), fac.B, self.Q, self.R)
-        if not info.ok[0]:
-            raise ValueError("the Riccati equation has no stabilizing solution at the reference "
-                             f"(alpha = {alpha} 1/s; PBH stabilizable: "
-                             f"{bool(pbh_stabilizable(fac.A + self.alpha_s * np.eye(self.m), fac.B)[0])})")
-        self.P_ref = P[0]
-        self.K_ref = np.linalg.solve(self.R, fac.B[0].T @ self.P_ref)
+        self.P_ref, B_ref = self._lqr_at(0.0)
+        self.K_ref = np.linalg.solve(self.R, B_ref.T @ self.P_ref)
         self._warned_zero = False
         self.reset_counts()
 
@@ -260,6 +252,24 @@ class SDREController:
                               stacklevel=3)
 
     # ------------------------------------------------------------------------------------
+    def _lqr_at(self, t: float):
+        """(P, B) of the LQR at the reference at time ``t`` s (the task's current target)."""
+        tt = np.full(1, float(t))
+        fac = self.factorize(tt, self._reference(tt, None))
+        A = fac.A + self.alpha_s * np.eye(self.m)
+        P, info = solve_care(A, fac.B, self.Q, self.R)
+        if not info.ok[0]:
+            raise ValueError("the Riccati equation has no stabilizing solution at the reference "
+                             f"(t = {t} s, alpha = {self.alpha_s * self.omega0} 1/s; PBH "
+                             f"stabilizable: {bool(pbh_stabilizable(A, fac.B)[0])})")
+        return P[0], fac.B[0]
+
+    def lqr_at(self, t: float) -> np.ndarray:
+        """The Riccati solution ``P`` (scaled units, the regulated states ``S``) of the
+        linearization at the reference at time ``t`` s: :attr:`P_ref` at ``t = 0``; differs
+        from it where the dynamics depend on time (a prescribed climber)."""
+        return self._lqr_at(t)[0]
+
     def _reference(self, t, target):
         t = np.asarray(t, dtype=float)
         if t.shape == (1,) and (target is None or np.size(target) == 1):

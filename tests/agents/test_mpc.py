@@ -186,3 +186,25 @@ def test_the_plan_ends_where_the_climber_can_stop():
         stops[brake] = X[-1, i] + v * abs(v) / (2 * 1e-5)
     assert stops[1e-5] <= hi * (1 + 1e-6)
     assert stops[None] > hi  # without it the same plan ends unable to stop
+
+
+def test_the_terminal_weight_follows_a_prescribed_climber():
+    """With a prescribed climber the horizon's end sees the climber elsewhere: the terminal
+    weight is the LQR at the reference at that time (P_ref at t = 0, another P once the climber
+    has moved); with a static model it is P_ref whatever the time."""
+    from agents.sdre import SDREController
+    env = gym.make("tss_gym/ClimberTransit-A-v0")
+    task = env.unwrapped.task
+    mpc = MPCPolicy(env, horizon=4)
+    S = SDREController(task).S
+    P0 = mpc.terminal_weight(None, 0.0)[np.ix_(S, S)]
+    np.testing.assert_allclose(P0, SDREController(task).P_ref, rtol=1e-12, atol=0)
+    t_mid = 0.5 * task.time_horizon
+    l1 = task.model.l1(np.array([0.0, t_mid]), np.zeros((2, task.state_dim)))
+    assert abs(l1[1] - l1[0]) > 0.1 * task.params.tether_length  # the climber has moved
+    P_mid = mpc.terminal_weight(None, t_mid)[np.ix_(S, S)]
+    np.testing.assert_allclose(P_mid, SDREController(task).lqr_at(t_mid), rtol=1e-12, atol=0)
+    assert np.max(np.abs(P_mid - P0)) > 1e-3 * np.max(np.abs(P0))
+    lib = gym.make("tss_gym/Libration-A-v0")
+    m2 = MPCPolicy(lib, horizon=4)
+    np.testing.assert_array_equal(m2.terminal_weight(None, 1.0e4), m2.terminal_weight(None))
