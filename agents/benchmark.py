@@ -16,7 +16,7 @@ one row per episode is appended to the CSV (:data:`COLUMNS`). Baselines (``seed 
   terminal climber constraint at its default deceleration) on the first ``mpc_episodes`` (M) test episodes only (a
   decision takes 0.07-0.6 s at horizon 30: docs/optimal.md); its rows carry the horizon, the IPOPT iterations and
   time summed over the episode's decisions, the climber constraint's deceleration
-  (``mpc_climber_brake``) and the count of every solver outcome (``mpc_<outcome>``, see
+  (``mpc_climber_brake``), the formulation's version (``mpc_rules``) and the count of every solver outcome (``mpc_<outcome>``, see
   ``MPC_COUNTS``).
 - ``optimal``: the open-loop optimum (``agents.optimal.solve_optimal``: direct multiple shooting,
   IPOPT, perfect knowledge of the start and the model) on the first ``optimal_episodes`` (N) test
@@ -103,7 +103,9 @@ COLUMNS = (["task", "algo", "seed", "episode", "episode_seed", "cost", "success"
            # yaml entry names one; blank in rows written before the column: the algo's own)
            + ["algo_class"]
            # MPC's terminal climber deceleration (m/s^2; blank: no such constraint)
-           + ["mpc_climber_brake"])
+           + ["mpc_climber_brake"]
+           # MPCPolicy.RULES of the horizon problem's formulation (blank: before the column)
+           + ["mpc_rules"])
 PAGE = "benchmark.md"
 PROFILE_PNG = "docs/figures/benchmark_profile.png"
 
@@ -171,6 +173,7 @@ def play_test_episodes(policy, env_id: str, n_episodes: int, env_kwargs=None, fi
                            mpc_horizon=policy.horizon, solver_iterations=diff.get("iterations", 0),
                            mpc_climber_brake=("" if policy.climber_brake is None
                                               else policy.climber_brake),
+                           mpc_rules=policy.RULES,
                            solver_s=round(policy.solve_time - t_before, 3))
             rows.append(row)
     finally:
@@ -230,14 +233,15 @@ def tune_mpc_horizon(env_id: str, horizons=DEFAULT_MPC_HORIZON,
             policy = MPCPolicy(env, horizon=h)
             old = [p for p in (previous or {}).get("points", []) if int(p["horizon"]) == h
                    and p.get("validation_episodes") == int(n_episodes)
-                   and p.get("climber_brake") == policy.climber_brake]
+                   and p.get("climber_brake") == policy.climber_brake
+                   and p.get("rules") == policy.RULES]
             if old:
                 points[h] = old[0]
                 continue
             costs = [float(rollout(policy, env, first + i)["cost"]) for i in range(int(n_episodes))]
             points[h] = {"horizon": h, "validation_cost": float(np.mean(costs)), "costs": costs,
                          "validation_episodes": int(n_episodes),
-                         "climber_brake": policy.climber_brake,
+                         "climber_brake": policy.climber_brake, "rules": policy.RULES,
                          "decisions": int(policy.stats["decisions"]),
                          "solve_s": round(float(policy.solve_time), 3),
                          **{k: int(policy.stats[k]) for k in MPC_COUNTS}}
@@ -569,12 +573,14 @@ def evaluate(sweep_dir, out_dir, csv_path=None, n_episodes: int = DEFAULT_TEST_E
             menv.close()
             brake = "" if policy.climber_brake is None else float(policy.climber_brake)
             old_cfg = {(int(float(r["mpc_horizon"])),
-                        float(r["mpc_climber_brake"]) if r.get("mpc_climber_brake") else "")
+                        float(r["mpc_climber_brake"]) if r.get("mpc_climber_brake") else "",
+                        int(r["mpc_rules"]) if r.get("mpc_rules") else "")
                        for r in old_rows
                        if r["task"] == task and r["algo"] == MPC and r.get("mpc_horizon")}
-            if old_cfg and old_cfg != {(int(horizon), brake)}:
+            now = (int(horizon), brake, policy.RULES)
+            if old_cfg and old_cfg != {now}:
                 raise ValueError(f"{csv_path}: the mpc rows of {task} used (horizon, climber "
-                                 f"brake) {sorted(old_cfg, key=str)}, not ({horizon}, {brake!r}): "
+                                 f"brake, rules) {sorted(old_cfg, key=str)}, not {now}: "
                                  "use a new CSV, or remove those rows")
             for i in missing(task, MPC, mpc_episodes):  # one at a time: each is kept when done
                 put(task, MPC, -1, play_test_episodes(policy, env_id, 0, env_kwargs, episodes=[i]))

@@ -74,6 +74,11 @@ def default_climber_brake(task) -> float | None:
 class MPCPolicy:
     """Nonlinear MPC with SB3's ``predict`` signature (see the module docstring).
 
+    ``RULES``: the version of the horizon problem's formulation, recorded with every result
+    (the benchmark's ``mpc_rules``), so results of another formulation are not mixed with these:
+    1, the Riccati terminal cost at t = 0; 2, the terminal climber constraint and, with a
+    prescribed climber, the terminal cost at the horizon's end.
+
     Args:
         env: a tss-gym env (wrapped or not); its task, ``angle_bound`` and ``params.l_min``.
         horizon: prediction horizon in control intervals (>= 1).
@@ -87,6 +92,8 @@ class MPCPolicy:
         climber_brake: deceleration, m/s^2 (> 0), of the terminal climber constraint; ``"auto"``
             (default): :func:`default_climber_brake`; None: no constraint.
     """
+
+    RULES = 2
 
     def __init__(self, env, horizon: int = 30, alpha: float = 0.0, params=None,
                  ipopt_options: dict | None = None, terminal: bool = True,

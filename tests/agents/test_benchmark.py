@@ -409,9 +409,15 @@ def test_mpc_horizon_is_chosen_on_validation_episodes(monkeypatch, tmp_path):
     played.clear()  # another episode count is another tuning: nothing kept
     benchmark.tune_mpc_horizon(ENV, (3,), 1, kw, previous=res)
     assert played == [(3, seeds.VALIDATION.start)]
+    from agents.mpc import MPCPolicy
+    assert all(p["rules"] == MPCPolicy.RULES for p in res["points"])
+    monkeypatch.setattr(MPCPolicy, "RULES", MPCPolicy.RULES + 1)  # another formulation
+    played.clear()
+    benchmark.tune_mpc_horizon(ENV, (3,), 2, kw, previous=res)
+    assert played == [(3, seeds.VALIDATION.start), (3, seeds.VALIDATION.start + 1)]
 
 
-def test_evaluate_runs_mpc_at_the_validated_horizon(sweep_dir, tmp_path):
+def test_evaluate_runs_mpc_at_the_validated_horizon(sweep_dir, tmp_path, monkeypatch):
     pytest.importorskip("casadi", reason="casadi is not installed (extra 'control')")
     out = tmp_path / "pre"
     benchmark.evaluate(sweep_dir, out, n_episodes=1, validation_episodes=2, grid=(0.0,),
@@ -424,6 +430,14 @@ def test_evaluate_runs_mpc_at_the_validated_horizon(sweep_dir, tmp_path):
     assert int(mpc["mpc_horizon"]) == tuning["chosen_horizon"]
     assert mpc["mpc_climber_brake"] == ""  # Libration's climber is not a state
     assert int(mpc["episode_seed"]) == seeds.TEST.start
+    from agents.mpc import MPCPolicy
+    assert int(mpc["mpc_rules"]) == MPCPolicy.RULES
+    # rows of another formulation of the horizon problem are refused, not mixed
+    monkeypatch.setattr(MPCPolicy, "RULES", MPCPolicy.RULES + 1)
+    with pytest.raises(ValueError, match="mpc rows"):
+        benchmark.evaluate(sweep_dir, out, n_episodes=1, validation_episodes=2, grid=(0.0,),
+                           env_kwargs=TASK_KW, printer=lambda *a: None, optimal_episodes=0,
+                           mpc_episodes=1, mpc_horizon=tuning["chosen_horizon"])
 
 
 def test_tune_mpc_cli_merges_tasks_into_one_file(monkeypatch, tmp_path):

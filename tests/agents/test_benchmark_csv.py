@@ -95,6 +95,7 @@ def test_every_task_has_mpc_rows_at_its_validated_horizon(rows):
     """MPC ran on every task, at the horizon its validation episodes chose (mpc_tuning.json),
     with the climber constraint exactly where the climber is a state, every decision counted in
     one outcome."""
+    from agents.mpc import MPCPolicy
     tuning = json.loads((PRETRAINED / "mpc_tuning.json").read_text())
     for env_id in tss_gym.ENV_IDS:
         task = env_id.split("/")[1]
@@ -105,6 +106,7 @@ def test_every_task_has_mpc_rows_at_its_validated_horizon(rows):
         for r in mpc:
             assert int(r["mpc_horizon"]) == chosen, task
             assert bool(r["mpc_climber_brake"]) == climber, task
+            assert int(r["mpc_rules"]) == MPCPolicy.RULES, task
             assert int(r["episode_seed"]) == TEST.start + int(r["episode"])
             decided = sum(int(r[f"mpc_{k}"]) for k in ("solved", "acceptable", "failed"))
             assert decided == int(r["steps"]), task
