@@ -169,16 +169,30 @@ def play_test_episodes(policy, env_id: str, n_episodes: int, env_kwargs=None, fi
                 row["sdre_alpha"] = policy.alpha
             if mpc:
                 diff = {k: int(v) - int(before.get(k, 0)) for k, v in policy.stats.items()}
-                row.update({f"mpc_{k}": diff.get(k, 0) for k in MPC_COUNTS},
-                           mpc_horizon=policy.horizon, solver_iterations=diff.get("iterations", 0),
-                           mpc_climber_brake=("" if policy.climber_brake is None
-                                              else policy.climber_brake),
-                           mpc_rules=policy.RULES,
+                row.update({f"mpc_{k}": diff.get(k, 0) for k in MPC_COUNTS}, **mpc_config(policy),
+                           solver_iterations=diff.get("iterations", 0),
                            solver_s=round(policy.solve_time - t_before, 3))
             rows.append(row)
     finally:
         rec.env.close()
     return rows
+
+
+def mpc_config(policy) -> dict:
+    """The columns of an MPC row that say which MPC made it: horizon, climber constraint and the
+    formulation's version (``MPCPolicy.RULES``)."""
+    return {"mpc_horizon": policy.horizon,
+            "mpc_climber_brake": "" if policy.climber_brake is None else policy.climber_brake,
+            "mpc_rules": policy.RULES}
+
+
+def _mpc_config_key(row: dict) -> tuple:
+    """(horizon, climber brake, rules) of a CSV row or of :func:`mpc_config`, as numbers (blank:
+    ``''``), so that a row read back compares equal to the config that wrote it."""
+    def number(v, kind):
+        return "" if v in ("", None) else kind(float(v))
+    return (number(row.get("mpc_horizon"), int), number(row.get("mpc_climber_brake"), float),
+            number(row.get("mpc_rules"), int))
 
 
 def validation_costs(policy, env_id: str, n_episodes: int, env_kwargs=None) -> np.ndarray:
@@ -399,14 +413,18 @@ def _upgrade_header(p: Path) -> None:
         return
     if header != list(COLUMNS[:len(header)]):
         raise ValueError(f"{p}: its columns {header} are not a prefix of agents.benchmark.COLUMNS")
-    rows = read_rows(p)
-    tmp = p.with_name(p.name + ".tmp")
+    _rewrite(p, read_rows(p))
+
+
+def _rewrite(p: Path, rows: list[dict]) -> None:
+    """Write ``rows`` as the whole CSV with the full header (through a temporary file)."""
+    tmp = p.with_name(f"{p.name}.{os.getpid()}.tmp")
     with tmp.open("w", newline="") as f:
-        w = csv.DictWriter(f, fieldnames=COLUMNS)
+        w = csv.DictWriter(f, fieldnames=COLUMNS, extrasaction="ignore")
         w.writeheader()
         for r in rows:
-            w.writerow({k: r.get(k, "") for k in COLUMNS})
-    tmp.replace(p)
+            w.writerow({k: r.get(k) or "" for k in COLUMNS})
+    os.replace(tmp, p)
 
 
 class csv_lock:
@@ -455,13 +473,7 @@ def remove_rows(csv_path, task: str, algo: str) -> int:
     with csv_lock(p):
         rows = read_rows(p)
         keep = [r for r in rows if not (r["task"] == task and r["algo"] == algo)]
-        tmp = p.with_suffix(f".{os.getpid()}.tmp")
-        with tmp.open("w", newline="") as f:
-            w = csv.DictWriter(f, fieldnames=COLUMNS, extrasaction="ignore")
-            w.writeheader()
-            for r in keep:
-                w.writerow({k: r.get(k) or "" for k in COLUMNS})
-        os.replace(tmp, p)
+        _rewrite(p, keep)
     return len(rows) - len(keep)
 
 
@@ -571,13 +583,9 @@ def evaluate(sweep_dir, out_dir, csv_path=None, n_episodes: int = DEFAULT_TEST_E
             menv = make_env(env_id, env_kwargs)
             policy = MPCPolicy(menv, horizon=int(horizon))
             menv.close()
-            brake = "" if policy.climber_brake is None else float(policy.climber_brake)
-            old_cfg = {(int(float(r["mpc_horizon"])),
-                        float(r["mpc_climber_brake"]) if r.get("mpc_climber_brake") else "",
-                        int(r["mpc_rules"]) if r.get("mpc_rules") else "")
-                       for r in old_rows
+            old_cfg = {_mpc_config_key(r) for r in old_rows
                        if r["task"] == task and r["algo"] == MPC and r.get("mpc_horizon")}
-            now = (int(horizon), brake, policy.RULES)
+            now = _mpc_config_key(mpc_config(policy))
             if old_cfg and old_cfg != {now}:
                 raise ValueError(f"{csv_path}: the mpc rows of {task} used (horizon, climber "
                                  f"brake, rules) {sorted(old_cfg, key=str)}, not {now}: "

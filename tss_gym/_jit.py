@@ -34,6 +34,8 @@ from __future__ import annotations
 
 import os
 
+from ._numba_cache import fastmath_requested as _fastmath_requested
+
 try:
     import numba
 except ImportError:  # pragma: no cover - numba is a core dependency; kept for broken installs
@@ -43,7 +45,7 @@ except ImportError:  # pragma: no cover - numba is a core dependency; kept for b
 ENABLED: bool = numba is not None and os.environ.get("TSS_GYM_NUMBA", "1") != "0"
 
 #: Fast-math on the kernels that allow it (``TSS_GYM_FASTMATH=1``; default off, see above).
-FASTMATH: bool = os.environ.get("TSS_GYM_FASTMATH", "0") == "1"
+FASTMATH: bool = _fastmath_requested()
 
 #: LLVM fast-math flags of ``jit(fastmath=True)`` when :data:`FASTMATH` is on.
 FASTMATH_FLAGS: frozenset = frozenset({"nsz", "arcp", "contract", "afn"})

@@ -27,6 +27,12 @@ except (ImportError, AttributeError):  # pragma: no cover - numba missing or reo
     _caching = _BASE = None
 
 
+def fastmath_requested() -> bool:
+    """Whether the environment asks for fast-math (``TSS_GYM_FASTMATH=1``; default off): read by
+    :mod:`tss_gym._jit` for the compile flags and here for the cache stamp."""
+    return os.environ.get("TSS_GYM_FASTMATH", "0") == "1"
+
+
 def _digest(paths: tuple[str, ...]) -> bytes:
     h = hashlib.sha256()
     for path in paths:
@@ -49,7 +55,7 @@ def dependency_stamp(py_file: str) -> bytes:
     if key not in _MEMO:
         _MEMO[key] = _digest(tuple(files))
     # the compile flags that the environment chooses are part of what a kernel inlines
-    return _MEMO[key] + os.environ.get("TSS_GYM_FASTMATH", "0").encode()
+    return _MEMO[key] + (b"fastmath" if fastmath_requested() else b"ieee")
 
 
 if _BASE is not None:
