@@ -1,0 +1,108 @@
+"""Generated blocks of the README and the docs pages: text between ``<!-- BEGIN name -->`` and
+``<!-- END name -->``.
+
+Every docs script (``docs/_scripts/<page>.py``) writes its numbers through these functions, so
+a block is only ever rewritten by the script that owns it and the text around it is left alone.
+This module lives beside the docs, outside the installable packages: no module of ``tss_gym`` or
+``agents`` imports it. A block lives in
+``README.md`` or in a page ``docs/<page>.md``; :data:`BLOCKS` lists which block lives where.
+"""
+from __future__ import annotations
+
+import pathlib
+import re
+
+ROOT = pathlib.Path(__file__).resolve().parents[2]  # docs/_scripts/ -> the repository
+README = ROOT / "README.md"
+DOCS = ROOT / "docs"
+
+#: block name -> (page, the command that writes it). The page is ``README.md`` or a file name in
+#: ``docs/``; ``docs/CONTRIBUTING.md`` lists the same commands.
+BLOCKS = {
+    "tasks": ("README.md", "python -m tss_gym.envs._measure --docs"),
+    "results": ("README.md", "python -m agents.evaluate ... --docs"),
+    "benchmark-headline": ("README.md", "python -m agents.benchmark report --docs"),
+    "model-parameters": ("MODEL.md", "python -m tss_gym.scenarios --docs"),
+    "paper": ("paper.md", "python -m tss_gym.scenarios --docs"),
+    "envs-tasks": ("envs.md", "python -m tss_gym.envs._measure --docs"),
+    "envs-measured": ("envs.md", "python -m tss_gym.envs._measure --docs"),
+    "sdre": ("sdre.md", "python -m agents.sdre_cases --docs"),
+    "sdre-speed": ("sdre.md", "python benchmarks/sdre_speed.py --docs"),
+    "agents": ("agents.md", "python -m agents.evaluate ... --docs"),
+    "speed": ("speed.md", "python benchmarks/run.py --docs"),
+    "suppression": ("envs.md", "python -m agents.suppression_cases --docs"),
+    "time-to-sdre": ("agents.md", "python benchmarks/time_to_sdre.py --docs"),
+    "optimal-solves": ("optimal.md", "python -m agents.optimal --docs"),
+    "mpc-speed": ("optimal.md", "python benchmarks/mpc_speed.py --docs"),
+    "benchmark-tasks": ("benchmark.md", "python -m agents.benchmark report --docs"),
+    "benchmark-aggregate": ("benchmark.md", "python -m agents.benchmark report --docs"),
+    "benchmark-sdre": ("benchmark.md", "python -m agents.benchmark report --docs"),
+    "benchmark-solvers": ("benchmark.md", "python -m agents.benchmark report --docs"),
+    "benchmark-curves": ("benchmark.md", "python -m agents.curves --sweep runs/sweep --docs"),
+    "benchmark-compute": ("benchmark.md", "python -m agents.curves --sweep runs/sweep --docs"),
+    "robustness": ("robustness.md", "python -m agents.robustness --docs"),
+}
+
+
+def _pattern(name: str) -> re.Pattern:
+    return re.compile(rf"(<!-- BEGIN {re.escape(name)} -->\n?)(.*?)(<!-- END {re.escape(name)} -->)",
+                      re.S)
+
+
+def read_block(text: str, name: str) -> str | None:
+    """The content of block ``name`` in ``text``, or None if the markers are missing."""
+    m = _pattern(name).search(text)
+    return None if m is None else m.group(2)
+
+
+def replace_block(text: str, name: str, content: str) -> str:
+    """``text`` with the content of block ``name`` replaced by ``content``; ``ValueError`` if the
+    markers are missing."""
+    pat = _pattern(name)
+    if not pat.search(text):
+        raise ValueError(f"no <!-- BEGIN {name} --> ... <!-- END {name} --> markers")
+    return pat.sub(lambda m: m.group(1).rstrip("\n") + "\n" + content.strip("\n") + "\n"
+                   + m.group(3), text, count=1)
+
+
+def update_readme(name: str, content: str, path=README) -> None:
+    """Rewrite block ``name`` of the file at ``path`` (the README by default)."""
+    path = pathlib.Path(path)
+    try:
+        path.write_text(replace_block(path.read_text(), name, content))
+    except ValueError as err:
+        raise ValueError(f"{path}: {err}") from None
+
+
+def doc_path(page: str, root=ROOT) -> pathlib.Path:
+    """The file of ``page``: ``README.md`` at the repository root, anything else in ``docs/``
+    (``"paper.md"`` or ``"paper"``)."""
+    root = pathlib.Path(root)
+    if page in ("README", "README.md"):
+        return root / "README.md"
+    name = page if page.endswith(".md") else page + ".md"
+    if "/" in name or "\\" in name:
+        raise ValueError(f"page = {page!r} must be a file name in docs/ (no directories)")
+    return root / "docs" / name
+
+
+def update_doc(page: str, name: str, content: str, root=ROOT) -> pathlib.Path:
+    """Rewrite block ``name`` of the docs page ``page`` (see :func:`doc_path`); returns the path.
+    ``ValueError`` naming the file if the page lacks the block's markers."""
+    path = doc_path(page, root)
+    if not path.is_file():
+        raise ValueError(f"{path} does not exist (page = {page!r})")
+    update_readme(name, content, path)
+    return path
+
+
+def relative_link(target, page: str, root=ROOT) -> str:
+    """A link to ``target`` (a path, absolute or relative to ``root``) as written in ``page``:
+    ``docs/figures/x.png`` from the README is ``figures/x.png`` from a docs page."""
+    import os
+
+    root = pathlib.Path(root)
+    target = pathlib.Path(target)
+    if not target.is_absolute():
+        target = root / target
+    return pathlib.Path(os.path.relpath(target, doc_path(page, root).parent)).as_posix()
