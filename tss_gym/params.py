@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import numbers
 
 import numpy as np
 
@@ -19,7 +20,15 @@ ORBIT_RADIUS = {"A": 42_522e3, "C": 47_522e3}
 
 
 def check_range(name: str, value, low=None, high=None, low_open=True, high_open=True):
-    """Raise ``ValueError`` naming ``name`` and its allowed range unless value lies in it."""
+    """Raise ``ValueError`` naming ``name`` and its allowed range unless value lies in it.
+    ``value`` must be a real number: a string, a bool or a sequence is refused by name (``float``
+    would read ``"240"`` as 240 and fail on a tuple with a ``TypeError`` naming nothing)."""
+    scalar_array = (isinstance(value, np.ndarray) and value.ndim == 0
+                    and np.issubdtype(value.dtype, np.number))
+    if isinstance(value, (str, bytes, bool, np.bool_)) or not (
+            isinstance(value, numbers.Real) or scalar_array):
+        raise ValueError(f"{name} = {value!r} must be a real number (int or float), "
+                         f"not {type(value).__name__}")
     v = float(value)
     ok = math.isfinite(v)
     if ok and low is not None:

@@ -6,6 +6,8 @@ step does is :mod:`tss_gym.envs.rules`.
 """
 from __future__ import annotations
 
+import inspect
+
 import gymnasium as gym
 import numpy as np
 
@@ -15,8 +17,12 @@ from .rules import (CompiledStep, angle_window, compiled_step_supported, episode
                     last_orbit_angle, slack_rule, step_costs, termination_code)
 from .randomize import ParamDistribution, check_j2
 from .tension import TensionStep
-from .task import (TERMINATION_REASONS, TaskContract, TaskSpec, action_space, draw_start,
+from .task import (SENSING_KEYWORDS, TERMINATION_REASONS, TaskContract, TaskSpec, action_space, draw_start,
                    observation_space)
+
+
+#: Keywords of the env itself, beside its contract's (:meth:`TSSEnv.keywords`).
+ENV_KEYWORDS = frozenset({"render_mode", "randomize"})
 
 
 class TSSEnv(gym.Env):
@@ -97,9 +103,21 @@ class TSSEnv(gym.Env):
     contract_function = None
 
     @classmethod
+    def keywords(cls) -> frozenset:
+        """The names a contract accepts: the task's contract function's own arguments, the
+        :class:`Sensing` options and ``j2``."""
+        own = {n for n, p in inspect.signature(cls.contract_function).parameters.items()
+               if p.kind is not inspect.Parameter.VAR_KEYWORD}
+        return frozenset(own | SENSING_KEYWORDS | {"j2"})
+
+    @classmethod
     def make_contract(cls, **kwargs) -> TaskContract:
         """The task's contract from its kwargs (the task class's table of arguments). ``j2`` is an
         option of the env's truth (:meth:`__init__`), not of a contract: nonzero, it raises."""
+        unknown = sorted(set(kwargs) - cls.keywords())
+        if unknown:
+            raise ValueError(f"{cls.__name__}: unknown keyword(s) {unknown}; allowed: "
+                             f"{sorted(cls.keywords() | ENV_KEYWORDS)}")
         if "j2" in kwargs and check_j2(kwargs.pop("j2")) > 0:
             raise ValueError("j2: the true model's J2 separates the truth from the nominal model, "
                              "which only the single env keeps (gym.make, or "

@@ -72,7 +72,13 @@ class ParamDistribution:
         for name in sorted(randomize):
             if name not in FIELDS:
                 raise ValueError(f"randomize[{name!r}]: not a TSSParams field; one of {FIELDS}")
-            r = check_range(f"randomize[{name!r}]", randomize[name], 0.0, 1.0, low_open=False)
+            value = randomize[name]
+            if isinstance(value, (tuple, list, np.ndarray)):
+                raise ValueError(f"randomize[{name!r}] = {value!r}: expected one number, the "
+                                 f"relative half-range r in [0, 1] (the truth is drawn uniformly "
+                                 f"in nominal * [1 - r, 1 + r]); a (low, high) pair of factors is "
+                                 f"not accepted")
+            r = check_range(f"randomize[{name!r}]", value, 0.0, 1.0, low_open=False)
             ranges.append((name, r))
         return cls(centre, tuple(ranges), None)
 

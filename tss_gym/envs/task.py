@@ -35,6 +35,7 @@ action held over the step) with the weight ``w(t) = exp(2 stability_alpha t)`` (
 from __future__ import annotations
 
 import dataclasses
+import inspect
 import math
 
 import numpy as np
@@ -576,7 +577,6 @@ def validate_common(*, dt, substeps, torque_limit, episode_steps, angle_bound, i
     return formulation, params, dt, substeps, torque_limit, episode_steps, angle_bound, init_angle, init_rate
 
 
-
 # ---------------------------------------------------------------------------------------------
 @dataclasses.dataclass(frozen=True)
 class Sensing:
@@ -655,3 +655,7 @@ class Sensing:
                              f"disturbance_std > 0")
         return cls(obs_noise, action_delay, actuator_lag, actuator_noise, disturbance_std,
                    disturbance_tau)
+
+
+#: The keywords of :meth:`Sensing.build` that an env passes through (every task accepts them).
+SENSING_KEYWORDS = frozenset(inspect.signature(Sensing.build).parameters) - {"obs_dim", "obs_names"}
