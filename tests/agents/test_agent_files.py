@@ -1,0 +1,140 @@
+"""The shipped agents are checked code: the SHA-256 manifest lists every zip with its bytes, a
+changed or unlisted file is refused, each shipped pick is its seed's zip byte for byte, and the
+safe loader acts exactly as SB3's own load without unpickling anything."""
+import json
+import shutil
+import zipfile
+
+import numpy as np
+import pytest
+
+from agents.evaluation import manifest
+from agents.evaluation.manifest import ManifestError, read_manifest, sha256, verify
+
+pytest.importorskip("stable_baselines3")
+from stable_baselines3 import PPO, SAC  # noqa: E402
+
+from agents.evaluation.sb3_zip import UnsafeAgentFile, load_for_acting, read_data  # noqa: E402
+
+ROOT = manifest.PRETRAINED
+TOP = sorted(ROOT.glob("*.zip"))
+
+
+def test_every_shipped_zip_is_listed_with_its_bytes():
+    listed = read_manifest()
+    files = {p.relative_to(ROOT).as_posix() for p in manifest.shipped_files()}
+    assert files == set(listed), (sorted(files - set(listed)), sorted(set(listed) - files))
+    assert len(TOP) >= 20 and any(n.startswith("seeds/") for n in listed)
+    for p in manifest.shipped_files():
+        assert verify(p) == listed[p.relative_to(ROOT).as_posix()]
+
+
+def test_each_shipped_pick_is_its_seed_zip():
+    """A shipped ``<algo>_<Task>.zip`` is byte-identical to ``seeds/<algo>_<Task>_seed<k>.zip``
+    of the seed its run JSON names."""
+    listed = read_manifest()
+    for zip_path in TOP:
+        run = json.loads(zip_path.with_suffix(".json").read_text())
+        seed_name = f"seeds/{zip_path.stem}_seed{run['seed']}.zip"
+        if seed_name not in listed:  # agents trained outside the benchmark's seeds
+            assert zip_path.stem.split("_", 1)[1].startswith("Robust"), zip_path.name
+            continue
+        assert listed[zip_path.name] == listed[seed_name], zip_path.name
+
+
+@pytest.fixture
+def copy_root(tmp_path):
+    src = TOP[0]
+    shutil.copy(src, tmp_path / src.name)
+    manifest.write_manifest(tmp_path)
+    return tmp_path, tmp_path / src.name
+
+
+def test_a_changed_byte_is_refused(copy_root):
+    root, path = copy_root
+    verify(path, root)
+    data = bytearray(path.read_bytes())
+    data[len(data) // 2] ^= 0x01
+    path.write_bytes(bytes(data))
+    with pytest.raises(ManifestError, match="differs from the manifest"):
+        verify(path, root)
+
+
+def test_an_unlisted_file_is_refused(copy_root):
+    root, path = copy_root
+    other = root / "extra.zip"
+    shutil.copy(path, other)
+    with pytest.raises(ManifestError, match="not listed"):
+        verify(other, root)
+
+
+def test_a_malformed_manifest_line_is_named(copy_root):
+    root, _ = copy_root
+    (root / manifest.MANIFEST_NAME).write_text("abc file.zip\n")
+    with pytest.raises(ManifestError, match=":1:"):
+        read_manifest(root)
+
+
+def _algo(path):
+    module = read_data(path)["policy_class"]["__module__"]
+    if module.startswith("sb3_contrib.tqc"):
+        from sb3_contrib import TQC
+        return TQC
+    return SAC if module.startswith("stable_baselines3.sac") else PPO
+
+
+def test_safe_load_acts_as_sb3_load_without_unpickling(monkeypatch):
+    rng = np.random.default_rng(0)
+    safe = {}
+    import cloudpickle
+
+    def refuse(*args, **kwargs):
+        raise AssertionError("the safe loader unpickled an entry")
+
+    with monkeypatch.context() as m:
+        m.setattr(cloudpickle, "loads", refuse)
+        for path in TOP:
+            safe[path] = load_for_acting(path, _algo(path))
+    for path in TOP:
+        ref = _algo(path).load(path, device="cpu")
+        obs = rng.uniform(-3, 3, (32,) + ref.observation_space.shape).astype(np.float32)
+        np.testing.assert_array_equal(safe[path].predict(obs, deterministic=True)[0],
+                                      ref.predict(obs, deterministic=True)[0], err_msg=path.name)
+
+
+def _rewrite_data(src, dst, edit):
+    with zipfile.ZipFile(src) as zin, zipfile.ZipFile(dst, "w") as zout:
+        for item in zin.infolist():
+            body = zin.read(item.filename)
+            if item.filename == "data":
+                data = json.loads(body)
+                edit(data)
+                body = json.dumps(data).encode()
+            zout.writestr(item, body)
+
+
+def test_a_class_outside_the_allow_list_is_refused(tmp_path):
+    src = ROOT / "ppo_Libration-A-v0.zip"
+    bad = tmp_path / "bad.zip"
+    _rewrite_data(src, bad, lambda d: d["policy_kwargs"].update(activation_fn="<class 'os.system'>"))
+    with pytest.raises(UnsafeAgentFile, match=r"policy_kwargs\['activation_fn'\]"):
+        load_for_acting(bad, PPO)
+
+
+def test_another_policy_class_is_refused(tmp_path):
+    src = ROOT / "ppo_Libration-A-v0.zip"
+    bad = tmp_path / "bad.zip"
+    _rewrite_data(src, bad, lambda d: d["policy_class"].update(__module__="evil.policies"))
+    with pytest.raises(UnsafeAgentFile, match="evil.policies"):
+        load_for_acting(bad, PPO)
+
+
+def test_the_env_spaces_must_match():
+    import gymnasium as gym
+
+    import tss_gym  # noqa: F401
+
+    env = gym.make("tss_gym/ClimberTransfer-A-v0")
+    with pytest.raises(ValueError, match="observation_space"):
+        load_for_acting(ROOT / "ppo_Libration-A-v0.zip", PPO, env=env)
+    assert sha256(ROOT / "ppo_Libration-A-v0.zip") == read_manifest()["ppo_Libration-A-v0.zip"]
