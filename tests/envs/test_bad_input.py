@@ -65,3 +65,23 @@ def test_the_allowed_keywords_are_accepted():
     a, _ = env.reset(seed=3)
     b, _ = ref.reset(seed=3)
     np.testing.assert_array_equal(a, b)
+
+
+@pytest.mark.parametrize("env_id", ["tss_gym/Libration-A-v0", "tss_gym/ClimberTransit-C-v0",
+                                    "tss_gym/FullOrbit-A-v0"])
+def test_a_nan_state_has_no_observation(env_id):
+    """A NaN state is refused, not encoded as 0 (which would read as on target); an infinite
+    feature still clips to its bound."""
+    task = gym.make(env_id).unwrapped.task
+    x = np.zeros(task.state_dim)
+    if task.climber_index is not None:
+        x[task.climber_index[0]] = 0.5 * task.params.tether_length
+    x[task.angle_index[0]] = np.nan
+    with pytest.raises(ValueError, match="NaN"):
+        task.encode(0.0, x)
+    with pytest.raises(ValueError, match="NaN"):
+        task.encode(0.0, np.stack([np.nan_to_num(x), x]))
+    x[task.angle_index[0]] = np.inf
+    obs = task.encode(0.0, x)
+    k = list(task.obs_index).index(task.angle_index[0])  # the angle's feature
+    assert np.isfinite(obs).all() and obs[k] == task.obs_high[k]

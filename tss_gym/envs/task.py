@@ -281,8 +281,13 @@ class TaskSpec:
         """Observation (..., obs_dim), float32, of states ``x`` (..., state_dim) at time(s) ``t``.
 
         Features beyond ``obs_low``/``obs_high`` are clipped to them (``OBS_LIMIT`` for the
-        unbounded ones), so the observation is always finite and inside the observation space."""
+        unbounded ones), so the observation is always finite and inside the observation space.
+        A NaN state or time has no observation: ``ValueError`` (the envs never encode one; a
+        failed step keeps its last finite state)."""
         x = np.asarray(x, dtype=float)
+        if np.isnan(x).any() or np.isnan(np.asarray(t, dtype=float)).any():
+            raise ValueError("encode: the state or time holds NaN entries; a NaN state has no "
+                             "observation (mapping it to 0 would read as on target)")
         parts = [(x[..., self._obs_sel] - self.obs_offset) / self.obs_scale]
         batch = x.shape[:-1]
         L = self.params.tether_length
@@ -310,9 +315,7 @@ class TaskSpec:
                 parts.append(np.broadcast_to(2.0 * np.asarray(target, dtype=float) / L - 1.0,
                                              batch)[..., None])
         obs = np.concatenate(parts, axis=-1) if len(parts) > 1 else parts[0]
-        if np.isnan(obs).any():
-            obs = np.nan_to_num(obs, nan=0.0, posinf=OBS_LIMIT, neginf=-OBS_LIMIT)
-        # +-inf clip to the bounds as nan_to_num's +-OBS_LIMIT would (|bounds| <= OBS_LIMIT)
+        # +-inf (an overflowing feature) clips to the bounds (|bounds| <= OBS_LIMIT)
         return np.minimum(np.maximum(obs, self.obs_low), self.obs_high).astype(np.float32)
 
     def decode(self, obs):
