@@ -116,3 +116,69 @@ def performance_profile(normalized: dict, taus) -> np.ndarray:
     taus = np.asarray(taus, dtype=float)
     per_task = [np.mean(x[:, None] > taus[None, :], axis=0) for x in normalized.values()]
     return np.mean(per_task, axis=0)
+
+
+# ------------------------------------------------------------------ costs relative to a yardstick
+def log_cost_ratio(costs, reference_costs):
+    """``log(cost / reference)`` of paired costs (the same episodes): 0 at the reference's cost,
+    +log 2 at twice it, -log 2 at half; a diverging policy shows as a large positive score
+    instead of saturating as :func:`normalized_score` does when zero torque diverges too (lower
+    is better). Both must be positive and finite."""
+    c = np.asarray(costs, dtype=float)
+    r = np.asarray(reference_costs, dtype=float)
+    for name, a in (("costs", c), ("reference_costs", r)):
+        if not (np.isfinite(a).all() and (a > 0).all()):
+            raise ValueError(f"{name} must be positive and finite; got {a.ravel()[:5]}...")
+    return np.log(c) - np.log(r)
+
+
+def ratio_profile(log_ratios: dict, taus) -> np.ndarray:
+    """Fraction of all runs (each task weighted equally) whose cost is at most ``exp(tau)``
+    times the reference's (``log_ratio <= tau``), for each ``tau``: (len(taus),)."""
+    log_ratios = _check_scores(log_ratios)
+    taus = np.asarray(taus, dtype=float)
+    per_task = [np.mean(x[:, None] <= taus[None, :], axis=0) for x in log_ratios.values()]
+    return np.mean(per_task, axis=0)
+
+
+# ------------------------------------------------------------------------- paired (same starts)
+def _paired(costs_x, costs_y):
+    x = np.asarray(costs_x, dtype=float).ravel()
+    y = np.asarray(costs_y, dtype=float).ravel()
+    if x.size == 0 or x.shape != y.shape:
+        raise ValueError(f"paired statistics need two non-empty samples of the same episodes; "
+                         f"got {x.size} and {y.size} costs")
+    return x, y
+
+
+def paired_win_rate(costs_x, costs_y) -> float:
+    """The fraction of the shared episodes (the same starts, in the same order) on which X costs
+    less than Y; a tie counts 1/2."""
+    x, y = _paired(costs_x, costs_y)
+    return float(((x < y) + 0.5 * (x == y)).mean())
+
+
+def paired_interval(costs_x, costs_y, statistic, n_boot: int = 2000, confidence: float = 0.95,
+                    seed: int = 0):
+    """(point, low, high) of ``statistic(x, y)`` with the **episodes** resampled as pairs (an
+    episode's two costs stay together), a seeded percentile bootstrap."""
+    if not 0.0 < confidence < 1.0:
+        raise ValueError(f"confidence = {confidence!r} must lie in (0, 1)")
+    if int(n_boot) < 1:
+        raise ValueError(f"n_boot = {n_boot!r} must be an integer in [1, inf)")
+    x, y = _paired(costs_x, costs_y)
+    rng = np.random.default_rng(seed)
+    reps = np.empty(int(n_boot))
+    for b in range(int(n_boot)):
+        i = rng.integers(0, x.size, x.size)
+        reps[b] = statistic(x[i], y[i])
+    lo, hi = np.quantile(reps, [(1 - confidence) / 2, (1 + confidence) / 2])
+    return float(statistic(x, y)), float(lo), float(hi)
+
+
+def mean_relative_gap(costs_x, costs_y) -> float:
+    """Mean over the shared episodes of ``(x - y) / y`` (X's gap to Y on each start)."""
+    x, y = _paired(costs_x, costs_y)
+    if not (y > 0).all():
+        raise ValueError("mean_relative_gap: the reference costs must be positive")
+    return float(np.mean((x - y) / y))
