@@ -1,0 +1,108 @@
+"""The committed benchmark, checked exactly: every validation pick is its task's validation
+minimum, the learned runs are seeds 0-4 with test episodes 0-99 each, every baseline covers
+episodes 0-99, the tuned alpha and the MPC horizon are their validation minima and are what the
+rows used, and a tuned-SDRE row with alpha > 0 replays to its cost. Read with the csv module
+alone, so the checks do not share code with what wrote the files."""
+from __future__ import annotations
+
+import csv
+import json
+import math
+from pathlib import Path
+
+import gymnasium as gym
+import pytest
+
+import tss_gym
+
+PRETRAINED = Path(__file__).resolve().parents[2] / "agents" / "pretrained"
+LEARNED = ("ppo", "sac")
+BASELINES = ("zero", "pd", "sdre", "sdre_tuned")
+TASKS = [i.split("/")[1] for i in tss_gym.ENV_IDS if i.endswith("-v0")]
+
+
+@pytest.fixture(scope="module")
+def rows():
+    with open(PRETRAINED / "benchmark.csv", newline="") as f:
+        return list(csv.DictReader(f))
+
+
+def _json(name):
+    return json.loads((PRETRAINED / name).read_text())
+
+
+def test_every_pick_is_the_seed_with_the_lowest_validation_cost():
+    picks = _json("picks.json")
+    assert set(picks) == {f"{a}_{t}" for a in LEARNED for t in TASKS}
+    for name, pick in picks.items():
+        per_seed = {int(s): float(c) for s, c in pick["validation_cost_per_seed"].items()}
+        assert sorted(per_seed) == [0, 1, 2, 3, 4], name
+        best = min(per_seed, key=per_seed.get)
+        assert int(pick["seed"]) == best, name
+        assert float(pick["validation_cost"]) == per_seed[best], name
+        shipped = json.loads((PRETRAINED / f"{name}.json").read_text())
+        assert int(shipped["seed"]) == best, name
+
+
+@pytest.mark.parametrize("algo", LEARNED)
+def test_learned_runs_are_seeds_0_to_4_with_episodes_0_to_99(rows, algo):
+    for task in TASKS:
+        runs = [r for r in rows if r["task"] == task and r["algo"] == algo]
+        by_seed: dict = {}
+        for r in runs:
+            by_seed.setdefault(int(r["seed"]), []).append(int(r["episode"]))
+        assert sorted(by_seed) == [0, 1, 2, 3, 4], (task, algo)
+        for seed, episodes in by_seed.items():
+            assert sorted(episodes) == list(range(100)), (task, algo, seed)
+
+
+def test_every_baseline_covers_episodes_0_to_99_once(rows):
+    for task in TASKS:
+        for base in BASELINES:
+            episodes = [int(r["episode"]) for r in rows if r["task"] == task and r["algo"] == base]
+            assert sorted(episodes) == list(range(100)), (task, base)
+
+
+def test_tuned_alpha_is_the_validation_minimum_and_the_rows_use_it(rows):
+    tuning = _json("sdre_tuning.json")
+    assert set(tuning) == set(TASKS)
+    for task, t in tuning.items():
+        best = min(t["points"], key=lambda p: p["validation_cost"])
+        assert t["chosen_alpha_omega0"] == best["alpha_omega0"], task
+        assert [p["alpha_omega0"] for p in t["points"]] == t["grid_omega0"], task
+        used = {float(r["sdre_alpha"]) for r in rows if r["task"] == task and r["algo"] == "sdre_tuned"}
+        assert len(used) == 1, task
+        assert math.isclose(used.pop(), t["chosen_alpha_per_s"], rel_tol=1e-9), task
+
+
+def test_mpc_horizon_is_the_validation_minimum():
+    tuning = _json("mpc_tuning.json")
+    assert set(tuning) == set(TASKS)
+    for task, t in tuning.items():
+        best = min(t["points"], key=lambda p: p["validation_cost"])
+        assert t["chosen_horizon"] == best["horizon"], task
+        assert sorted(p["horizon"] for p in t["points"]) == sorted(t["horizons"]), task
+
+
+def test_a_tuned_sdre_row_with_positive_alpha_replays(rows):
+    """Suppression-C's tuned alpha is 0.05 omega0: its test episode 2 replays to the CSV's cost
+    with SDREPolicy at the row's alpha (and costs differently at alpha 0, so alpha matters)."""
+    from agents import SDREPolicy
+
+    (row,) = [r for r in rows if r["task"] == "Suppression-C-v0" and r["algo"] == "sdre_tuned"
+              and int(r["episode"]) == 2]
+    alpha = float(row["sdre_alpha"])
+    assert alpha > 0
+    costs = []
+    for a in (alpha, 0.0):
+        env = gym.make("tss_gym/Suppression-C-v0")
+        policy = SDREPolicy(env, alpha=a)
+        obs, _ = env.reset(seed=int(row["episode_seed"]))
+        cost, done = 0.0, False
+        while not done:
+            action, _ = policy.predict(obs)
+            obs, reward, terminated, truncated, _ = env.step(action)
+            cost, done = cost - float(reward), terminated or truncated
+        costs.append(cost)
+    assert costs[0] == pytest.approx(float(row["cost"]), rel=1e-6)
+    assert costs[1] != pytest.approx(costs[0], rel=1e-3)
