@@ -106,3 +106,53 @@ def test_a_tuned_sdre_row_with_positive_alpha_replays(rows):
         costs.append(cost)
     assert costs[0] == pytest.approx(float(row["cost"]), rel=1e-6)
     assert costs[1] != pytest.approx(costs[0], rel=1e-3)
+
+
+#: Picks whose committed test episode 0 does not replay: the agent tumbles on the free orbit, a
+#: chaotic trajectory that amplifies last-bit differences of the arithmetic over 718 steps, and
+#: the rows were made at an earlier revision. Strict: a replay that starts matching fails here.
+NOT_REPLAYABLE = {"ppo_FullOrbit-A-v0", "ppo_FullOrbit-C-v0", "sac_FullOrbit-C-v0"}
+
+
+@pytest.mark.parametrize("name", [
+    pytest.param(f"{a}_{t}", marks=pytest.mark.xfail(
+        strict=True, reason="tumbling free-orbit episode made at an earlier revision"))
+    if f"{a}_{t}" in NOT_REPLAYABLE else f"{a}_{t}" for a in LEARNED for t in TASKS])
+def test_every_shipped_pick_replays_its_csv_row(rows, name):
+    """The shipped zip (the validation pick) replays its seed's test episode 0 to the CSV's cost,
+    loaded by the class its rows name and without unpickling (agents.evaluation.sb3_zip)."""
+    pytest.importorskip("stable_baselines3")
+    from agents.evaluation.sb3_zip import load_for_acting
+    from agents.training import algo_class
+
+    algo, task = name.split("_", 1)
+    seed = int(_json("picks.json")[name]["seed"])
+    (row,) = [r for r in rows if r["task"] == task and r["algo"] == algo
+              and int(r["seed"]) == seed and int(r["episode"]) == 0]
+    cls = algo_class(algo, row["algo_class"] or None)
+    env = gym.make(f"tss_gym/{task}")
+    model = load_for_acting(PRETRAINED / f"{name}.zip", cls, env=env)
+    obs, _ = env.reset(seed=int(row["episode_seed"]))
+    cost, done = 0.0, False
+    while not done:
+        action, _ = model.predict(obs, deterministic=True)
+        obs, reward, terminated, truncated, _ = env.step(action)
+        cost, done = cost - float(reward), terminated or truncated
+    assert cost == pytest.approx(float(row["cost"]), rel=1e-6)
+
+
+@pytest.mark.parametrize("task", ["FullOrbit-A-v0", "FullOrbit-C-v0"])
+def test_free_orbit_sdre_rows_replay(rows, task):
+    """SDRE keeps the free orbit near its target, so its rows replay at this revision."""
+    from agents import SDREPolicy
+
+    (row,) = [r for r in rows if r["task"] == task and r["algo"] == "sdre" and int(r["episode"]) == 0]
+    env = gym.make(f"tss_gym/{task}")
+    policy = SDREPolicy(env, alpha=float(row["sdre_alpha"]))
+    obs, _ = env.reset(seed=int(row["episode_seed"]))
+    cost, done = 0.0, False
+    while not done:
+        action, _ = policy.predict(obs)
+        obs, reward, terminated, truncated, _ = env.step(action)
+        cost, done = cost - float(reward), terminated or truncated
+    assert cost == pytest.approx(float(row["cost"]), rel=1e-6)
