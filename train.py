@@ -8,19 +8,19 @@ rl-baselines3-zoo style::
         [--checkpoint-freq 10000] [--resume] [--vec dummy|subproc|native] [--eval-episodes 20] \
         [--eval-freq 65536] [--no-compare]
 
-Hyperparameters: ``agents/hyperparams.yaml`` (defaults per algorithm, then per task), overridden
+Hyperparameters: ``agents/rl/hyperparams.yaml`` (defaults per algorithm, then per task), overridden
 by ``--hyperparams`` (``learning_rate=1e-3 policy_kwargs.net_arch=[64,64]``). Writes into DIR:
 ``<algo>_<task>.zip`` (the agent), ``run.json`` (command, seed, steps, wall time, git commit),
 ``checkpoints/`` (``--resume`` continues from there), ``tb/`` (TensorBoard), and unless
 ``--no-compare``: ``comparison.md``, ``comparison.json``, ``comparison.png`` (the agent, SDRE and
-zero torque on the same held-out initial states; see ``agents/evaluate.py``).
+zero torque on the same held-out initial states; see ``agents/evaluation/``).
 
 Progress: every ``--eval-freq`` env steps (yaml ``eval_freq``; 0 = off) one line with the steps,
 the learning time, steps/s, the ETA and the held-out cost of the current deterministic policy on
 the comparison's held-out states (``run.json``'s ``curve``); a progress bar on a terminal.
 
 ``python train.py`` with no arguments is the embedded default: a short PPO run on
-tss_gym/Libration-A-v0 (``default_run`` in agents/hyperparams.yaml) that prints the comparison
+tss_gym/Libration-A-v0 (``default_run`` in agents/rl/hyperparams.yaml) that prints the comparison
 (the same defaults apply whenever ``--env`` is not given, e.g. ``python train.py --out DIR``).
 """
 from __future__ import annotations
@@ -29,6 +29,13 @@ import argparse
 import shlex
 import sys
 import time
+
+from agents.evaluation.compare import compare
+from agents.evaluation.references import reference_policies
+from agents.evaluation.rollout import EVAL_SEED
+from agents.rl.config import TrainConfig
+from agents.rl.hyperparams import load_hyperparams_file, parse_kv, sdre_alpha_for
+from agents.rl.training import Interrupted, train
 
 
 def build_parser():
@@ -42,7 +49,8 @@ def build_parser():
                          "default run's length when no argument is given)")
     ap.add_argument("--seed", type=int, default=0, help="training seed; the run's reset seeds "
                     "(seed + env copy + resumed steps) must lie in the training range "
-                    "[0, 1,000,000,000) (agents.seeds.TRAINING); validation and test seeds "
+                    "[0, 1,000,000,000) (agents.evaluation.seeds.TRAINING); validation and test "
+                    "seeds "
                     "lie above it")
     ap.add_argument("--n-envs", type=int, default=None, help="parallel env copies (yaml n_envs)")
     ap.add_argument("--out", default=None, help="output directory (default runs/<algo>_<task>)")
@@ -79,9 +87,6 @@ def main(argv=None):
     import torch
     torch.set_num_threads(max(1, args.threads))
 
-    from agents.training import load_hyperparams_file, parse_kv, ship, train  # noqa: F401
-    from agents import evaluate as ev
-
     table = load_hyperparams_file()
     # the embedded default run: no --env given (so `python train.py`, or with only --out etc.)
     default_run = args.env is None
@@ -101,14 +106,14 @@ def main(argv=None):
     print(f"training {algo.upper()} on {env_id} -> {out}  (torch threads {args.threads})",
           flush=True)
     t0 = time.time()
-    from agents.training import Interrupted
+    config = TrainConfig(env_id, algo, timesteps, args.seed, out, n_envs=args.n_envs,
+                         env_kwargs=env_kwargs, hyperparams=hyper, resume=args.resume,
+                         checkpoint_freq=args.checkpoint_freq, vec=args.vec,
+                         progress_bar=not args.no_progress and sys.stdout.isatty(),
+                         verbose=args.verbose, command=command, eval_freq=args.eval_freq,
+                         eval_episodes=eval_episodes)
     try:
-        model, info = train(env_id, algo, timesteps, args.seed, out, n_envs=args.n_envs,
-                            env_kwargs=env_kwargs, hyperparams=hyper, resume=args.resume,
-                            checkpoint_freq=args.checkpoint_freq, vec=args.vec,
-                            progress_bar=not args.no_progress and sys.stdout.isatty(),
-                            verbose=args.verbose, command=command, eval_freq=args.eval_freq,
-                            eval_episodes=eval_episodes)
+        model, info = train(config)
     except Interrupted as e:
         print(e, flush=True)
         raise SystemExit(130)
@@ -121,9 +126,9 @@ def main(argv=None):
     # evaluated on the task as the command line defines it (not the yaml's training-only
     # env_kwargs such as shorter training episodes)
     eval_kwargs = info["task_env_kwargs"]
-    policies += ev.reference_policies(env_id, eval_kwargs)
-    _, md, png = ev.compare(policies, env_id, out, eval_episodes, ev.EVAL_SEED, eval_kwargs,
-                            stem="comparison")
+    policies += reference_policies(env_id, eval_kwargs, alpha=sdre_alpha_for(env_id))
+    _, md, png = compare(policies, env_id, out, eval_episodes, EVAL_SEED, eval_kwargs,
+                         stem="comparison", command=command)
     print()
     print(f"## {env_id}: {algo.upper()} ({info['num_timesteps']} steps, seed {args.seed}) vs "
           "SDRE vs zero torque")

@@ -1,14 +1,14 @@
 """Reference policies with the SB3 ``predict`` interface: zero torque, random, the PD law, SDRE.
 
 Any object with ``predict(obs, state=None, episode_start=None, deterministic=True) ->
-(action, state)`` can be scored by :func:`agents.evaluate.evaluate_policy_on`; zero torque and
+(action, state)`` can be scored by :func:`agents.evaluation.evaluate_policy_on`; zero torque and
 SDRE are the references every comparison includes, the PD law a simple untuned floor.
 """
 from __future__ import annotations
 
 import numpy as np
 
-from .policy import SDREPolicy, task_of
+from .sdre.policy import SDREPolicy, task_of
 
 
 class ZeroPolicy:

@@ -56,6 +56,8 @@ TRAINING = SeedRange("training", 0, 1_000_000_000)
 VALIDATION = SeedRange("validation", 1_000_000_000, 1_100_000_000)
 TEST = SeedRange("test", 1_100_000_000, 1_200_000_000)
 RANGES = (TRAINING, VALIDATION, TEST)
+#: validation episodes that score a finished run or a baseline's setting (sweeps, the benchmark)
+DEFAULT_VALIDATION_EPISODES = 20
 
 
 def purpose_of(seed: int) -> str:

@@ -1,16 +1,16 @@
 """The benchmark's training runs as Ray Tune trials: ``python -m agents.sweep``.
 
-A trial is one ``train.py`` run (:func:`agents.training.train`) of one (task, algorithm, seed),
-in its own directory ``OUT/runs/<algo>_<Task>_seed<S>/`` with that run's checkpoints. A trial
+A trial is one ``train.py`` run (:func:`agents.rl.training.train`) of one (task, algorithm,
+seed), in its own directory ``OUT/runs/<algo>_<Task>_seed<S>/`` with that run's checkpoints. A trial
 resumes its own checkpoint when it is started again, and a finished run (its ``run.json`` holds
 the full step count) is not trained again: stopping a sweep (Ctrl-C, a crash, the end of a
 session) and starting the same command again loses no finished trial and at most one checkpoint
 interval of each running one. At its end a trial scores the agent on the **validation** seeds
-(:data:`agents.seeds.VALIDATION`): the number a search or a checkpoint choice may use. Test seeds
-are never touched here (``agents.benchmark`` reports on them).
+(:data:`agents.evaluation.seeds.VALIDATION`): the number a search or a checkpoint choice may use.
+Test seeds are never touched here (``agents.benchmark`` reports on them).
 
 Grid mode (default): every task x algorithm x seed, with the yaml defaults
-(``agents/hyperparams.yaml``). Search mode (``--search optuna``): ``--samples`` trials of one
+(``agents/rl/hyperparams.yaml``). Search mode (``--search optuna``): ``--samples`` trials of one
 (task, algorithm) drawn by Tune's Optuna searcher over :data:`SEARCH_SPACES`, minimising the
 validation cost.
 
@@ -38,9 +38,17 @@ import os
 import time
 from pathlib import Path
 
-from . import seeds as seed_ranges
+import tss_gym
 
-#: Tune search spaces per algorithm (names are agents/hyperparams.yaml keys); the values are
+from ..evaluation import seeds as seed_ranges
+from ..evaluation.seeds import DEFAULT_VALIDATION_EPISODES
+from ..evaluation.heldout import heldout_costs
+from ..evaluation.loading import algo_class
+from .config import TrainConfig
+from .hyperparams import get_hyperparams, parse_kv
+from .training import train
+
+#: Tune search spaces per algorithm (names are agents/rl/hyperparams.yaml keys); the values are
 #: (kind, low, high) with kind 'log' (log-uniform), 'uniform', 'int' or 'choice'.
 SEARCH_SPACES = {
     "ppo": {"learning_rate": ("log", 1e-4, 3e-3), "n_epochs": ("int", 3, 15),
@@ -48,7 +56,6 @@ SEARCH_SPACES = {
     "sac": {"learning_rate": ("log", 1e-4, 3e-3), "batch_size": ("choice", (256, 512, 1024)),
             "gamma": ("uniform", 0.98, 0.999), "tau": ("log", 1e-3, 5e-2)},
 }
-DEFAULT_VALIDATION_EPISODES = 20
 
 
 def run_dir(out, env_id: str, algo: str, seed: int) -> Path:
@@ -76,8 +83,6 @@ def run_trial(config: dict) -> dict:
     (also reported to Tune when run inside a trial)."""
     import torch
 
-    from .training import get_hyperparams, heldout_costs, train
-
     torch.set_num_threads(1)
     nice = _set_niceness(config.get("nice"))
     env_id, algo, seed = config["env_id"], config["algo"], int(config["seed"])
@@ -94,11 +99,10 @@ def run_trial(config: dict) -> dict:
     info = _finished(run, timesteps)
     reused = info is not None
     if info is None:
-        _, info = train(env_id, algo, timesteps, seed, run, hyperparams=overrides,
-                        env_kwargs=config.get("env_kwargs"), resume=True, printer=lambda *a, **k: None,
-                        command=f"python -m agents.sweep (trial {run.name})")
-    from stable_baselines3 import PPO, SAC  # noqa: F401  (the classes load the zip)
-    from .training import algo_class
+        _, info = train(TrainConfig(env_id, algo, timesteps, seed, run, hyperparams=overrides,
+                                    env_kwargs=config.get("env_kwargs") or {}, resume=True,
+                                    command=f"python -m agents.sweep (trial {run.name})"),
+                        printer=lambda *a, **k: None)
     model = algo_class(algo, hp.get("algo_class")).load(run / info["model"], device="cpu")
     n_val = int(config.get("validation_episodes") or DEFAULT_VALIDATION_EPISODES)
     costs = heldout_costs(model, env_id, n_val, seed_ranges.VALIDATION.start,
@@ -233,7 +237,7 @@ def main(argv=None) -> int:
     ap.add_argument("--env", nargs="+", default=None, help="IDs (default: every registered ID)")
     ap.add_argument("--algo", nargs="+", default=["ppo", "sac"], choices=("ppo", "sac"))
     ap.add_argument("--seeds", nargs="+", type=int, default=[0, 1, 2, 3, 4],
-                    help="training seeds (the training range of agents.seeds)")
+                    help="training seeds (the training range of agents.evaluation.seeds)")
     ap.add_argument("--timesteps", type=int, default=None, help="steps per run (default: yaml)")
     ap.add_argument("--out", default="runs/sweep", help="sweep directory (resumes there)")
     ap.add_argument("--search", choices=("optuna",), default=None,
@@ -244,10 +248,8 @@ def main(argv=None) -> int:
     ap.add_argument("--validation-episodes", type=int, default=DEFAULT_VALIDATION_EPISODES)
     ap.add_argument("--env-kwargs", nargs="*", default=[], metavar="KEY=VALUE")
     ap.add_argument("--hyperparams", nargs="*", default=[], metavar="KEY=VALUE",
-                    help="overrides of every trial (on top of agents/hyperparams.yaml)")
+                    help="overrides of every trial (on top of agents/rl/hyperparams.yaml)")
     args = ap.parse_args(argv)
-    import tss_gym
-    from .training import parse_kv
     env_ids = args.env or sorted(tss_gym.ENV_IDS)
     records = sweep(env_ids, args.algo, args.seeds, args.out, args.timesteps, args.search,
                     args.samples, args.cpus_per_trial, args.address, args.validation_episodes,

@@ -2,8 +2,8 @@
 
 At every decision the policy decodes the observation into ``(t, x)`` (and the climber target)
 exactly as ``SDREPolicy`` does, and solves, by direct multiple shooting with IPOPT, the env's own
-discrete problem over the next ``horizon`` control intervals (``agents.optimal.ShootingNLP``: the
-same RK4 with the env's substeps, the action held over each interval, the trapezoid cost, actions in
+discrete problem over the next ``horizon`` control intervals
+(``agents.control.mpc.optimal.ShootingNLP``: the same RK4 with the env's substeps, the action held over each interval, the trapezoid cost, actions in
 [-1, 1], the angle bound and the climber limits as constraints), plus a terminal cost
 ``e_N' P e_N`` on the regulated states, ``P`` the Riccati solution of the linearization at the
 reference (``SDREController.P_ref``, in the task's scaled units: cost per unit of ``tau = omega0 t``,
@@ -39,13 +39,12 @@ solution's next action when one exists (``'shift'``), else the SDRE action (``'s
 from __future__ import annotations
 
 import collections
-import time
 
 import numpy as np
 
+from ..sdre.controller import SDREController
+from ..sdre.policy import task_of
 from .optimal import ShootingNLP
-from .policy import task_of
-from .sdre import SDREController
 
 MPC_IPOPT_OPTIONS = {"tol": 1e-6, "acceptable_tol": 1e-4, "max_iter": 200}
 

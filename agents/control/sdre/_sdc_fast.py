@@ -1,4 +1,4 @@
-"""Compiled (numba) twin of :meth:`agents.sdre.SDREController.factorize` for the circular-orbit
+"""Compiled (numba) twin of :meth:`agents.control.sdre.controller.SDREController.factorize` for the circular-orbit
 models: the same probes and arithmetic, but each probe's derivative comes from the dynamics
 package's compiled per-state kernel ``tss_gym.dynamics._fast._reduced_deriv`` (the *same*
 generated equations as ``CircularModel.derivative``, compiled; agreement to rounding is tested).
@@ -311,7 +311,7 @@ def decide_fused(problem: SDCProblem, clim, x, xr, rdot, P0, tol=1e-10, newton_t
     as in :func:`factorize_compiled`; ``rdot`` the reference rate on the regulated states (N, m)
     or 0. Returns (A, B, e, df, f(x_ref)[S], d, P, Q-relative residual, ok, K, a), and with
     ``return_method`` the Riccati kernel's per-row attempt code last (see
-    ``agents.riccati.care_compiled``)."""
+    ``agents.control.sdre.riccati.care_compiled``)."""
     p = problem
     N = x.shape[0]
     m, na = p.m, p.n_act

@@ -1,6 +1,6 @@
 """SDRE control with a prescribed degree of stability (paper section 3) for every tss-gym task.
 
-Units. Everything is solved in the task's scaled units (``TaskSpec``, ``tss_gym/envs/core.py``):
+Units. Everything is solved in the task's scaled units (``TaskSpec``, ``tss_gym/envs/task.py``):
 error ``e = (x - x_ref) / scale``, scaled time ``tau = omega0 t``, action ``a = Q_phys / force_limits``
 in [-1, 1]; the cost is the env's own ``int (e'Qe + a'Ra) dtau``. With ``D = diag(scale)``:
 
@@ -71,6 +71,8 @@ import warnings
 
 import numpy as np
 
+from . import _sdc_fast
+from ._sdc_fast import decide_fused, factorize_compiled
 from .riccati import ROUTES, route_of_method, solve_care
 
 #: where a decision's gain came from: a certified Riccati solution (its solver route) or a
@@ -147,7 +149,7 @@ class SDREController:
         compiled: numba Riccati kernel (default when available).
         compiled_sdc: evaluate the factorization's probes with the dynamics package's compiled
             per-state kernel (circular-orbit models; default when available, see
-            ``agents/_sdc_fast.py``); ``False``: one batched ``model.derivative`` call.
+            ``agents/control/sdre/_sdc_fast.py``); ``False``: one batched ``model.derivative`` call.
         fused: with both compiled paths, do factorization + Riccati + gain in one compiled call
             (default); a batch with any uncertified row is redone by the separate path.
     """
@@ -201,13 +203,12 @@ class SDREController:
         self.feedforward = feedforward
         self.check = check
         self.compiled = compiled
-        from . import _sdc_fast
         can = _sdc_fast.supports(self.model)
         self.compiled_sdc = can if compiled_sdc is None else (bool(compiled_sdc) and can)
         self._P_prev = None
         self._K_prev = None
         self._fused = (self.compiled_sdc and compiled is not False and fused is not False)
-        #: what the compiled kernels need, frozen (``agents._sdc_fast.SDCProblem``); None when
+        #: what the compiled kernels need, frozen (``agents.control.sdre._sdc_fast.SDCProblem``); None when
         #: the compiled factorization does not apply
         self.sdc_problem = (_sdc_fast.problem(self.model, self.S, self.force_index,
                                               self.force_limits, self.scale, self.h, self.gs,
@@ -336,7 +337,6 @@ class SDREController:
         dx = x - xr
         rs = 1.0 / (self.scale_S * self.omega0)  # row scaling: SI rate -> d e / d tau
         if self.compiled_sdc:
-            from ._sdc_fast import factorize_compiled
             A, B, e, df, fr = factorize_compiled(self.sdc_problem, self._climber_columns(t, N),
                                                  x, xr)
             return Factorization(A=A, B=B, d=(fr - rdot) * rs * np.ones_like(e), e=e, df=df)
@@ -390,7 +390,6 @@ class SDREController:
 
     def _decide_fused(self, t, x, target, return_info):
         """The compiled one-call path (circular models); None where a row needs the full path."""
-        from ._sdc_fast import decide_fused
         t, x, xr, rdot = self._prepare(t, x, target)
         N = x.shape[0]
         if self._P_prev is None or self._P_prev.shape[0] != N:

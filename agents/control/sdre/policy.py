@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .sdre import SDREController
+from .controller import SDREController
 
 
 def task_of(env, params=None):
@@ -62,7 +62,7 @@ class SDREPolicy:
     def fallback_counts(self) -> dict:
         """Decisions per gain route since construction or :meth:`reset_counts`: the Riccati
         solver route that certified the gain ('sign', 'newton', 'bass', 'scipy') or the fallback
-        ('previous', 'reference', 'zero'); see ``agents.sdre.GAIN_ROUTES``."""
+        ('previous', 'reference', 'zero'); see ``agents.control.sdre.controller.GAIN_ROUTES``."""
         return dict(self.controller.fallback_counts)
 
     def reset_counts(self):

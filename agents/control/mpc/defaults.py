@@ -1,0 +1,8 @@
+"""MPC's defaults where a protocol chooses among them, and the solver outcomes it counts."""
+
+#: MPC horizons (control intervals) the benchmark tries on validation episodes; one value: no tuning
+DEFAULT_MPC_HORIZON = (30, 60)
+#: validation episodes per horizon
+DEFAULT_MPC_VALIDATION_EPISODES = 1
+#: MPC solver outcomes counted per episode (``MPCPolicy.stats``)
+MPC_COUNTS = ("solved", "acceptable", "failed", "retry_cold", "fallback_shift", "fallback_sdre")

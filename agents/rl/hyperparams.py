@@ -1,0 +1,123 @@
+"""The hyperparameters of a training run: ``agents/rl/hyperparams.yaml`` read and merged
+(defaults per algorithm <- the task's entry <- overrides), the SB3 constructor arguments of an
+entry, the ``KEY=VALUE`` parser of the command lines, and the SDRE alpha a task's entry sets."""
+from __future__ import annotations
+
+import functools
+from pathlib import Path
+
+import yaml
+
+#: the training defaults per algorithm and per task (with the reasoning in its comments)
+HYPERPARAMS = Path(__file__).with_name("hyperparams.yaml")
+
+
+ALGOS = ("ppo", "sac")
+
+
+#: keys of a hyperparams.yaml entry that are not SB3 constructor arguments
+META_KEYS = ("n_envs", "n_timesteps", "normalize", "policy", "sdre_alpha", "env_kwargs",
+             "checkpoint_freq", "vec", "eval_freq", "eval_episodes", "algo_class")
+
+
+
+def parse_value(text: str):
+    """'3' -> 3, '1e-3' -> 0.001, 'true' -> True, '[64, 64]' -> [64, 64], else the string."""
+    if not isinstance(text, str):
+        return text
+    for conv in (int, float):
+        try:
+            return conv(text)
+        except ValueError:
+            pass
+    try:
+        return yaml.safe_load(text)
+    except yaml.YAMLError:
+        return text
+
+
+def parse_kv(items) -> dict:
+    """['a=1', 'b.c=x'] -> {'a': 1, 'b': {'c': 'x'}} (dots nest)."""
+    out: dict = {}
+    for item in items or []:
+        if "=" not in item:
+            raise ValueError(f"expected KEY=VALUE, got {item!r}")
+        key, val = item.split("=", 1)
+        d = out
+        parts = key.strip().split(".")
+        for p in parts[:-1]:
+            d = d.setdefault(p, {})
+        d[parts[-1]] = parse_value(val.strip())
+    return out
+
+
+def _merge(base: dict, over: dict) -> dict:
+    out = dict(base)
+    for k, v in (over or {}).items():
+        out[k] = _merge(out[k], v) if isinstance(v, dict) and isinstance(out.get(k), dict) else v
+    return out
+
+
+def load_hyperparams_file(path=HYPERPARAMS) -> dict:
+    with open(path) as f:
+        return yaml.safe_load(f)
+
+
+def task_entry(table: dict, env_id: str) -> dict:
+    tasks = table.get("tasks", {})
+    short = env_id.split("/")[-1]
+    for key in (env_id, short):
+        if key in tasks:
+            return tasks[key] or {}
+    return {}
+
+
+def get_hyperparams(env_id: str, algo: str, overrides: dict | None = None,
+                    table: dict | None = None) -> dict:
+    """defaults[algo] <- tasks[env][algo] <- overrides (``--hyperparams``)."""
+    if algo not in ALGOS:
+        raise ValueError(f"algo = {algo!r} is not one of {ALGOS}")
+    table = load_hyperparams_file() if table is None else table
+    hp = _merge(table.get("defaults", {}).get(algo, {}), task_entry(table, env_id).get(algo, {}))
+    return _merge(hp, overrides or {})
+
+
+def _schedule(v):
+    """'lin_3e-4' -> linear decay from 3e-4 to 0 (rl-zoo convention); numbers unchanged."""
+    if isinstance(v, str) and v.startswith("lin_"):
+        v0 = float(v[4:])
+        return functools.partial(_linear, v0)
+    return v
+
+
+def _linear(v0, progress_remaining):
+    return v0 * progress_remaining
+
+
+def sb3_kwargs(hp: dict) -> dict:
+    """The SB3 constructor arguments of a hyperparameter dict (activation names resolved); a key
+    set to null (``None``) is left out, so the algorithm's own default applies (e.g. ``tau: null``
+    for CrossQ, which has no target network)."""
+    import torch.nn as nn
+    kw = {k: v for k, v in hp.items() if k not in META_KEYS and v is not None}
+    for k in ("learning_rate", "clip_range"):
+        if k in kw:
+            kw[k] = _schedule(kw[k])
+    pk = dict(kw.get("policy_kwargs") or {})
+    act = pk.get("activation_fn")
+    if isinstance(act, str):
+        acts = {"tanh": nn.Tanh, "relu": nn.ReLU, "elu": nn.ELU, "leaky_relu": nn.LeakyReLU}
+        if act.lower() not in acts:
+            raise ValueError(f"policy_kwargs.activation_fn = {act!r} is not one of {list(acts)}")
+        pk["activation_fn"] = acts[act.lower()]
+    if pk:
+        kw["policy_kwargs"] = pk
+    return kw
+
+
+
+def sdre_alpha_for(env_id: str, table: dict | None = None) -> float:
+    """The SDRE alpha (1/s) that the task's entry of ``hyperparams.yaml`` sets (0 if none): the
+    SDRE of a run's comparison."""
+    table = load_hyperparams_file() if table is None else table
+    return float(task_entry(table, env_id).get("sdre_alpha", 0.0))

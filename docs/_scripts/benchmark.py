@@ -1,0 +1,262 @@
+"""docs/benchmark.md's tables and profile figure, and the README's headline, from the committed
+benchmark results: ``python docs/_scripts/benchmark.py``.
+
+Reads ``agents/pretrained/benchmark.csv`` (the rows of ``python -m agents.benchmark evaluate``),
+``sdre_tuning.json`` and ``mpc_tuning.json`` beside it; the numbers come from
+``agents.benchmark.report``, this script only writes them. The blocks ``benchmark-curves`` and
+``benchmark-compute`` of the same page are another command's (the learning curves study).
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+from pathlib import Path
+
+if __package__ in (None, ""):  # run as a script: this folder is sys.path[0], and it has a
+    # script named like the package `agents`; the repository goes first, this folder after it
+    _HERE = Path(__file__).resolve().parent
+    sys.path[0:1] = [str(_HERE.parents[1]), str(_HERE)]
+    import blocks
+else:
+    from . import blocks
+
+from agents.benchmark import report as bench_report  # noqa: E402
+from agents.benchmark.config import MPC, OPTIMAL  # noqa: E402
+from agents.benchmark.store import ROUTE_NAMES  # noqa: E402
+from agents.evaluation import seeds as seed_ranges  # noqa: E402
+
+PAGE = "benchmark.md"
+PROFILE_PNG = "docs/figures/benchmark_profile.png"
+CSV = "agents/pretrained/benchmark.csv"
+COMMAND = "python docs/_scripts/benchmark.py"
+
+
+def _fmt_ci(p, lo, hi):
+    if math.isnan(lo):
+        return f"{p:.4g}"
+    return f"{p:.4g} [{lo:.4g}, {hi:.4g}]"
+
+
+def _episodes_text(counts) -> str:
+    lo, hi = min(counts), max(counts)
+    return str(lo) if lo == hi else f"{lo}-{hi}"
+
+
+def per_task_table(rows) -> str:
+    lines = ["| task | policy | runs | episodes | mean cost [95% CI] | IQM cost [95% CI] | success | "
+             "P(better than tuned SDRE) | optimal cost | gap to optimal (episodes) |",
+             "|---|---|---|---|---|---|---|---|---|---|"]
+    for r in rows:
+        poi = "-" if r["p_better"] is None else f"{r['p_better']:.2f}"
+        opt_txt = "-" if r["optimal"] is None else f"{r['optimal']:.4g}"
+        gap_txt = "-" if r["gap"] is None else f"{100 * r['gap']:.1f}% ({r['gap_episodes']})"
+        lines.append(f"| {r['task']} | {r['policy']} | {r['runs']} | "
+                     f"{_episodes_text(r['episodes'])} | "
+                     f"{_fmt_ci(*r['mean'])} | {_fmt_ci(*r['iqm'])} | {r['success']:.0%} | {poi} | "
+                     f"{opt_txt} | {gap_txt} |")
+    return "\n".join(lines) + (
+        "\n\nepisodes: test episodes per run (mpc and optimal: the first M and N test episodes, "
+        "`--mpc-episodes`, `--optimal-episodes`). P(better than tuned SDRE): against tuned SDRE "
+        "on the same episodes. optimal: the open-loop optimum of each start "
+        "(`agents.optimal.solve_optimal`, perfect knowledge of the start and the model; a local "
+        "optimum of a nonconvex problem, never worse than its warm start). optimal cost: its "
+        "mean over the episodes of the row's gap; gap to optimal: the mean over the row's "
+        "(run, episode) pairs that have an optimum of (cost - optimal) / optimal, in "
+        "parentheses the number of those episodes (per run); a negative gap would be a policy "
+        "beating that local optimum. A class in parentheses: the task's yaml entry trains that "
+        "sb3-contrib successor of the algorithm (`algo_class`).")
+
+
+def aggregate_table(rows) -> str:
+    lines = ["| policy | tasks | mean normalised score [95% CI] | IQM normalised score [95% CI] |",
+             "|---|---|---|---|"]
+    for r in rows:
+        lines.append(f"| {r['policy']} | {r['tasks']} | {_fmt_ci(*r['mean'])} | "
+                     f"{_fmt_ci(*r['iqm'])} |")
+    return "\n".join(lines) + ("\n\nNormalised score: 0 = zero torque, 1 = SDRE with alpha "
+                               "tuned on validation episodes (per task, mean test costs on "
+                               "the policy's own episodes: mpc and optimal on their first "
+                               "M / N); higher is better.")
+
+
+def route_table(rows) -> str:
+    """Gain-route counts of the SDRE rows per (task, algo), summed over episodes."""
+    lines = ["| task | policy | alpha (1/s) | " + " | ".join(ROUTE_NAMES) + " |",
+             "|---|---|---|" + "---|" * len(ROUTE_NAMES)]
+    for r in rows:
+        lines.append(f"| {r['task']} | {r['policy']} | {r['alpha_per_s']:.3g} | "
+                     + " | ".join(str(r["counts"][k]) for k in ROUTE_NAMES) + " |")
+    return "\n".join(lines)
+
+
+def _counts_text(counts: dict) -> str:
+    return ", ".join(f"{k}: {n}" for k, n in counts.items())
+
+
+def solver_table(rows) -> str:
+    """Per task, the solver baselines' outcomes summed over their episodes."""
+    if not rows:
+        return "(no mpc or optimal rows)"
+    lines = ["| task | policy | episodes | outcomes | warm starts | IPOPT iterations (mean per "
+             "episode) | IPOPT time per episode (s, mean) |", "|---|---|---|---|---|---|---|"]
+    for r in rows:
+        if r["policy"] == OPTIMAL:
+            outcomes, warm = _counts_text(r["status"]), _counts_text(r["warm_starts"])
+        else:
+            brake = ("; climber brake " + ", ".join(f"{b:.3g}" for b in r["brakes"])
+                     + " m/s^2") if r["brakes"] else ""
+            outcomes = f"horizon {', '.join(r['horizons'])}{brake}; decisions " + _counts_text(
+                r["decisions"])
+            warm = "-"
+        lines.append(f"| {r['task']} | {r['policy']} | {r['episodes']} | {outcomes} | {warm} | "
+                     f"{r['iterations_mean']:.1f} | {r['solve_s_mean']:.1f} |")
+    return "\n".join(lines)
+
+
+def profile_figure(rep: dict, figure) -> None:
+    """The performance profile of the normalised score (one line per policy)."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    fig, ax = plt.subplots(figsize=(6, 4))
+    for a, y in rep["profile"].items():
+        ax.plot(rep["taus"], y, label=a)
+    ax.axvline(1.0, color="k", lw=0.8, ls=":")
+    ax.set_xlabel("SDRE-normalised score tau (0 = zero torque, 1 = tuned SDRE)")
+    ax.set_ylabel("fraction of runs with score > tau")
+    ax.legend()
+    ax.grid(alpha=0.3)
+    fig.tight_layout()
+    Path(figure).parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(figure, dpi=120)
+    plt.close(fig)
+
+
+def report(csv_path, n_boot: int = 2000, figure=None) -> dict:
+    """``agents.benchmark.report.report``'s data with its tables written out: {"per_task",
+    "aggregate", "routes", "solvers"} as Markdown (the data under the other keys); the profile
+    figure written to ``figure`` when given."""
+    data = bench_report.report(csv_path, n_boot)
+    if figure is not None and data["profile"]:
+        profile_figure(data, figure)
+    return {**data, "per_task": per_task_table(data["per_task"]),
+            "aggregate": aggregate_table(data["aggregate"]), "routes": route_table(data["routes"]),
+            "solvers": solver_table(data["solvers"])}
+
+
+def tuning_table(tuning: dict) -> str:
+    """The SDRE alpha grid, each point's validation cost and the choice, per task."""
+    lines = ["| task | alpha grid (omega0) | validation cost per grid point | chosen |",
+             "|---|---|---|---|"]
+    for t, tk in sorted(tuning.items()):
+        lines.append(f"| {t} | {', '.join(f'{k:g}' for k in tk['grid_omega0'])} | "
+                     + ", ".join(f"{p['validation_cost']:.4g}" for p in tk["points"])
+                     + f" | {tk['chosen_alpha_omega0']:g} omega0 |")
+    return "\n".join(lines)
+
+
+def mpc_tuning_table(mpc_tuning: dict) -> str:
+    """MPC's horizons, each one's validation cost (and SDRE's on the same episodes), decisions
+    solved / failed and IPOPT time, and the choice, per task."""
+    lines = ["| task | horizon | validation episodes | validation cost | SDRE (alpha 0) on them | "
+             "decisions solved, acceptable, failed (retried cold) | IPOPT s | chosen |",
+             "|---|---:|---:|---:|---:|---|---:|---|"]
+    for t, mt in sorted(mpc_tuning.items()):
+        sdre = mt.get("sdre_validation_cost")
+        for p in mt["points"]:
+            chosen = "yes" if mt.get("chosen_horizon") == p["horizon"] else ""
+            lines.append(f"| {t} | {p['horizon']} | {p['validation_episodes']} | "
+                         f"{p['validation_cost']:.4g} | "
+                         f"{'-' if sdre is None else format(sdre, '.4g')} | "
+                         f"{p['solved']}, {p['acceptable']}, "
+                         f"{p['failed']} ({p['retry_cold']}) | {p['solve_s']:.0f} | {chosen} |")
+    return "\n".join(lines)
+
+
+def headline(csv_path, n_boot: int = 2000) -> str:
+    """The README's headline table (``agents.benchmark.report.headline``'s numbers)."""
+    h = bench_report.headline(csv_path, n_boot)
+    learned = h["learned"]
+    head = (["task"] + [f"{a.upper()} (runs)" for a in learned]
+            + ["tuned SDRE", "MPC (episodes)", "optimum (episodes)"]
+            + [f"gap to optimum: {a.upper()}" for a in learned] + ["gap: tuned SDRE"])
+    lines = ["| " + " | ".join(head) + " |", "|---|" + "---:|" * (len(head) - 1)]
+
+    def one(pols, a):
+        if a not in pols:
+            return ""
+        p = pols[a]
+        if p["runs"] == 1:
+            return f"{p['mean'][0]:.4g}"
+        return f"{_fmt_ci(*p['mean'])} ({p['runs']})" + (f" {p['class']}" if p["class"] else "")
+
+    for row in h["tasks"]:
+        pols = row["policies"]
+        cells = [row["task"]] + [one(pols, a) for a in learned] + [one(pols, "sdre_tuned")]
+        for a in (MPC, OPTIMAL):
+            cells.append(f"{one(pols, a)} ({pols[a]['episodes']})" if a in pols else "-")
+        for a in list(learned) + ["sdre_tuned"]:
+            g = row["gaps"][a]
+            pct = None if g is None else 100 * g
+            cells.append("-" if pct is None else
+                         f"{pct:+.0f}%" if abs(pct) < 1e4 else f"{pct:+.2g}%")
+        lines.append("| " + " | ".join(cells) + " |")
+    return "\n".join(lines) + (
+        f"\n\nMean episode cost on {h['test_episodes']} test episodes (reset seeds from "
+        f"{h['first_test_seed']:,}), lower is better; learned agents: the mean over their training "
+        "runs (one run's score: its mean test cost) with a 95% bootstrap interval; tuned SDRE: alpha "
+        "chosen on validation episodes; MPC and the optimum (open loop, full knowledge, a local "
+        "optimum) on the first test episodes only, their count in parentheses; gap to optimum: "
+        "mean (cost - optimal) / optimal on those episodes; a class in parentheses after a cell: "
+        "that task's runs trained this sb3-contrib successor of SAC. Full tables: "
+        "[docs/benchmark.md](docs/benchmark.md).")
+
+
+def write_docs(rep: dict, tuning: dict | None, command: str, root=None,
+               csv_path=None, mpc_tuning: dict | None = None) -> Path:
+    """Rewrite the generated blocks of ``docs/benchmark.md`` (and, given the CSV, the README's
+    ``benchmark-headline`` block) under ``root`` (default: this repository)."""
+    root = blocks.ROOT if root is None else Path(root)
+    note = f"Generated by `{command}`."
+    if csv_path is not None:
+        blocks.update_doc("README.md", "benchmark-headline", f"{note}\n\n{headline(csv_path)}",
+                          root=root)
+    blocks.update_doc(PAGE, "benchmark-tasks", f"{note}\n\n{rep['per_task']}", root=root)
+    fig = blocks.relative_link(PROFILE_PNG, PAGE, root=root)
+    blocks.update_doc(PAGE, "benchmark-aggregate",
+                      f"{note}\n\n{rep['aggregate']}\n\n![performance profile]({fig})", root=root)
+    tune = tuning_table(tuning) if tuning else "(no tuning file)"
+    blocks.update_doc(PAGE, "benchmark-sdre",
+                      f"{note}\n\n{tune}\n\nGain routes of the SDRE test episodes (decisions):\n\n"
+                      f"{rep['routes']}", root=root)
+    mpc_tune = ("\n\nMPC's horizon, chosen per task on validation episodes (reset seeds from "
+                f"{seed_ranges.VALIDATION.start:,}; `mpc_tuning.json`):\n\n"
+                + mpc_tuning_table(mpc_tuning)) if mpc_tuning else ""
+    blocks.update_doc(PAGE, "benchmark-solvers", f"{note}\n\n{rep['solvers']}{mpc_tune}", root=root)
+    return root / "docs" / PAGE
+
+
+def _load_json(path: Path):
+    return json.loads(path.read_text()) if path.exists() else None
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--root", default=None, help="the repository whose pages are written "
+                                                 "(default: this one)")
+    ap.add_argument("--n-boot", type=int, default=2000)
+    ap.add_argument("--no-figure", action="store_true", help="leave the profile figure alone")
+    args = ap.parse_args(argv)
+    root = blocks.ROOT if args.root is None else Path(args.root)
+    csv_path = root / CSV
+    rep = report(csv_path, args.n_boot, figure=None if args.no_figure else root / PROFILE_PNG)
+    page = write_docs(rep, _load_json(csv_path.parent / "sdre_tuning.json"), COMMAND, root=root,
+                      csv_path=csv_path, mpc_tuning=_load_json(csv_path.parent / "mpc_tuning.json"))
+    print(f"wrote {page} and {root / 'README.md'}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
