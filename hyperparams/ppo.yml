@@ -1,5 +1,5 @@
 # rl-baselines3-zoo hyperparameters (ppo: PPO) for the tss-gym IDs.
-# GENERATED from agents/hyperparams.yaml by `python -m agents.training write-zoo`:
+# GENERATED from agents/rl/hyperparams.yaml by `python -m agents.rl write-zoo`:
 # edit that file, not this one. The zoo runs the single envs in its own DummyVecEnv
 # (train.py's vec: native is the same env batched: same episodes, faster).
 tss_gym/Libration-A-v0:

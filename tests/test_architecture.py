@@ -94,3 +94,90 @@ def test_the_checker_sees_a_circle(tmp_path, monkeypatch):
         assert "a -> b -> a" in str(e)
     else:
         raise AssertionError("the planted circle was not found")
+
+
+#: the docs machinery: no library module imports it (the docs scripts import the library)
+DOCS_CODE = ("blocks", "docs", "tss_gym.readme_blocks")
+#: the layers inside ``agents``, lowest first: a module imports only its own layer and lower ones
+#: (``agents.pretrained`` is the data folder's path, below everything)
+AGENTS_LAYERS = ("agents.pretrained", "agents.control", "agents.evaluation", "agents.rl",
+                 "agents.benchmark")
+#: the command-line entry points kept at the top of ``agents`` (``python -m agents.<name>``)
+ENTRY_POINTS = ("agents.evaluate", "agents.sweep")
+#: modules on their way out of the packages (to studies/ and docs/_scripts/), still splicing
+#: doc blocks; the list may only shrink
+MOVING_OUT = ("tss_gym.scenarios", "tss_gym.envs._measure", "agents.sdre_cases",
+              "agents.suppression_cases", "agents.robustness", "agents.curves")
+MAX_LINES = 600
+#: hand-written modules still over MAX_LINES, each with what it holds; the list may only shrink
+OVER_LIMIT = {
+    "agents/control/sdre/riccati.py": "the CARE solver routes and their compiled kernels",
+    "tss_gym/envs/rules.py": "the step rules, numpy and compiled side by side",
+    "tss_gym/envs/task.py": "the task contract",
+    "tss_gym/scenarios.py": "the paper's simulations",
+}
+
+
+def _layer(mod: str) -> int | None:
+    for i, layer in enumerate(AGENTS_LAYERS):
+        if mod == layer or mod.startswith(layer + "."):
+            return i
+    return None
+
+
+def _import_violations(names: dict, imports_of) -> list[str]:
+    """Every import of a library module that breaks the rules above (see the tests below)."""
+    bad = []
+    for mod, path in names.items():
+        if mod in MOVING_OUT:
+            continue
+        for dep in imports_of(path):
+            top = dep.split(".")[0]
+            if dep in DOCS_CODE or dep.startswith(("docs.", "tss_gym.readme_blocks")) \
+                    or top in ("blocks", "studies"):
+                bad.append(f"{mod} imports {dep} (docs code or a study)")
+            if mod.split(".")[0] != "agents" or top != "agents":
+                continue
+            if dep == "agents" and mod != "agents":
+                bad.append(f"{mod} imports the package face agents")
+            if dep in ENTRY_POINTS or any(dep.startswith(e + ".") for e in ENTRY_POINTS):
+                if mod not in ENTRY_POINTS:
+                    bad.append(f"{mod} imports the entry point {dep}")
+            lo, hi = _layer(mod), _layer(dep)
+            if lo is not None and hi is not None and hi > lo:
+                bad.append(f"{mod} imports {dep}: a higher layer ({AGENTS_LAYERS[hi]})")
+    return bad
+
+
+def test_no_library_module_imports_docs_code_studies_or_a_higher_layer():
+    """No module of tss_gym or agents imports the docs scripts, the block splicer or a study;
+    inside agents, control < evaluation < rl < benchmark (no import upwards), and neither the
+    package face nor an entry point is imported by a submodule."""
+    _, names = _graph()
+    assert "agents.control.sdre.controller" in names and "agents.benchmark.store" in names
+    bad = _import_violations(names, _imports)
+    assert not bad, bad
+    gone = [m for m in MOVING_OUT if m not in names]
+    assert not gone, f"moved out now: remove from MOVING_OUT: {gone}"
+
+
+def test_the_layer_check_sees_an_upward_import():
+    """The checks themselves: planted imports upwards, of the face and of docs code are found."""
+    planted = {"agents.control.x": {"agents.evaluation.rollout"},
+               "agents.evaluation.y": {"agents"}, "agents.rl.z": {"agents.benchmark.store"},
+               "tss_gym.w": {"tss_gym.readme_blocks"}, "agents.benchmark.v": {"studies.curves"},
+               "agents.evaluation.ok": {"agents.control.baselines"}}
+    bad = _import_violations({m: m for m in planted}, lambda m: planted[m])
+    assert len(bad) == 5 and not any(b.startswith("agents.evaluation.ok") for b in bad), bad
+
+
+def test_no_hand_written_module_over_the_line_limit():
+    files = [p for pkg in PACKAGES for p in (ROOT / pkg).rglob("*.py")
+             if not p.name.startswith("_generated")]
+    lines = {p.relative_to(ROOT).as_posix(): len(p.read_text().splitlines()) for p in files}
+    over = sorted(f"{f}: {n} lines" for f, n in lines.items()
+                  if n > MAX_LINES and f not in OVER_LIMIT)
+    assert not over, over
+    # a listed module that got under the limit (or is gone) leaves the list
+    stale = [f for f in OVER_LIMIT if lines.get(f, 0) <= MAX_LINES]
+    assert not stale, f"under {MAX_LINES} lines or moved now: remove from OVER_LIMIT: {stale}"

@@ -8,7 +8,7 @@ import pytest
 
 import tss_gym  # noqa: F401
 from agents import SDREPolicy
-from agents.policy import task_of
+from agents.control.sdre.policy import task_of
 from tss_gym.envs.vector import TSSVectorEnv
 
 ENV = "tss_gym/ClimberTransfer-A-v0"

@@ -16,7 +16,21 @@ import torch
 torch.set_num_threads(1)
 
 import tss_gym  # noqa: E402,F401
-from agents import benchmark, seeds, training  # noqa: E402
+from agents.benchmark import cli, episodes, store, tuning  # noqa: E402
+from agents.benchmark import config as bconfig  # noqa: E402
+from agents.benchmark import evaluate as bevaluate  # noqa: E402
+from agents.benchmark import report as breport  # noqa: E402
+from agents.evaluation import seeds  # noqa: E402
+from agents.rl import training  # noqa: E402
+from agents.rl.config import TrainConfig  # noqa: E402
+from tests.docs_scripts import docs_script  # noqa: E402
+
+docs_bench = docs_script("benchmark")
+
+
+def bench_evaluate(*args, printer=print, **kwargs):
+    """One benchmark evaluation of the :class:`BenchmarkConfig` of these arguments."""
+    return bevaluate.evaluate(bconfig.BenchmarkConfig(*args, **kwargs), printer=printer)
 
 ENV = "tss_gym/Libration-A-v0"
 TASK = "Libration-A-v0"
@@ -33,16 +47,17 @@ def test_resume_into_validation_range_raises(monkeypatch, tmp_path):
         raise AssertionError("envs built before the seed check")
     monkeypatch.setattr(training, "make_vec", no_envs)
     with pytest.raises(seeds.SeedRangeError, match="training range"):
-        training.train(ENV, "ppo", start + 1000, 0, tmp_path, n_envs=n_envs, resume=True,
-                       printer=lambda *a, **k: None)
+        training.train(TrainConfig(ENV, "ppo", start + 1000, 0, tmp_path, n_envs=n_envs,
+                                   resume=True), printer=lambda *a, **k: None)
     with pytest.raises(seeds.SeedRangeError):  # a fresh run from a seed at the range's end
-        training.train(ENV, "ppo", 1000, seeds.TRAINING.stop - 2, tmp_path / "b", n_envs=n_envs)
+        training.train(TrainConfig(ENV, "ppo", 1000, seeds.TRAINING.stop - 2, tmp_path / "b",
+                                   n_envs=n_envs))
 
 
 @pytest.fixture(scope="module")
 def sweep_dir(tmp_path_factory):
     """A one-run sweep directory made by agents.sweep's trial (a PPO run of a few hundred steps)."""
-    from agents.sweep import run_trial
+    from agents.rl.sweep import run_trial
     out = tmp_path_factory.mktemp("sweep")
     run_trial({"env_id": ENV, "algo": "ppo", "seed": 0, "out": str(out), "timesteps": 256,
                "hyperparams": {"n_envs": 4, "n_steps": 32, "batch_size": 64, "n_epochs": 1,
@@ -65,15 +80,15 @@ def test_evaluate_writes_rows_and_is_incremental(sweep_dir, tmp_path):
     solvers = {"optimal_episodes": 1, "mpc_episodes": 1, "mpc_horizon": MPC_H}
     if importlib.util.find_spec("casadi") is None:  # MPC and the optimum need the extra 'control'
         pytest.skip("casadi is not installed (extra 'control')")
-    res = benchmark.evaluate(sweep_dir, out, n_episodes=n, validation_episodes=2,
+    res = bench_evaluate(sweep_dir, out, n_episodes=n, validation_episodes=2,
                              grid=(0.0, 0.05), env_kwargs=TASK_KW, printer=lambda *a: None,
                              **solvers)
     rows = read_csv(out / "benchmark.csv")
-    assert set(benchmark.COLUMNS) <= set(rows[0])
+    assert set(store.COLUMNS) <= set(rows[0])
     for col in ("task", "algo", "seed", "episode", "cost", "success", "terminated", "termination"):
         assert col in rows[0]
     algos = sorted({r["algo"] for r in rows})
-    assert algos == sorted(benchmark.BASELINES + ("ppo", "mpc", "optimal"))
+    assert algos == sorted(bconfig.BASELINES + ("ppo", "mpc", "optimal"))
     assert len(rows) == n * 5 + 2 == res["rows_added"]
     assert {int(r["episode_seed"]) for r in rows} == set(seeds.TEST.seeds(n))
     # the solver baselines: the first test episode only, seed -1
@@ -98,21 +113,21 @@ def test_evaluate_writes_rows_and_is_incremental(sweep_dir, tmp_path):
         assert int(r["seed"]) == (0 if r["algo"] == "ppo" else -1)
         assert (r["termination"] == "") == (r["terminated"] == "0")
         if r["algo"].startswith("sdre"):  # every decision counted in exactly one route
-            assert sum(int(r[f"route_{k}"]) for k in benchmark.ROUTE_NAMES) == int(r["steps"])
+            assert sum(int(r[f"route_{k}"]) for k in store.ROUTE_NAMES) == int(r["steps"])
     tuned = {r["sdre_alpha"] for r in rows if r["algo"] == "sdre_tuned"}
     tuning = json.loads((out / "sdre_tuning.json").read_text())[TASK]
     assert tuned == {str(tuning["chosen_alpha_per_s"])}
     assert [p["alpha_omega0"] for p in tuning["points"]] == [0.0, 0.05]
     # the same episodes, the same numbers: the zero and SDRE rows of alpha 0 are deterministic
-    again = benchmark.play_test_episodes(benchmark.make_policy("sdre", ENV, TASK_KW), ENV, n, TASK_KW)
+    again = episodes.play_test_episodes(episodes.make_policy("sdre", ENV, TASK_KW), ENV, n, TASK_KW)
     assert [r["cost"] for r in again] == [float(r["cost"]) for r in rows if r["algo"] == "sdre"]
     # rerun: nothing new
-    res2 = benchmark.evaluate(sweep_dir, out, n_episodes=n, validation_episodes=2,
+    res2 = bench_evaluate(sweep_dir, out, n_episodes=n, validation_episodes=2,
                               grid=(0.0, 0.05), env_kwargs=TASK_KW, printer=lambda *a: None,
                               **solvers)
     assert res2["rows_added"] == 0 and len(read_csv(out / "benchmark.csv")) == len(rows)
     # the solver baselines are incremental per episode: N = 2 adds the second episode only
-    res3 = benchmark.evaluate(sweep_dir, out, n_episodes=n, validation_episodes=2,
+    res3 = bench_evaluate(sweep_dir, out, n_episodes=n, validation_episodes=2,
                               grid=(0.0, 0.05), env_kwargs=TASK_KW, printer=lambda *a: None,
                               **{**solvers, "optimal_episodes": 2, "mpc_episodes": 0})
     assert res3["rows_added"] == 1
@@ -120,20 +135,20 @@ def test_evaluate_writes_rows_and_is_incremental(sweep_dir, tmp_path):
     assert (new["algo"], new["episode"], int(new["episode_seed"])) == (
         "optimal", "1", seeds.TEST.start + 1)
     # MPC restricted to another task: no MPC row added here (the horizon is not even checked)
-    res4 = benchmark.evaluate(sweep_dir, out, n_episodes=n, validation_episodes=2,
+    res4 = bench_evaluate(sweep_dir, out, n_episodes=n, validation_episodes=2,
                               grid=(0.0, 0.05), env_kwargs=TASK_KW, printer=lambda *a: None,
                               **{**solvers, "mpc_episodes": 2, "mpc_horizon": MPC_H + 1,
                                  "mpc_tasks": ["tss_gym/FullOrbit-A-v0"]})
     assert res4["rows_added"] == 0
     # another MPC horizon than the rows' is refused, not mixed
     with pytest.raises(ValueError, match="mpc rows"):
-        benchmark.evaluate(sweep_dir, out, n_episodes=n, validation_episodes=2, grid=(0.0, 0.05),
+        bench_evaluate(sweep_dir, out, n_episodes=n, validation_episodes=2, grid=(0.0, 0.05),
                            env_kwargs=TASK_KW, printer=lambda *a: None,
                            **{**solvers, "mpc_horizon": MPC_H + 1})
     # another grid whose choice differs from the rows already written: refused, not mixed
     other = 0.05 if tuning["chosen_alpha_omega0"] == 0.0 else 0.0
     with pytest.raises(ValueError, match="sdre_tuned rows"):
-        benchmark.evaluate(sweep_dir, out, n_episodes=n, validation_episodes=2, grid=(other,),
+        bench_evaluate(sweep_dir, out, n_episodes=n, validation_episodes=2, grid=(other,),
                            env_kwargs=TASK_KW, printer=lambda *a: None)
 
 
@@ -151,15 +166,15 @@ def test_pick_uses_validation_never_test_rows(sweep_dir, tmp_path):
     out = tmp_path / "pre"
     out.mkdir()
     # test rows already in the CSV (so not re-evaluated) in which seed 1 is far better
-    benchmark.append_rows(out / "benchmark.csv", [
+    store.append_rows(out / "benchmark.csv", [
         {"task": TASK, "algo": a, "seed": s, "episode": 0, "cost": c, "success": 0,
          "terminated": 0, "termination": ""}
         for a, s, c in [("ppo", 0, 100.0), ("ppo", 1, 1.0)] + [(b, -1, 50.0)
-                                                               for b in benchmark.BASELINES]])
+                                                               for b in bconfig.BASELINES]])
     (out / "sdre_tuning.json").write_text(json.dumps({TASK: {
         "grid_omega0": [0.0], "validation_episodes": 2, "chosen_alpha_per_s": 0.0,
         "chosen_alpha_omega0": 0.0, "points": []}}))
-    res = benchmark.evaluate(sweep, out, n_episodes=1, validation_episodes=2, grid=(0.0,),
+    res = bench_evaluate(sweep, out, n_episodes=1, validation_episodes=2, grid=(0.0,),
                              env_kwargs=TASK_KW, ship=True, printer=lambda *a: None,
                              optimal_episodes=0, mpc_episodes=0)
     assert res["rows_added"] == 0
@@ -179,8 +194,8 @@ def test_tuned_alpha_chosen_on_validation_seeds_only(monkeypatch):
         k = policy.alpha / policy.task.omega0
         return np.full(n, 1.0 + abs(k - 0.1))  # best at 0.1 omega0
 
-    monkeypatch.setattr(training, "heldout_costs", fake_heldout)
-    tk = benchmark.tune_sdre_alpha(ENV, grid=(0.0, 0.05, 0.1, 0.2), n_episodes=4,
+    monkeypatch.setattr(episodes, "heldout_costs", fake_heldout)
+    tk = tuning.tune_sdre_alpha(ENV, grid=(0.0, 0.05, 0.1, 0.2), n_episodes=4,
                                    env_kwargs=TASK_KW)
     assert seen and all(s in seeds.VALIDATION for s in seen)
     assert tk["chosen_alpha_omega0"] == 0.1
@@ -203,7 +218,7 @@ def test_report_on_small_csv(tmp_path):
                       "cost": 10.0 + rng.uniform(), "success": 1, "terminated": 0,
                       "termination": ""} for e in range(4)]
     csv_path = tmp_path / "b.csv"
-    benchmark.append_rows(csv_path, rows)
+    store.append_rows(csv_path, rows)
     root = tmp_path / "repo"
     (root / "docs").mkdir(parents=True)
     page = root / "docs" / "benchmark.md"
@@ -212,7 +227,7 @@ def test_report_on_small_csv(tmp_path):
                                          "benchmark-solvers"))
                     + "outro\n")
     fig = tmp_path / "profile.png"
-    rep = benchmark.report(csv_path, n_boot=200, figure=fig)
+    rep = docs_bench.report(csv_path, n_boot=200, figure=fig)
     assert fig.stat().st_size > 0
     lines = [ln for ln in rep["per_task"].splitlines() if ln.startswith("|")]
     assert len(lines) == 2 + 2 * 5  # header + 5 policies x 2 tasks
@@ -228,7 +243,7 @@ def test_report_on_small_csv(tmp_path):
     assert "[" in agg["ppo"].split("|")[3]
     assert "sdre_tuned" not in agg and "zero" not in agg
     assert rep["routes"].count("| 20 |") == 4  # 5 decisions x 4 episodes, per task and SDRE row
-    benchmark.write_docs(rep, None, "cmd", root=root)
+    docs_bench.write_docs(rep, None, "cmd", root=root)
     text = page.read_text()
     assert text.startswith("intro\n") and text.endswith("outro\n") and "| ppo |" in text
 
@@ -252,7 +267,7 @@ def test_optimality_gap_on_synthetic_rows(tmp_path):
     rows += [_row(t, "ppo", 0, e, c) for e, c in enumerate((15.0, 60.0, 5.0, 5.0))]
     rows += [_row(t, "ppo", 1, e, c) for e, c in enumerate((10.0, 40.0, 5.0, 5.0))]
     rows += [_row(t, "mpc", -1, e, 30.0) for e in (2, 3)]  # no episode with an optimum
-    gaps = benchmark.optimality_gaps(rows)
+    gaps = breport.optimality_gaps(rows)
     assert gaps[(t, "optimal")]["gap"] == 0.0
     assert gaps[(t, "sdre_tuned")]["gap"] == pytest.approx(1.0, rel=1e-15)
     assert gaps[(t, "sdre_tuned")]["episodes"] == 2 and gaps[(t, "sdre_tuned")]["pairs"] == 2
@@ -263,8 +278,8 @@ def test_optimality_gap_on_synthetic_rows(tmp_path):
     assert (t, "mpc") not in gaps
     # the report: one row per policy with its episodes, the optimum's mean and the gap
     csv_path = tmp_path / "g.csv"
-    benchmark.append_rows(csv_path, rows)
-    rep = benchmark.report(csv_path, n_boot=50)
+    store.append_rows(csv_path, rows)
+    rep = docs_bench.report(csv_path, n_boot=50)
     by = {ln.split("|")[2].strip(): [c.strip() for c in ln.split("|")[1:-1]]
           for ln in rep["per_task"].splitlines() if ln.startswith(f"| {t} |")}
     assert list(by) == ["zero", "sdre_tuned", "mpc", "ppo", "optimal"]  # MPC beside SDRE
@@ -282,51 +297,53 @@ def test_optimality_gap_on_synthetic_rows(tmp_path):
 def test_old_csv_without_solver_columns_loads_and_is_extended(tmp_path):
     """A CSV written before the solver columns existed: read as before, and appending a row
     with them rewrites its header (old rows keep their values, the new columns empty)."""
-    old_cols = benchmark.COLUMNS[:benchmark.COLUMNS.index("solver_status")]
+    old_cols = store.COLUMNS[:store.COLUMNS.index("solver_status")]
     p = tmp_path / "old.csv"
     with p.open("w", newline="") as f:
         w = csv.DictWriter(f, fieldnames=old_cols)
         w.writeheader()
         w.writerow({k: "" for k in old_cols} | _row(TASK, "sdre", -1, 0, 7.5, route_sign=3))
-    old = benchmark.read_rows(p)
+    old = store.read_rows(p)
     assert old[0]["cost"] == "7.5" and "mpc_horizon" not in old[0]
-    assert benchmark.optimality_gaps(old) == {}
-    benchmark.append_rows(p, [_row(TASK, "mpc", -1, 0, 5.0, mpc_horizon=30, mpc_solved=40)])
+    assert breport.optimality_gaps(old) == {}
+    store.append_rows(p, [_row(TASK, "mpc", -1, 0, 5.0, mpc_horizon=30, mpc_solved=40)])
     rows = read_csv(p)
-    assert list(rows[0]) == list(benchmark.COLUMNS)
+    assert list(rows[0]) == list(store.COLUMNS)
     assert rows[0]["cost"] == "7.5" and rows[0]["route_sign"] == "3" and rows[0]["mpc_horizon"] == ""
     assert rows[1]["mpc_horizon"] == "30" and rows[1]["mpc_solved"] == "40"
     bad = tmp_path / "bad.csv"  # a file of another layout is refused, not mixed
     bad.write_text("task,cost\nx,1\n")
     with pytest.raises(ValueError, match="prefix"):
-        benchmark.append_rows(bad, [_row(TASK, "mpc", -1, 0, 5.0)])
+        store.append_rows(bad, [_row(TASK, "mpc", -1, 0, 5.0)])
 
 
 def test_cli_solver_options(monkeypatch):
     seen = {}
 
-    def fake_evaluate(*args, **kwargs):
-        seen.update(args=args, kwargs=kwargs)
+    def fake_evaluate(config, printer=print):
+        keys = ("optimal_episodes", "mpc_episodes", "mpc_horizon", "mpc_tasks", "ship_seeds",
+                "mpc_validation_episodes")
+        seen.update(args=(config.sweep_dir,), kwargs={k: getattr(config, k) for k in keys})
         return {"rows_added": 0, "wall_s": 0.0}
-    monkeypatch.setattr(benchmark, "evaluate", fake_evaluate)
-    benchmark.main(["evaluate", "--sweep", "s", "--optimal-episodes", "2", "--mpc-episodes", "0",
+    monkeypatch.setattr(cli, "evaluate", fake_evaluate)
+    cli.main(["evaluate", "--sweep", "s", "--optimal-episodes", "2", "--mpc-episodes", "0",
                     "--mpc-horizon", "12"])
     assert seen["kwargs"] == {"optimal_episodes": 2, "mpc_episodes": 0, "mpc_horizon": 12,
                               "mpc_tasks": None, "ship_seeds": False,
-                              "mpc_validation_episodes": benchmark.DEFAULT_MPC_VALIDATION_EPISODES}
-    benchmark.main(["evaluate", "--sweep", "s", "--mpc-tasks", "Libration-A-v0"])
-    assert seen["kwargs"] == {"optimal_episodes": benchmark.DEFAULT_OPTIMAL_EPISODES,
-                              "mpc_episodes": benchmark.DEFAULT_MPC_EPISODES,
-                              "mpc_horizon": benchmark.DEFAULT_MPC_HORIZON,
+                              "mpc_validation_episodes": bconfig.DEFAULT_MPC_VALIDATION_EPISODES}
+    cli.main(["evaluate", "--sweep", "s", "--mpc-tasks", "Libration-A-v0"])
+    assert seen["kwargs"] == {"optimal_episodes": bconfig.DEFAULT_OPTIMAL_EPISODES,
+                              "mpc_episodes": bconfig.DEFAULT_MPC_EPISODES,
+                              "mpc_horizon": bconfig.DEFAULT_MPC_HORIZON,
                               "mpc_tasks": ["Libration-A-v0"], "ship_seeds": False,
-                              "mpc_validation_episodes": benchmark.DEFAULT_MPC_VALIDATION_EPISODES}
-    benchmark.main(["evaluate", "--sweep", "s", "--mpc-horizon", "20", "40",
+                              "mpc_validation_episodes": bconfig.DEFAULT_MPC_VALIDATION_EPISODES}
+    cli.main(["evaluate", "--sweep", "s", "--mpc-horizon", "20", "40",
                     "--mpc-validation-episodes", "3"])
     assert seen["kwargs"]["mpc_horizon"] == (20, 40)
     assert seen["kwargs"]["mpc_validation_episodes"] == 3
     with pytest.raises(ValueError, match="optimal_episodes"):
-        benchmark._check_count("optimal_episodes", -1, 5)
-    assert benchmark._check_count("mpc_episodes", 9, 5) == 5  # at most the test episodes
+        bevaluate._check_count("optimal_episodes", -1, 5)
+    assert bevaluate._check_count("mpc_episodes", 9, 5) == 5  # at most the test episodes
 
 
 def test_headline_on_synthetic_rows(tmp_path):
@@ -339,8 +356,8 @@ def test_headline_on_synthetic_rows(tmp_path):
              for e in range(4)]
     rows += [_row(t, "mpc", -1, 0, 12.0)]
     csv_path = tmp_path / "h.csv"
-    benchmark.append_rows(csv_path, rows)
-    text = benchmark.headline(csv_path, n_boot=200)
+    store.append_rows(csv_path, rows)
+    text = docs_bench.headline(csv_path, n_boot=200)
     (line,) = [ln for ln in text.splitlines() if ln.startswith(f"| {t} |")]
     cells = [c.strip() for c in line.split("|")[1:-1]]
     assert cells[1].startswith("15 [") and cells[1].endswith("(3)")  # mean of 15, 10, 20
@@ -360,11 +377,11 @@ def test_a_successor_class_is_named_beside_its_algo(tmp_path):
              for e in range(2)]
     rows += [_row("U-v0", "ppo", s, e, 10.0 + s) for s in range(2) for e in range(2)]
     csv_path = tmp_path / "c.csv"
-    benchmark.append_rows(csv_path, rows)
-    assert benchmark.policy_labels(benchmark.read_rows(csv_path)) == {("T-v0", "sac"): "sac (TQC)"}
-    rep = benchmark.report(csv_path, n_boot=50)
+    store.append_rows(csv_path, rows)
+    assert breport.policy_labels(store.read_rows(csv_path)) == {("T-v0", "sac"): "sac (TQC)"}
+    rep = docs_bench.report(csv_path, n_boot=50)
     assert "| T-v0 | sac (TQC) |" in rep["per_task"] and "| U-v0 | sac |" in rep["per_task"]
-    text = benchmark.headline(csv_path, n_boot=50).splitlines()
+    text = docs_bench.headline(csv_path, n_boot=50).splitlines()
     col = [c.strip() for c in text[0].split("|")].index("SAC (runs)")
     (line,) = [ln for ln in text if ln.startswith("| T-v0 |")]
     assert line.split("|")[col].strip().endswith("(2) (TQC)")
@@ -374,25 +391,25 @@ def test_mpc_horizon_is_chosen_on_validation_episodes(monkeypatch, tmp_path):
     """tune_mpc_horizon plays validation seeds only, keeps every point, chooses the lowest cost,
     and resumes from a saved result without playing the saved points again."""
     pytest.importorskip("casadi", reason="casadi is not installed (extra 'control')")
-    from agents import evaluate as evaluate_module
+    from agents.benchmark import tuning as tuning_module  # where the tuning finds rollout
     played = []
-    real = evaluate_module.rollout
+    real = tuning_module.rollout
 
     def spy(policy, env, seed, record=False):
         if hasattr(policy, "horizon"):  # the MPC's (SDRE's yardstick rollouts aside)
             played.append((policy.horizon, int(seed)))
         return real(policy, env, seed, record)
-    monkeypatch.setattr(evaluate_module, "rollout", spy)
+    monkeypatch.setattr(tuning_module, "rollout", spy)
     saved = []
     kw = {"episode_steps": 6}
-    res = benchmark.tune_mpc_horizon(ENV, (3, 6), 2, kw, save=saved.append)
+    res = tuning.tune_mpc_horizon(ENV, (3, 6), 2, kw, save=saved.append)
     assert played == [(h, seeds.VALIDATION.start + i) for h in (3, 6) for i in range(2)]
     assert [p["horizon"] for p in res["points"]] == [3, 6]
     costs = {p["horizon"]: p["validation_cost"] for p in res["points"]}
     assert res["chosen_horizon"] == min(costs, key=lambda h: (costs[h], h))
-    from agents.baselines import make_sdre
+    from agents.control.baselines import make_sdre
     env = gym.make(ENV, **kw)
-    sdre = [evaluate_module.rollout(make_sdre(env), env, seeds.VALIDATION.start + i)["cost"]
+    sdre = [tuning_module.rollout(make_sdre(env), env, seeds.VALIDATION.start + i)["cost"]
             for i in range(2)]
     assert res["sdre_validation_cost"] == pytest.approx(np.mean(sdre), rel=1e-12)
     played.clear()
@@ -402,25 +419,25 @@ def test_mpc_horizon_is_chosen_on_validation_episodes(monkeypatch, tmp_path):
     # saved after every point; the first save has no choice yet
     assert len(saved) == 2 and "chosen_horizon" not in saved[0]
     played.clear()
-    again = benchmark.tune_mpc_horizon(ENV, (3, 6), 2, kw, previous=saved[0])
+    again = tuning.tune_mpc_horizon(ENV, (3, 6), 2, kw, previous=saved[0])
     assert played == [(6, seeds.VALIDATION.start), (6, seeds.VALIDATION.start + 1)]
     assert again["points"][0] == res["points"][0]
     assert again["points"][1]["costs"] == res["points"][1]["costs"]  # deterministic
     played.clear()  # another episode count is another tuning: nothing kept
-    benchmark.tune_mpc_horizon(ENV, (3,), 1, kw, previous=res)
+    tuning.tune_mpc_horizon(ENV, (3,), 1, kw, previous=res)
     assert played == [(3, seeds.VALIDATION.start)]
-    from agents.mpc import MPCPolicy
+    from agents.control.mpc.mpc import MPCPolicy
     assert all(p["rules"] == MPCPolicy.RULES for p in res["points"])
     monkeypatch.setattr(MPCPolicy, "RULES", MPCPolicy.RULES + 1)  # another formulation
     played.clear()
-    benchmark.tune_mpc_horizon(ENV, (3,), 2, kw, previous=res)
+    tuning.tune_mpc_horizon(ENV, (3,), 2, kw, previous=res)
     assert played == [(3, seeds.VALIDATION.start), (3, seeds.VALIDATION.start + 1)]
 
 
 def test_evaluate_runs_mpc_at_the_validated_horizon(sweep_dir, tmp_path, monkeypatch):
     pytest.importorskip("casadi", reason="casadi is not installed (extra 'control')")
     out = tmp_path / "pre"
-    benchmark.evaluate(sweep_dir, out, n_episodes=1, validation_episodes=2, grid=(0.0,),
+    bench_evaluate(sweep_dir, out, n_episodes=1, validation_episodes=2, grid=(0.0,),
                        env_kwargs=TASK_KW, printer=lambda *a: None, optimal_episodes=0,
                        mpc_episodes=1, mpc_horizon=(8, 4), mpc_validation_episodes=1)
     tuning = json.loads((out / "mpc_tuning.json").read_text())[TASK]
@@ -430,12 +447,12 @@ def test_evaluate_runs_mpc_at_the_validated_horizon(sweep_dir, tmp_path, monkeyp
     assert int(mpc["mpc_horizon"]) == tuning["chosen_horizon"]
     assert mpc["mpc_climber_brake"] == ""  # Libration's climber is not a state
     assert int(mpc["episode_seed"]) == seeds.TEST.start
-    from agents.mpc import MPCPolicy
+    from agents.control.mpc.mpc import MPCPolicy
     assert int(mpc["mpc_rules"]) == MPCPolicy.RULES
     # rows of another formulation of the horizon problem are refused, not mixed
     monkeypatch.setattr(MPCPolicy, "RULES", MPCPolicy.RULES + 1)
     with pytest.raises(ValueError, match="mpc rows"):
-        benchmark.evaluate(sweep_dir, out, n_episodes=1, validation_episodes=2, grid=(0.0,),
+        bench_evaluate(sweep_dir, out, n_episodes=1, validation_episodes=2, grid=(0.0,),
                            env_kwargs=TASK_KW, printer=lambda *a: None, optimal_episodes=0,
                            mpc_episodes=1, mpc_horizon=tuning["chosen_horizon"])
 
@@ -452,9 +469,9 @@ def test_tune_mpc_cli_merges_tasks_into_one_file(monkeypatch, tmp_path):
             for h in horizons], "chosen_horizon": min(horizons)}
         save(res)
         return res
-    monkeypatch.setattr(benchmark, "tune_mpc_horizon", fake)
+    monkeypatch.setattr(tuning, "tune_mpc_horizon", fake)
     out = tmp_path / "pre"
-    benchmark.main(["tune-mpc", "--env", "tss_gym/Libration-A-v0", "tss_gym/Libration-C-v0",
+    cli.main(["tune-mpc", "--env", "tss_gym/Libration-A-v0", "tss_gym/Libration-C-v0",
                     "--out", str(out), "--mpc-horizon", "7", "3", "--mpc-validation-episodes", "2"])
     saved = json.loads((out / "mpc_tuning.json").read_text())
     assert sorted(saved) == ["Libration-A-v0", "Libration-C-v0"]
@@ -462,18 +479,18 @@ def test_tune_mpc_cli_merges_tasks_into_one_file(monkeypatch, tmp_path):
     assert [c[:3] for c in calls] == [("tss_gym/Libration-A-v0", (7, 3), 2),
                                       ("tss_gym/Libration-C-v0", (7, 3), 2)]
     assert calls[0][3] is None
-    benchmark.main(["tune-mpc", "--env", "tss_gym/Libration-A-v0", "--out", str(out)])
+    cli.main(["tune-mpc", "--env", "tss_gym/Libration-A-v0", "--out", str(out)])
     assert calls[-1][3] == saved["Libration-A-v0"]  # resumed from its own entry
     assert sorted(json.loads((out / "mpc_tuning.json").read_text())) == sorted(saved)
 
 
 def test_remove_rows_of_one_task_and_policy(tmp_path):
     p = tmp_path / "b.csv"
-    benchmark.append_rows(p, [_row(TASK, "mpc", -1, 0, 5.0, mpc_horizon=30),
+    store.append_rows(p, [_row(TASK, "mpc", -1, 0, 5.0, mpc_horizon=30),
                               _row(TASK, "sdre", -1, 0, 6.0),
                               _row("Libration-C-v0", "mpc", -1, 0, 7.0, mpc_horizon=30)])
-    assert benchmark.main(["remove", "--csv", str(p), "--task", ENV, "--algo", "mpc"]) == 0
+    assert cli.main(["remove", "--csv", str(p), "--task", ENV, "--algo", "mpc"]) == 0
     rows = read_csv(p)
     assert [(r["task"], r["algo"]) for r in rows] == [(TASK, "sdre"), ("Libration-C-v0", "mpc")]
-    assert list(rows[0]) == benchmark.COLUMNS and rows[1]["mpc_horizon"] == "30"
-    assert benchmark.remove_rows(p, TASK, "mpc") == 0
+    assert list(rows[0]) == store.COLUMNS and rows[1]["mpc_horizon"] == "30"
+    assert store.remove_rows(p, TASK, "mpc") == 0

@@ -10,8 +10,8 @@ import pytest
 
 import tss_gym
 from agents import SDREPolicy
-from agents.benchmark import read_rows
-from agents.seeds import TEST
+from agents.benchmark.store import read_rows
+from agents.evaluation.seeds import TEST
 
 PRETRAINED = Path(__file__).resolve().parents[2] / "agents" / "pretrained"
 CSV = PRETRAINED / "benchmark.csv"
@@ -73,7 +73,8 @@ def test_every_task_has_five_seeds_of_100_test_episodes(rows, algo):
 def test_a_successor_class_seed_agent_replays_its_csv_row(rows):
     """Libration-C's sac runs train TQC (the yaml's algo_class): the CSV names the class, and the
     validation pick's agent, loaded by that class, replays test episode 1 to the CSV."""
-    from agents.training import algo_class, get_hyperparams
+    from agents.evaluation.loading import algo_class
+    from agents.rl.hyperparams import get_hyperparams
     cls = algo_class("sac", get_hyperparams("tss_gym/Libration-C-v0", "sac").get("algo_class"))
     pick = json.loads((PRETRAINED / "picks.json").read_text())["sac_Libration-C-v0"]
     seed = int(pick["seed"])
@@ -95,7 +96,7 @@ def test_every_task_has_mpc_rows_at_its_validated_horizon(rows):
     """MPC ran on every task, at the horizon its validation episodes chose (mpc_tuning.json),
     with the climber constraint exactly where the climber is a state, every decision counted in
     one outcome."""
-    from agents.mpc import MPCPolicy
+    from agents.control.mpc.mpc import MPCPolicy
     tuning = json.loads((PRETRAINED / "mpc_tuning.json").read_text())
     for env_id in tss_gym.ENV_IDS:
         task = env_id.split("/")[1]

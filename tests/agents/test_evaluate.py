@@ -9,9 +9,11 @@ import torch
 
 torch.set_num_threads(1)
 
-from agents.baselines import ZeroPolicy  # noqa: E402
-from agents.evaluate import (evaluate_policy_on, make_env, markdown_table, settle_index,  # noqa: E402
-                             torques_from)
+from agents.control.baselines import ZeroPolicy  # noqa: E402
+from agents.evaluation import evaluate_policy_on, make_env, settle_index  # noqa: E402
+from agents.evaluation.envs import torques_from  # noqa: E402
+from agents.evaluation.table import markdown_table  # noqa: E402
+from tests.docs_scripts import docs_script  # noqa: E402
 
 ENV = "tss_gym/Libration-A-v0"
 SHORT = {"episode_steps": 60}
@@ -90,7 +92,7 @@ def test_bad_episode_count():
 
 
 def test_sdre_on_same_cases():
-    from agents.baselines import make_sdre
+    from agents.control.baselines import make_sdre
     env = make_env(ENV, {"episode_steps": 20})
     sd = evaluate_policy_on(make_sdre(env, alpha=0.0), ENV, 2, env_kwargs={"episode_steps": 20})
     z = evaluate_policy_on(ZeroPolicy(env), ENV, 2, env_kwargs={"episode_steps": 20})
@@ -99,7 +101,7 @@ def test_sdre_on_same_cases():
 
 
 def test_readme_block_generated_in_place(tmp_path):
-    from agents.evaluate import update_readme
+    update_readme = docs_script("agents").update_readme
     readme = tmp_path / "README.md"
     readme.write_text("# x\n<!-- BEGIN agents -->\nprose\n<!-- END agents -->\ntail\n")
     update_readme("tss_gym/Libration-A-v0", "| t1 |", "eval/a.png", "cmd1", readme=readme)
@@ -125,7 +127,7 @@ def test_shipped_agent_loads_and_runs(name):
     path = root / f"{name}.zip"
     if not path.exists():
         pytest.skip(f"{path.relative_to(root.parents[1])} is not shipped (not trained yet)")
-    from agents.evaluate import load_agent
+    from agents.evaluation import load_agent
     algo, task = name.split("_", 1)
     meta = json.loads((root / f"{name}.json").read_text())
     model = load_agent(str(path))
@@ -158,8 +160,8 @@ def test_optimal_row_and_gap_column():
     every other row's gap is (cost - optimal) / optimal on the same episodes and >= 0 (the
     optimum is never worse than SDRE or zero, which seed it)."""
     pytest.importorskip("casadi", reason="casadi is not installed (extra 'control')")
-    from agents.baselines import ZeroPolicy, make_sdre
-    from agents.evaluate import add_optimal_row, markdown_table
+    from agents.control.baselines import ZeroPolicy, make_sdre
+    from agents.evaluation.optimum import add_optimal_row
     kw = {"episode_steps": 20}
     env = make_env(ENV, kw)
     results = [(lab, evaluate_policy_on(pol, ENV, 3, env_kwargs=kw))
@@ -182,7 +184,7 @@ def test_headline_table_keeps_the_optimum_apart(tmp_path):
     each policy carries its gap to it."""
     import json
 
-    from agents.evaluate import headline_table
+    headline_table = docs_script("agents").headline_table
     res = {"env_id": "tss_gym/Libration-A-v0", "results": [
         {"policy": "PPO", "cost": {"mean": 100.0, "median": 90.0}, "n_episodes": 20,
          "seed": 10000, "gap": {"mean": 0.5}},

@@ -130,7 +130,7 @@ def test_the_default_climber_brake_is_a_deceleration_the_climber_force_delivers(
     """From the radial configuration, the climber 200 km inside a limit and moving towards it at
     the speed whose stopping distance at ``default_climber_brake`` is 0.9 of the gap: the full
     opposite force stops it inside the limit (the env runs on); with zero force it crosses."""
-    from agents.mpc import default_climber_brake
+    from agents.control.mpc.mpc import default_climber_brake
     env = gym.make(env_id, episode_steps=12)
     u = env.unwrapped
     b = default_climber_brake(u.task)
@@ -152,7 +152,7 @@ def test_the_default_climber_brake_is_a_deceleration_the_climber_force_delivers(
 
 
 def test_libration_has_no_climber_brake():
-    from agents.mpc import default_climber_brake
+    from agents.control.mpc.mpc import default_climber_brake
     env = gym.make("tss_gym/Libration-A-v0")
     assert default_climber_brake(env.unwrapped.task) is None
     assert MPCPolicy(env, horizon=2).climber_brake is None
@@ -192,7 +192,7 @@ def test_the_terminal_weight_follows_a_prescribed_climber():
     """With a prescribed climber the horizon's end sees the climber elsewhere: the terminal
     weight is the LQR at the reference at that time (P_ref at t = 0, another P once the climber
     has moved); with a static model it is P_ref whatever the time."""
-    from agents.sdre import SDREController
+    from agents.control.sdre.controller import SDREController
     env = gym.make("tss_gym/ClimberTransit-A-v0")
     task = env.unwrapped.task
     mpc = MPCPolicy(env, horizon=4)

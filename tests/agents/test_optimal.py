@@ -10,7 +10,7 @@ import pytest
 pytest.importorskip("casadi", reason="casadi is not installed (extra 'control')")
 
 import tss_gym  # noqa: E402,F401
-from agents.optimal import replay, solve_optimal  # noqa: E402
+from agents.control.mpc.optimal import replay, solve_optimal  # noqa: E402
 
 TEST_START = 1_100_000_000  # agents.seeds.TEST.start
 # (id, episode_steps, seeds, env kwargs); Suppression's weight at 2e-4 1/s grows by
@@ -54,7 +54,7 @@ def test_optimum_beats_sdre_and_replays(solved, env_id):
 def test_weighted_cost_is_the_envs():
     """The episode NLP weights its cost as the env does: the per-node weights are the env's
     ``cost_weight`` at the node times (t from the reset)."""
-    from agents.optimal import episode_nlp
+    from agents.control.mpc.optimal import episode_nlp
     env = gym.make("tss_gym/Suppression-C-v0", episode_steps=40, stability_alpha=2e-4)
     task, nlp = env.unwrapped.task, episode_nlp(env)
     t = task.dt * np.arange(nlp.steps + 1)

@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 
 import tss_gym
-from agents import riccati
-from agents.sdre import SDREController
+from agents.control.sdre import riccati
+from agents.control.sdre.controller import SDREController
 
 W = tss_gym.TSSParams().orbit_rate
 
@@ -165,7 +165,7 @@ def test_lyapunov_kernel_reports_a_singular_operator():
     """``Acl' X + X Acl = -C`` has no unique solution when eigenvalues of Acl sum to zero
     (here 1 and -1): the compiled kernel says so instead of raising, and leaves ``out`` as is;
     a regular case solves the equation."""
-    from agents.riccati import _lyap_kron
+    from agents.control.sdre.riccati import _lyap_kron
     n = 2
     M, rhs = np.empty((n * n, n * n)), np.empty(n * n)
     out = np.full((n, n), 7.0)

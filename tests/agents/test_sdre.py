@@ -14,8 +14,8 @@ import scipy.linalg
 
 import tss_gym
 from agents import SDREPolicy
-from agents import riccati
-from agents.sdre import SDREController, pbh_detectable, pbh_stabilizable
+from agents.control.sdre import riccati
+from agents.control.sdre.controller import SDREController, pbh_detectable, pbh_stabilizable
 
 W = tss_gym.TSSParams().orbit_rate
 IDS = sorted(tss_gym.ENV_IDS)
@@ -106,7 +106,7 @@ def test_closed_loop_degree_of_stability(env_id, alpha_w):
 def test_fused_path_equals_separate_path(feedforward):
     """The one-call compiled path (its own Riccati solve, KKT steady state, least squares) gives
     the separate path's actions and P (numpy feedforward, solve_care)."""
-    from agents import _sdc_fast
+    from agents.control.sdre import _sdc_fast
     if not _sdc_fast.ENABLED:
         pytest.skip("no compiled path (numba missing or TSS_GYM_NUMBA=0)")
     for env_id in ("tss_gym/Libration-C-v0", "tss_gym/ClimberTransit-A-v0", "tss_gym/ClimberTransfer-A-v0"):
@@ -137,7 +137,7 @@ def test_decision_does_not_depend_on_history():
 
 
 def test_compiled_least_squares_is_pinv():
-    from agents import _sdc_fast
+    from agents.control.sdre import _sdc_fast
     if not _sdc_fast.ENABLED:
         pytest.skip("no compiled path")
     rng = np.random.default_rng(2)
@@ -192,7 +192,7 @@ def test_fallback_when_no_solution(monkeypatch):
     task, t, x, target = sampled_states("tss_gym/Libration-A-v0", n=2)
     ctrl = SDREController(task, alpha=0.05 * W, fused=False)
     a0, info0, _ = ctrl.decide(t, x, return_info=True)
-    import agents.sdre as sdre_mod
+    import agents.control.sdre.controller as sdre_mod
 
     def failing(A, B, Q, R, P0=None, **kw):
         N = A.shape[0]
@@ -295,7 +295,7 @@ def test_drift_feedforward_steady_state():
 
 def test_policy_on_vector_envs():
     """Batched observations from tss-gym's vector env and its SB3 adapter (one task shared)."""
-    from agents.sb3_vec import SB3VecEnv
+    from agents.rl.sb3_vec import SB3VecEnv
     from tss_gym.envs.vector import make_vector
     v = make_vector("tss_gym/ClimberTransfer-A-v0", num_envs=3, episode_steps=4)
     pol = SDREPolicy(v, alpha=0.05 * W)

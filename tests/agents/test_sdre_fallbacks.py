@@ -9,9 +9,10 @@ import numpy as np
 import pytest
 
 import tss_gym  # noqa: F401  (registers the IDs)
-from agents import SDREPolicy, riccati
-from agents import sdre as sdre_mod
-from agents.sdre import GAIN_ROUTES, SDREController
+from agents import SDREPolicy
+from agents.control.sdre import riccati
+from agents.control.sdre import controller as sdre_mod
+from agents.control.sdre.controller import GAIN_ROUTES, SDREController
 
 ENV = "tss_gym/Libration-A-v0"
 

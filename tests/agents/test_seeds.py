@@ -1,7 +1,7 @@
 """The protocol's seed ranges are disjoint, cover what they claim and are enforced."""
 import pytest
 
-from agents import seeds
+from agents.evaluation import seeds
 
 
 def test_ranges_are_disjoint_and_ordered():

@@ -3,7 +3,7 @@ import numpy as np
 import pytest
 from scipy import stats as st
 
-from agents import stats
+from agents.evaluation import stats
 
 
 def test_iqm_by_hand():

@@ -6,8 +6,8 @@ import pytest
 
 pytest.importorskip("ray.tune", reason="the sweep extra (ray[tune]) is not installed")
 
-from agents import seeds  # noqa: E402
-from agents.sweep import run_dir, run_trial, sweep  # noqa: E402
+from agents.evaluation import seeds  # noqa: E402
+from agents.rl.sweep import run_dir, run_trial, sweep  # noqa: E402
 
 ENV = "tss_gym/Libration-A-v0"
 KW = {"episode_steps": 12}

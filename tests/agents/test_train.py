@@ -1,4 +1,4 @@
-"""train.py / agents.training: smoke runs of PPO and SAC, checkpoints and --resume."""
+"""train.py / agents.rl.training: smoke runs of PPO and SAC, checkpoints and --resume."""
 from __future__ import annotations
 
 import json
@@ -18,10 +18,18 @@ if str(ROOT) not in sys.path:  # train.py lives at the repository root
 from stable_baselines3 import PPO, SAC  # noqa: E402
 from stable_baselines3.common.callbacks import BaseCallback  # noqa: E402
 
-from agents.baselines import ZeroPolicy  # noqa: E402
-from agents.evaluate import evaluate_policy_on, make_env  # noqa: E402
-from agents.training import (get_hyperparams, load_hyperparams_file, make_vec, parse_kv,  # noqa: E402
-                             read_checkpoint, train)
+from agents.control.baselines import ZeroPolicy  # noqa: E402
+from agents.evaluation import evaluate_policy_on, make_env  # noqa: E402
+from agents.rl import training as rl_training  # noqa: E402
+from agents.rl.checkpoints import read_checkpoint  # noqa: E402
+from agents.rl.config import TrainConfig  # noqa: E402
+from agents.rl.hyperparams import get_hyperparams, load_hyperparams_file, parse_kv  # noqa: E402
+from agents.rl.vec import make_vec  # noqa: E402
+
+
+def train(*args, callbacks=None, printer=print, **kwargs):
+    """One run of the :class:`TrainConfig` of these arguments."""
+    return rl_training.train(TrainConfig(*args, **kwargs), callbacks=callbacks, printer=printer)
 
 ENV = "tss_gym/Libration-A-v0"
 SHORT = {"episode_steps": 50}  # 50 steps of 240 s: short episodes, so a few thousand steps see many
@@ -139,7 +147,7 @@ def test_cli_default_style_run_writes_comparison(tmp_path):
     assert labels[0] == "PPO" and "zero torque" in labels
     # every policy was scored on the same held-out cases
     seeds = {tuple(e["seed"] for e in r["episodes"]) for r in comp["results"]}
-    from agents.evaluate import EVAL_SEED
+    from agents.evaluation import EVAL_SEED
     assert seeds == {(EVAL_SEED, EVAL_SEED + 1)}  # the test range's first states
     assert (out / "tb").is_dir() and any((out / "tb").rglob("events.out.tfevents*"))
 
@@ -193,7 +201,7 @@ class SignalAt(BaseCallback):
 
 
 def test_ctrl_c_checkpoints_then_resume_finishes(tmp_path):
-    from agents.training import Interrupted
+    from agents.rl.training import Interrupted
     hp = SMALL["ppo"]  # 2 envs x 256 steps = 512 per rollout
     with pytest.raises(Interrupted) as exc:
         train(ENV, "ppo", 2048, seed=4, out_dir=tmp_path, env_kwargs=SHORT, hyperparams=hp,
@@ -210,7 +218,7 @@ def test_ctrl_c_checkpoints_then_resume_finishes(tmp_path):
 def test_batched_heldout_costs_equal_the_evaluation_episodes():
     """The periodic evaluation (one batched vector env) scores the same episodes as
     agents.evaluate (one single env per episode): same seeds, same costs to rounding."""
-    from agents.training import heldout_costs
+    from agents.evaluation.heldout import heldout_costs
     model = PPO("MlpPolicy", make_env(ENV, SHORT), seed=5, device="cpu",
                 policy_kwargs={"log_std_init": 0.0})  # untrained: some nonzero torque
     costs = heldout_costs(model, ENV, 3, seed=10_000, env_kwargs=SHORT)
@@ -231,7 +239,7 @@ def test_periodic_evaluation_curve_in_run_json(tmp_path):
     curve = info["curve"]
     assert [p["steps"] for p in curve] == [0, 1024, 2048]  # start, every 1024 steps, the end
     assert all(a["learn_s"] <= b["learn_s"] for a, b in zip(curve, curve[1:]))
-    from agents.training import heldout_costs
+    from agents.evaluation.heldout import heldout_costs
     final = heldout_costs(model, ENV, 2, env_kwargs=SHORT).mean()
     assert curve[-1]["cost"] == pytest.approx(final, rel=1e-9)  # the end point is the saved policy
     assert info["eval_wall_s"] > 0 and info["vec"] == "native"
@@ -258,7 +266,7 @@ def test_resume_continues_the_curve(tmp_path):
 
 
 def test_algo_class_choices():
-    from agents.training import algo_class
+    from agents.evaluation.loading import algo_class
     assert algo_class("sac").__name__ == "SAC" and algo_class("ppo", "PPO").__name__ == "PPO"
     with pytest.raises(ValueError, match="algo_class"):
         algo_class("ppo", "SAC")

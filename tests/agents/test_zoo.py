@@ -1,4 +1,4 @@
-"""rl-baselines3-zoo compatibility: hyperparams/*.yml are agents/hyperparams.yaml, and the zoo
+"""rl-baselines3-zoo compatibility: hyperparams/*.yml are agents/rl/hyperparams.yaml, and the zoo
 trains with them."""
 from __future__ import annotations
 
@@ -10,7 +10,8 @@ from pathlib import Path
 import pytest
 import yaml
 
-from agents.training import (ZOO_ALGOS, get_hyperparams, zoo_entry, zoo_env_ids, zoo_files,
+from agents.rl.hyperparams import get_hyperparams
+from agents.rl.zoo import (ZOO_ALGOS, zoo_entry, zoo_env_ids, zoo_files,
                              zoo_yaml)
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -24,7 +25,7 @@ def test_committed_zoo_files_equal_a_fresh_generation(zoo_algo):
         assert not path.exists(), f"{path.name}: no entry trains this class any more"
         return
     assert path.read_text() == zoo_yaml(zoo_algo), (
-        f"hyperparams/{zoo_algo}.yml is stale: run python -m agents.training write-zoo")
+        f"hyperparams/{zoo_algo}.yml is stale: run python -m agents.rl write-zoo")
 
 
 def test_each_id_is_in_the_zoo_file_of_the_class_it_trains():
@@ -84,7 +85,7 @@ def test_rl_zoo3_trains_ppo_with_the_committed_file(tmp_path):
 
 
 def test_rl_zoo3_builds_sac_from_the_committed_file(tmp_path):
-    from agents.training import algo_class
+    from agents.evaluation.loading import algo_class
     zoo = yaml.safe_load((ROOT / "hyperparams" / "sac.yml").read_text())[ENV]
     n = 300  # construction and a few steps (before learning_starts): the file parses and applies
     run = _zoo_train(tmp_path, "sac", n)

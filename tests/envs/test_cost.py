@@ -32,7 +32,7 @@ def test_pd_policy_of_agents_is_the_measured_law():
     PD law on single and batched observations."""
     import gymnasium as gym
 
-    from agents.baselines import PDPolicy
+    from agents.control.baselines import PDPolicy
     for env_id in ("tss_gym/Libration-C-v0", "tss_gym/ClimberTransfer-A-v0"):
         env = gym.make(env_id)
         pol = PDPolicy(env)

@@ -74,7 +74,7 @@ def test_obs_noise_by_name():
 def test_heldout_cost_runs_the_robust_variant_as_single_envs():
     pytest.importorskip("stable_baselines3")
     from agents import SDREPolicy
-    from agents.training import heldout_costs
+    from agents.evaluation.heldout import heldout_costs
 
     env_id, kw, n = "tss_gym/RobustLibration-A-v0", {"episode_steps": 12}, 2
     env = gym.make(env_id, **kw)

@@ -15,7 +15,7 @@ import pytest
 from gymnasium.vector import AutoresetMode, SyncVectorEnv
 
 import tss_gym
-from agents.sb3_vec import make_sb3_vec_env
+from agents.rl.sb3_vec import make_sb3_vec_env
 from tss_gym import _jit
 from tss_gym.envs.vector import TSSVectorEnv, make_vector
 
