@@ -47,8 +47,9 @@ def markdown_table(results: list[tuple[str, dict]]) -> str:
     if opt is not None:
         o = opt["optimal"]
         lines.append(f"Optimal: the open-loop optimum of each episode with perfect knowledge "
-                     f"(`agents.optimal.solve_optimal`: multiple shooting, IPOPT), a bound for every "
-                     f"feedback policy up to local optimality; computed on the first {o['episodes']} "
+                     f"(`agents.control.mpc.optimal.solve_optimal`: multiple shooting, IPOPT), a "
+                     f"bound for every feedback policy up to local optimality; computed on the first "
+                     f"{o['episodes']} "
                      f"episode(s); gap = (cost - optimal) / optimal, mean over those episodes; "
                      f"IPOPT not better than its warm start (best rollout kept): {o['fallbacks']}; "
                      f"solve time {o['solve_s_mean']:.1f} s per episode (mean).")
