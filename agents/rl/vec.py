@@ -27,7 +27,7 @@ def make_vec(env_id: str, n_envs: int, seed: int, env_kwargs: dict | None = None
                              "or 'subproc'")
         from stable_baselines3.common.vec_env import VecMonitor
 
-        from .sb3_vec import make_sb3_vec_env
+        from .sb3_vec import make_sb3_vec_env  # stable-baselines3: the optional 'train' extra
         venv = make_sb3_vec_env(env_id, int(n_envs), int(seed), env_kwargs)
         return VecMonitor(venv, monitor_dir)
     from stable_baselines3.common.env_util import make_vec_env
