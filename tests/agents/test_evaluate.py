@@ -1,4 +1,4 @@
-"""agents.evaluate: determinism, metric definitions, any-object-with-predict."""
+"""agents.evaluation: determinism, metric definitions, any-object-with-predict."""
 from __future__ import annotations
 
 import math

@@ -12,7 +12,7 @@ pytest.importorskip("casadi", reason="casadi is not installed (extra 'control')"
 import tss_gym  # noqa: E402,F401
 from agents.control.mpc.optimal import replay, solve_optimal  # noqa: E402
 
-TEST_START = 1_100_000_000  # agents.seeds.TEST.start
+TEST_START = 1_100_000_000  # agents.evaluation.seeds.TEST.start
 # (id, episode_steps, seeds, env kwargs); Suppression's weight at 2e-4 1/s grows by
 # exp(2 * 2e-4 * 40 * 240) ~ 47 over the episode, so an NLP without it would miss the env's
 # cost by far more than the 1e-6 checked (its default 3.6e-6 1/s changes 40 steps by 7% only)

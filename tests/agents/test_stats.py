@@ -1,4 +1,4 @@
-"""The interval estimators of ``agents.stats`` against hand values and independent routes."""
+"""The interval estimators of ``agents.evaluation.stats`` against hand values and independent routes."""
 import numpy as np
 import pytest
 from scipy import stats as st

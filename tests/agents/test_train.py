@@ -217,7 +217,7 @@ def test_ctrl_c_checkpoints_then_resume_finishes(tmp_path):
 # ----------------------------------------------------------------------------- held-out curve
 def test_batched_heldout_costs_equal_the_evaluation_episodes():
     """The periodic evaluation (one batched vector env) scores the same episodes as
-    agents.evaluate (one single env per episode): same seeds, same costs to rounding."""
+    agents.evaluation (one single env per episode): same seeds, same costs to rounding."""
     from agents.evaluation.heldout import heldout_costs
     model = PPO("MlpPolicy", make_env(ENV, SHORT), seed=5, device="cpu",
                 policy_kwargs={"log_std_init": 0.0})  # untrained: some nonzero torque

@@ -28,7 +28,7 @@ def test_action_cost_is_not_negligible():
 
 
 def test_pd_policy_of_agents_is_the_measured_law():
-    """``agents.baselines.PDPolicy`` (SB3 predict, batched) gives the actions of the env docs'
+    """``agents.control.baselines.PDPolicy`` (SB3 predict, batched) gives the actions of the env docs'
     PD law on single and batched observations."""
     import gymnasium as gym
 
