@@ -1,9 +1,9 @@
-"""The interval estimators of ``agents.stats`` against hand values and independent routes."""
+"""The interval estimators of ``agents.evaluation.stats`` against hand values and independent routes."""
 import numpy as np
 import pytest
 from scipy import stats as st
 
-from agents import stats
+from agents.evaluation import stats
 
 
 def test_iqm_by_hand():

@@ -1,0 +1,157 @@
+"""The training loop behind ``train.py`` and the sweeps: one run of a :class:`TrainConfig`
+(hyperparameters, vector env, checkpoints and resume, held-out monitoring), saved as
+``DIR/<algo>_<task>.zip`` with ``DIR/run.json``. Checkpoints: :mod:`.checkpoints`."""
+from __future__ import annotations
+
+import json
+import math
+import signal
+import time
+from pathlib import Path
+
+from ..evaluation.loading import algo_class
+from ..evaluation.seeds import check_training_run
+from .checkpoints import make_checkpoint_callback, read_checkpoint, write_checkpoint
+from .config import TrainConfig
+from .hyperparams import ALGOS, _merge, get_hyperparams, sb3_kwargs
+from .monitor import LearningClock, make_eval_callback
+from .provenance import git_commit
+from .vec import make_vec
+
+class Interrupted(Exception):
+    """Training stopped by a signal after writing a checkpoint (continue with resume=True)."""
+
+    def __init__(self, out_dir, num_timesteps, timesteps):
+        super().__init__(f"stopped at {num_timesteps} of {timesteps} steps; checkpoint in "
+                         f"{Path(out_dir) / 'checkpoints'} (continue with --resume)")
+        self.num_timesteps = num_timesteps
+
+
+def train(config: TrainConfig, callbacks=None, printer=print):
+    """Train (or resume) the run ``config`` describes; returns (model, run_info). Saves
+    DIR/<algo>_<task>.zip. ``callbacks``: extra SB3 callbacks; ``printer``: where the progress
+    lines go.
+
+    ``vec``, ``eval_freq`` and ``eval_episodes`` default to the hyperparameters' (else
+    ``"dummy"``, 0 = no periodic evaluation, 20). With ``eval_freq > 0`` the held-out cost is
+    measured at the start, every ``eval_freq`` env steps and at the end
+    (:func:`make_eval_callback`; ``reference = (label, cost)`` is printed beside it), and
+    ``run_info["curve"]`` holds the points. ``run_info["wall_s"]`` is the learning wall time over
+    all invocations without those evaluations (``eval_wall_s``)."""
+    from stable_baselines3.common.utils import set_random_seed
+    from stable_baselines3.common.vec_env import VecNormalize
+
+    c = config
+    env_id, algo, seed, resume, command = c.env_id, c.algo, int(c.seed), c.resume, c.command
+    if algo not in ALGOS:
+        raise ValueError(f"algo = {algo!r} is not one of {ALGOS}")
+    out_dir = Path(c.out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    hp = get_hyperparams(env_id, algo, c.hyperparams)
+    # env_kwargs (the command line's) define the task and are used for evaluation too; the
+    # hyperparams' env_kwargs are training-only settings (e.g. shorter training episodes)
+    task_env_kwargs = dict(c.env_kwargs or {})
+    env_kwargs = _merge(hp.get("env_kwargs", {}) or {}, task_env_kwargs)
+    n_envs = int(c.n_envs or hp.get("n_envs", 1))
+    timesteps = int(c.timesteps if c.timesteps is not None else hp.get("n_timesteps", 100_000))
+    if timesteps < 1:
+        raise ValueError(f"timesteps = {timesteps!r} is outside the allowed range [1, inf)")
+    checkpoint_freq = int(c.checkpoint_freq if c.checkpoint_freq is not None
+                          else hp.get("checkpoint_freq", 10_000))
+    vec = c.vec or hp.get("vec", "dummy")
+    eval_freq = int(c.eval_freq if c.eval_freq is not None else hp.get("eval_freq", 0))
+    eval_episodes = int(c.eval_episodes or hp.get("eval_episodes", 20))
+    normalize = hp.get("normalize", None)
+    if normalize not in (None, False, "none", "reward"):
+        raise ValueError(f"normalize = {normalize!r} is not one of (none, reward): shipped "
+                         "agents act on raw observations")
+    cls = algo_class(algo, hp.get("algo_class"))
+    state = read_checkpoint(out_dir) if resume else None
+    if resume and state is None:
+        print(f"--resume: no checkpoint in {out_dir / 'checkpoints'}; starting from scratch")
+    start_steps = int(state["num_timesteps"]) if state else 0
+    # the protocol: every reset seed of a training run (or a resumed one) is a training seed
+    check_training_run(seed, n_envs, start_steps)
+    set_random_seed(seed + start_steps)
+    venv = make_vec(env_id, n_envs, seed + start_steps, env_kwargs, vec)
+    if normalize == "reward":
+        if state and state.get("vecnormalize"):
+            venv = VecNormalize.load(state["vecnormalize"], venv)
+        else:
+            venv = VecNormalize(venv, norm_obs=False, norm_reward=True, gamma=hp.get("gamma", 0.99))
+    tb = str(out_dir / "tb")
+    clock = LearningClock(*(float((state or {}).get(k, 0.0)) for k in
+                            ("wall_s", "eval_wall_s", "cpu_s", "eval_cpu_s")))
+    curve = list(state.get("curve") or []) if state else []
+    if state:
+        model = cls.load(state["model"], env=venv, device="cpu", tensorboard_log=tb)
+        if state.get("replay_buffer") and hasattr(model, "load_replay_buffer"):
+            model.load_replay_buffer(state["replay_buffer"])
+        if model.num_timesteps != start_steps:
+            raise RuntimeError(f"checkpoint step counter {start_steps} != model's "
+                               f"{model.num_timesteps}")
+    else:
+        model = cls(hp.get("policy", "MlpPolicy"), venv, seed=seed, device="cpu",
+                    tensorboard_log=tb, verbose=c.verbose, **sb3_kwargs(hp))
+    clock.start()
+    commit_at_start = (state or {}).get("git_commit_at_start") or git_commit()
+    history = (list(state.get("command_history") or ([state["command"]] if state.get("command")
+                                                      else [])) if state else [])
+    history.append(command or f"train({env_id!r}, {algo!r}, {timesteps}, seed={seed})")
+    settings = {"env_id": env_id, "algo": algo, "seed": int(seed), "timesteps": timesteps,
+                "n_envs": n_envs, "env_kwargs": env_kwargs, "task_env_kwargs": task_env_kwargs,
+                "vec": vec, "eval_freq": eval_freq, "eval_episodes": eval_episodes,
+                "hyperparams": _jsonable(hp), "command": command, "command_history": history,
+                "git_commit_at_start": commit_at_start}
+    extra = lambda: {**clock.state(), "curve": curve, **settings}  # noqa: E731
+    remaining = timesteps - model.num_timesteps
+    if remaining > 0:
+        ckpt = make_checkpoint_callback(out_dir, checkpoint_freq, extra)
+        cb = [ckpt] + list(callbacks or [])
+        if eval_freq > 0:  # before the checkpoint: it then holds the point at its own instant
+            cb.insert(0, make_eval_callback(env_id, eval_freq, eval_episodes, timesteps, clock,
+                                            task_env_kwargs, c.reference, curve, printer))
+        # Ctrl-C / SIGTERM: checkpoint at the next consistent instant, then stop (resumable)
+        def _request_stop(signum, frame):
+            if ckpt.stop_requested:  # second signal: give up at once
+                raise KeyboardInterrupt
+            ckpt.stop_requested = True
+            print(f"\nsignal {signum}: checkpointing and stopping (resume with --resume)",
+                  flush=True)
+
+        old = {}
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            try:
+                old[sig] = signal.signal(sig, _request_stop)
+            except ValueError:  # not the main thread
+                pass
+        try:
+            model.learn(remaining, callback=cb, reset_num_timesteps=state is None,
+                        tb_log_name=algo, progress_bar=c.progress_bar)
+        finally:
+            for sig, h in old.items():
+                signal.signal(sig, h)
+        if ckpt.stopped_at is not None:
+            raise Interrupted(out_dir, ckpt.stopped_at, timesteps)
+    times = clock.state()
+    final = out_dir / f"{algo}_{env_id.split('/')[-1]}.zip"
+    model.save(final)
+    write_checkpoint(model, out_dir, {**times, "curve": curve, **settings})
+    info = {**settings, "num_timesteps": int(model.num_timesteps),
+            **{k: round(v, 3) for k, v in times.items()}, "curve": curve,
+            "resumed_from": start_steps if state else None, "git_commit": git_commit(),
+            "model": final.name, "finished_at": time.strftime("%Y-%m-%dT%H:%M:%S")}
+    (out_dir / "run.json").write_text(json.dumps(info, indent=1))
+    return model, info
+
+
+def _jsonable(o):
+    if isinstance(o, dict):
+        return {k: _jsonable(v) for k, v in o.items()}
+    if isinstance(o, (list, tuple)):
+        return [_jsonable(v) for v in o]
+    if isinstance(o, float) and not math.isfinite(o):
+        return str(o)
+    if isinstance(o, (int, float, str, bool)) or o is None:
+        return o
+    return str(o)
