@@ -3,8 +3,11 @@ of SAC), and :func:`algo_class`, the class a training run's hyperparameters name
 from __future__ import annotations
 
 import json
-import zipfile
 from pathlib import Path
+
+from ..control.residual import ResidualPolicy, ResidualSpec
+from ..pretrained.manifest import is_shipped, verify
+from ..pretrained.sb3_zip import load_for_acting, read_data
 
 
 def algo_class(algo: str, name: str | None = None):
@@ -22,31 +25,64 @@ def algo_class(algo: str, name: str | None = None):
     return getattr(sb3_contrib, name)
 
 
+#: The policy module an SB3 zip names -> (algo, class name) that loads it.
+POLICY_MODULES = {
+    "stable_baselines3.common.policies": ("ppo", None),
+    "stable_baselines3.sac.policies": ("sac", None),
+    "sb3_contrib.tqc.policies": ("sac", "TQC"),
+    "sb3_contrib.crossq.policies": ("sac", "CrossQ"),
+}
+
+
 def saved_class_module(path) -> str:
     """The module of the policy class an SB3 zip was saved with (e.g. ``sb3_contrib.tqc.policies``),
-    from its ``data`` entry; '' if the zip does not say."""
-    try:
-        with zipfile.ZipFile(path) as z:
-            data = json.loads(z.read("data"))
-        return str(data.get("policy_class", {}).get("__module__", ""))
-    except (OSError, KeyError, ValueError, zipfile.BadZipFile):
-        return ""
+    from its ``data`` entry (nothing unpickled); ``ValueError`` naming the file when it is not an
+    SB3 zip."""
+    return str(read_data(path).get("policy_class", {}).get("__module__", ""))
 
 
-def load_agent(path: str, env=None):
-    """Load an SB3 zip: an sb3-contrib class (TQC, CrossQ) where the zip's policy class comes from
-    one, else PPO or SAC, read from the file name (ppo_/sac_...) or tried."""
-    from stable_baselines3 import PPO, SAC
+def class_of_zip(path):
+    """The algorithm class that loads the zip at ``path``, from the policy module it names."""
     module = saved_class_module(path)
-    if module.startswith("sb3_contrib."):
-        name = {"tqc": "TQC", "crossq": "CrossQ"}.get(module.split(".")[1], module)
-        return algo_class("sac", name).load(path, device="cpu")  # raises for another class
-    name = Path(path).name.lower()
-    order = [SAC, PPO] if name.startswith("sac") else [PPO, SAC]
-    err = None
-    for cls in order:
-        try:
-            return cls.load(path, device="cpu")
-        except Exception as e:  # wrong class for this file
-            err = e
-    raise ValueError(f"could not load {path} as PPO or SAC: {err}")
+    if module not in POLICY_MODULES:
+        raise ValueError(f"{path}: policy class from {module!r}; load_agent knows "
+                         f"{sorted(POLICY_MODULES)}")
+    return algo_class(*POLICY_MODULES[module])
+
+
+def residual_spec_of(path) -> ResidualSpec | None:
+    """The residual spec a run records beside its zip (``<name>.json``'s ``residual``), if any."""
+    record = Path(path).with_suffix(".json")
+    if not record.is_file():
+        return None
+    spec = json.loads(record.read_text()).get("residual")
+    return None if spec is None else ResidualSpec.from_dict(spec)
+
+
+def load_agent(path, env=None, allow_pickle: bool = False):
+    """A policy with SB3's ``predict`` from the zip at ``path``.
+
+    - A shipped file (under ``agents/pretrained``) must match ``MANIFEST.sha256``
+      (:func:`agents.pretrained.manifest.verify`, ``ManifestError`` otherwise).
+    - The zip is rebuilt for acting without unpickling anything
+      (:func:`agents.pretrained.sb3_zip.load_for_acting`): loading an agent from elsewhere runs
+      none of its code. ``allow_pickle=True`` uses SB3's own load instead, which **executes the
+      file's pickled objects**: only for files you trust (a custom policy class, say).
+    - The class comes from the policy module the zip names (PPO, SAC, TQC, CrossQ).
+    - A residual run (its record names a ``residual`` base) comes back as a
+      :class:`~agents.rl.residual.ResidualPolicy` on that base; it needs ``env``.
+    ``env``: the spaces must equal the saved ones."""
+    path = Path(path)
+    if not path.is_file():
+        raise ValueError(f"path = {str(path)!r}: no such file")
+    if is_shipped(path):
+        verify(path)
+    cls = class_of_zip(path)
+    model = cls.load(str(path), device="cpu") if allow_pickle else load_for_acting(path, cls, env)
+    spec = residual_spec_of(path)
+    if spec is None:
+        return model
+    if env is None:
+        raise ValueError(f"{path} is a residual agent on {spec.base}: load_agent(path, env) needs "
+                         "the env its base acts on")
+    return ResidualPolicy(model, spec, env)

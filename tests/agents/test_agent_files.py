@@ -8,13 +8,13 @@ import zipfile
 import numpy as np
 import pytest
 
-from agents.evaluation import manifest
-from agents.evaluation.manifest import ManifestError, read_manifest, sha256, verify
+from agents.pretrained import manifest
+from agents.pretrained.manifest import ManifestError, read_manifest, sha256, verify
 
 pytest.importorskip("stable_baselines3")
 from stable_baselines3 import PPO, SAC  # noqa: E402
 
-from agents.evaluation.sb3_zip import UnsafeAgentFile, load_for_acting, read_data  # noqa: E402
+from agents.pretrained.sb3_zip import UnsafeAgentFile, load_for_acting, read_data  # noqa: E402
 
 ROOT = manifest.PRETRAINED
 TOP = sorted(ROOT.glob("*.zip"))
@@ -138,3 +138,60 @@ def test_the_env_spaces_must_match():
     with pytest.raises(ValueError, match="observation_space"):
         load_for_acting(ROOT / "ppo_Libration-A-v0.zip", PPO, env=env)
     assert sha256(ROOT / "ppo_Libration-A-v0.zip") == read_manifest()["ppo_Libration-A-v0.zip"]
+
+
+def test_load_agent_refuses_a_changed_shipped_file(tmp_path, monkeypatch):
+    """load_agent checks a shipped file against the manifest before reading it."""
+    from agents.evaluation import loading
+
+    root = tmp_path / "pretrained"
+    root.mkdir()
+    path = root / "ppo_Libration-A-v0.zip"
+    shutil.copy(ROOT / path.name, path)
+    manifest.write_manifest(root)
+    monkeypatch.setattr(loading, "is_shipped", lambda p: manifest.is_shipped(p, root))
+    monkeypatch.setattr(loading, "verify", lambda p: verify(p, root))
+    assert loading.load_agent(path) is not None
+    data = bytearray(path.read_bytes())
+    data[-10] ^= 0x01
+    path.write_bytes(bytes(data))
+    with pytest.raises(ManifestError):
+        loading.load_agent(path)
+
+
+def test_load_agent_names_an_unknown_policy_module(tmp_path):
+    from agents.evaluation.loading import load_agent
+
+    bad = tmp_path / "odd.zip"
+    _rewrite_data(ROOT / "ppo_Libration-A-v0.zip", bad,
+                  lambda d: d["policy_class"].update(__module__="my.policies"))
+    with pytest.raises(ValueError, match="my.policies"):
+        load_agent(bad)
+    with pytest.raises(ValueError, match="no such file"):
+        load_agent(tmp_path / "absent.zip")
+
+
+def test_a_residual_run_loads_as_its_policy(tmp_path):
+    """A zip whose record names a residual base loads, in one call, into a policy acting on the
+    ID's own observations: a fresh residual (zero head) acts as SDRE exactly."""
+    import gymnasium as gym
+
+    import tss_gym  # noqa: F401
+    from agents import SDREPolicy
+    from agents.control.residual import ResidualPolicy
+    from agents.evaluation.loading import load_agent
+    from agents.rl.residual import zero_residual_head
+
+    env = gym.make("tss_gym/Libration-A-v0")
+    model = PPO("MlpPolicy", env, n_steps=16, batch_size=16, seed=0, device="cpu")
+    zero_residual_head(model)
+    path = tmp_path / "ppo_residual_Libration-A-v0.zip"
+    model.save(path)
+    path.with_suffix(".json").write_text(json.dumps(
+        {"residual": {"base": "sdre", "alpha": 0.0, "scale": 0.3}}))
+    with pytest.raises(ValueError, match="needs the env"):
+        load_agent(path)
+    policy = load_agent(path, env)
+    assert isinstance(policy, ResidualPolicy)
+    obs, _ = env.reset(seed=1_000_000_001)
+    np.testing.assert_array_equal(policy.predict(obs)[0], SDREPolicy(env).predict(obs)[0])

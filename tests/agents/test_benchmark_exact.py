@@ -122,8 +122,8 @@ def test_every_shipped_pick_replays_its_csv_row(rows, name):
     """The shipped zip (the validation pick) replays its seed's test episode 0 to the CSV's cost,
     loaded by the class its rows name and without unpickling (agents.evaluation.sb3_zip)."""
     pytest.importorskip("stable_baselines3")
-    from agents.evaluation.sb3_zip import load_for_acting
-    from agents.training import algo_class
+    from agents.pretrained.sb3_zip import load_for_acting
+    from agents.evaluation.loading import algo_class
 
     algo, task = name.split("_", 1)
     seed = int(_json("picks.json")[name]["seed"])

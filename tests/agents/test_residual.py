@@ -9,10 +9,10 @@ import torch  # noqa: E402
 from stable_baselines3 import PPO, SAC  # noqa: E402
 
 import tss_gym  # noqa: F401,E402
-from agents.policy import SDREPolicy  # noqa: E402
+from agents import SDREPolicy  # noqa: E402
 from agents.rl.residual import (ResidualPolicy, ResidualSpec, actor_parameters, combine,  # noqa: E402
                                 make_critic_warmup, make_residual_vec_env, zero_residual_head)
-from agents.sb3_vec import make_sb3_vec_env  # noqa: E402
+from agents.rl.sb3_vec import make_sb3_vec_env  # noqa: E402
 
 ENV = "tss_gym/Libration-A-v0"
 torch.set_num_threads(1)

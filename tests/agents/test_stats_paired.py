@@ -4,7 +4,7 @@ import math
 import numpy as np
 import pytest
 
-from agents.stats import (iqm, log_cost_ratio, mean_relative_gap, paired_interval,
+from agents.evaluation.stats import (iqm, log_cost_ratio, mean_relative_gap, paired_interval,
                           paired_win_rate, probability_of_improvement, ratio_profile,
                           stratified_bootstrap)
 

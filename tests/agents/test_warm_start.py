@@ -8,9 +8,9 @@ import torch  # noqa: E402
 from stable_baselines3 import PPO, SAC  # noqa: E402
 
 import tss_gym  # noqa: F401,E402
-from agents.policy import SDREPolicy  # noqa: E402
+from agents import SDREPolicy  # noqa: E402
 from agents.rl.warm_start import clone, collect, returns_to_go  # noqa: E402
-from agents.sb3_vec import make_sb3_vec_env  # noqa: E402
+from agents.rl.sb3_vec import make_sb3_vec_env  # noqa: E402
 
 torch.set_num_threads(1)
 ENV = "tss_gym/Libration-A-v0"

@@ -38,6 +38,8 @@ import weakref
 import numpy as np
 
 from ...pretrained import PRETRAINED
+from ...pretrained.manifest import verify
+from ...pretrained.sb3_zip import load_for_acting
 from ..baselines import ZeroPolicy
 from ..sdre.policy import SDREPolicy
 
@@ -163,7 +165,8 @@ def shipped_ppo(env):
         from stable_baselines3 import PPO
     except ImportError:
         return None
-    return PPO.load(str(path), device="cpu")
+    verify(path)  # a shipped file that differs from MANIFEST.sha256 is refused, not loaded
+    return load_for_acting(path, PPO, env)
 
 
 # ------------------------------------------------------------------------------- the NLP

@@ -10,7 +10,7 @@ from __future__ import annotations
 import hashlib
 from pathlib import Path
 
-PRETRAINED = Path(__file__).resolve().parents[1] / "pretrained"
+from . import PRETRAINED
 MANIFEST_NAME = "MANIFEST.sha256"
 
 
@@ -71,7 +71,7 @@ def verify(path, root=PRETRAINED) -> str:
     listed = read_manifest(root).get(name)
     if listed is None:
         raise ManifestError(f"{path} is not listed in {Path(root) / MANIFEST_NAME}; a shipped "
-                            "agent must be (python -m agents.evaluation.manifest --write after "
+                            "agent must be (python -m agents.pretrained.manifest --write after "
                             "shipping)")
     digest = sha256(path)
     if digest != listed:
