@@ -15,7 +15,7 @@ from .checkpoints import make_checkpoint_callback, read_checkpoint, write_checkp
 from .config import TrainConfig
 from .hyperparams import ALGOS, _merge, get_hyperparams, sb3_kwargs
 from .monitor import LearningClock, make_eval_callback
-from .provenance import git_commit
+from .provenance import git_commit_or_reason
 from .vec import make_vec
 
 class Interrupted(Exception):
@@ -94,7 +94,9 @@ def train(config: TrainConfig, callbacks=None, printer=print):
         model = cls(hp.get("policy", "MlpPolicy"), venv, seed=seed, device="cpu",
                     tensorboard_log=tb, verbose=c.verbose, **sb3_kwargs(hp))
     clock.start()
-    commit_at_start = (state or {}).get("git_commit_at_start") or git_commit()
+    commit_at_start, commit_note = (((state or {}).get("git_commit_at_start"), None)
+                                    if (state or {}).get("git_commit_at_start")
+                                    else git_commit_or_reason())
     history = (list(state.get("command_history") or ([state["command"]] if state.get("command")
                                                       else [])) if state else [])
     history.append(command or f"train({env_id!r}, {algo!r}, {timesteps}, seed={seed})")
@@ -134,12 +136,15 @@ def train(config: TrainConfig, callbacks=None, printer=print):
         if ckpt.stopped_at is not None:
             raise Interrupted(out_dir, ckpt.stopped_at, timesteps)
     times = clock.state()
+    commit_at_end, end_note = git_commit_or_reason()
+    if commit_note or end_note:  # shown in the run's record, never dropped
+        settings["git_commit_unknown"] = "; ".join(n for n in (commit_note, end_note) if n)
     final = out_dir / f"{algo}_{env_id.split('/')[-1]}.zip"
     model.save(final)
     write_checkpoint(model, out_dir, {**times, "curve": curve, **settings})
     info = {**settings, "num_timesteps": int(model.num_timesteps),
             **{k: round(v, 3) for k, v in times.items()}, "curve": curve,
-            "resumed_from": start_steps if state else None, "git_commit": git_commit(),
+            "resumed_from": start_steps if state else None, "git_commit": commit_at_end,
             "model": final.name, "finished_at": time.strftime("%Y-%m-%dT%H:%M:%S")}
     (out_dir / "run.json").write_text(json.dumps(info, indent=1))
     return model, info

@@ -77,6 +77,13 @@ class SDREPolicy:
         if obs.shape[-1:] != (self.observation_dim,) or obs.ndim > 2:
             raise ValueError(f"observation has shape {obs.shape}; expected ({self.observation_dim},) "
                              f"or (n, {self.observation_dim})")
+        if not np.isfinite(obs).all():
+            rows, cols = np.nonzero(~np.isfinite(np.atleast_2d(obs)))
+            bad = sorted(set(cols[rows == rows[0]].tolist()))
+            names = [self.task.obs_names[c] for c in bad] if self.task.obs_names else []
+            where = (f"entries {bad}" if obs.ndim == 1 else f"row {int(rows[0])}, entries {bad}")
+            raise ValueError(f"observation is not finite at {where} {names}: SDRE decides on "
+                             "finite observations only")
         single = obs.ndim == 1
         obs2 = obs[None] if single else obs
         if episode_start is not None:
