@@ -7,7 +7,8 @@ from .params import TSSParams
 
 __version__ = "0.1.0"
 
-#: Registered ID -> (entry point, formulation).
+#: Registered ID -> (entry point, formulation): the ten ``-v0`` IDs, then the ``-v1`` IDs of
+#: :data:`V1_KWARGS` (their registrations add those kwargs, :data:`ID_KWARGS`).
 ENV_IDS = {
     f"tss_gym/{task}-{f}-v0": (f"tss_gym.envs.{module}:{cls}", f)
     for task, module, cls in (("Libration", "libration", "LibrationEnv"),
@@ -17,6 +18,21 @@ ENV_IDS = {
                               ("Suppression", "suppression", "SuppressionEnv"))
     for f in ("A", "C")
 }
+
+#: What a task's ``-v1`` changes over its ``-v0`` (kwargs of the same env class; dynamics, cost
+#: and start unchanged, ``docs/envs.md``, "Versions"): Suppression observes the episode clock
+#: (its cost weight exp(2 alpha t) makes the cost to come depend on t); FullOrbit ends at the
+#: circular tasks' angle bound, 60 deg (``tss_gym.envs.task.DEFAULT_ANGLE_BOUND``, kept here so
+#: that registering imports no env module; ``tests/envs/test_v1.py`` checks it).
+V1_KWARGS = {"FullOrbit": {"angle_bound": 1.0471975511965976},
+             "Suppression": {"observe_clock": True}}
+
+#: Registered ID -> its registration's kwargs beyond the formulation (empty for the ``-v0`` IDs).
+ID_KWARGS = {env_id: {} for env_id in ENV_IDS}
+for _task, _kw in V1_KWARGS.items():
+    for _f in ("A", "C"):
+        ENV_IDS[f"tss_gym/{_task}-{_f}-v1"] = ENV_IDS[f"tss_gym/{_task}-{_f}-v0"]
+        ID_KWARGS[f"tss_gym/{_task}-{_f}-v1"] = dict(_kw)
 
 #: Robust variant ID -> (entry point, formulation, extra kwargs): each task of :data:`ENV_IDS`
 #: with the truth drawn anew at each reset, sensor noise, a one-step action delay, actuator lag,
@@ -56,15 +72,17 @@ _OBS_NAMES.update(Suppression=_OBS_NAMES["Libration"], ClimberTransfer=_OBS_NAME
 
 
 def robust_kwargs(task: str) -> dict:
-    """The extra kwargs of ``tss_gym/Robust<task>-<F>-v0`` (``task``: e.g. ``'Libration'``)."""
+    """The robust options of ``tss_gym/Robust<task>-<F>-v<n>`` (``task``: e.g. ``'Libration'``;
+    the variant of a ``-v1`` ID also has that ID's :data:`ID_KWARGS`)."""
     names = _OBS_NAMES[task]
     noise = {n: v for n, v in ROBUST_OBS_NOISE.items() if n in names}
     return {**ROBUST_OPTIONS, "randomize": dict(ROBUST_OPTIONS["randomize"]), "obs_noise": noise}
 
 
 for _env_id, (_entry, _f) in ENV_IDS.items():
-    _task = _env_id.split("/")[1].rsplit("-", 2)[0]
-    ROBUST_IDS[f"tss_gym/Robust{_task}-{_f}-v0"] = (_entry, _f, robust_kwargs(_task))
+    _task, _, _version = _env_id.split("/")[1].rsplit("-", 2)
+    ROBUST_IDS[f"tss_gym/Robust{_task}-{_f}-{_version}"] = (
+        _entry, _f, {**ID_KWARGS[_env_id], **robust_kwargs(_task)})
 
 #: Episode length in orbits of the tasks whose horizon is not the default two orbits (kept here,
 #: not imported from the task file, so that registering imports no dynamics);
@@ -92,7 +110,8 @@ def register_envs() -> None:
             orbits = _ORBITS.get(cls, DEFAULT_ORBITS)
             steps = default_episode_steps(TSSParams.for_formulation(formulation).orbit_rate,
                                           orbits=orbits)
-            gym.register(id=env_id, entry_point=entry_point, kwargs={"formulation": formulation},
+            gym.register(id=env_id, entry_point=entry_point,
+                         kwargs={"formulation": formulation, **ID_KWARGS[env_id]},
                          max_episode_steps=steps,
                          vector_entry_point=f"tss_gym.envs.vector:{cls[:-3]}VectorEnv")
     for env_id, (entry_point, formulation, extra) in ROBUST_IDS.items():
@@ -106,4 +125,4 @@ def register_envs() -> None:
 
 register_envs()
 
-__all__ = ["TSSParams", "ENV_IDS", "ROBUST_IDS", "register_envs"]
+__all__ = ["TSSParams", "ENV_IDS", "ID_KWARGS", "V1_KWARGS", "ROBUST_IDS", "register_envs"]

@@ -15,6 +15,9 @@ from agents.seeds import TEST
 
 PRETRAINED = Path(__file__).resolve().parents[2] / "agents" / "pretrained"
 CSV = PRETRAINED / "benchmark.csv"
+#: The IDs the committed benchmark covers: the -v0 ones (its agents were trained on them; the
+#: -v1 IDs join this list when their rows are committed).
+BENCHMARKED_IDS = [env_id for env_id in tss_gym.ENV_IDS if env_id.endswith("-v0")]
 
 
 @pytest.fixture(scope="module")
@@ -57,7 +60,7 @@ def test_sdre_baseline_replays_its_csv_row(rows):
 
 @pytest.mark.parametrize("algo", ["ppo", "sac"])
 def test_every_task_has_five_seeds_of_100_test_episodes(rows, algo):
-    for env_id in tss_gym.ENV_IDS:
+    for env_id in BENCHMARKED_IDS:
         task = env_id.split("/")[1]
         runs = [r for r in rows if r["task"] == task and r["algo"] == algo]
         seeds = {int(r["seed"]) for r in runs}
@@ -97,7 +100,7 @@ def test_every_task_has_mpc_rows_at_its_validated_horizon(rows):
     one outcome."""
     from agents.mpc import MPCPolicy
     tuning = json.loads((PRETRAINED / "mpc_tuning.json").read_text())
-    for env_id in tss_gym.ENV_IDS:
+    for env_id in BENCHMARKED_IDS:
         task = env_id.split("/")[1]
         mpc = [r for r in rows if r["task"] == task and r["algo"] == "mpc"]
         assert mpc, task

@@ -79,6 +79,12 @@ class FullOrbitEnv(TSSEnv):
     None: no bound), or the integration fails; truncated after ``episode_steps`` (718: two orbits
     2 pi / omega0 at 240 s; the free orbit's period is close to it).
 
+    ``FullOrbit-<F>-v1`` is this env with ``angle_bound`` 60 deg, the circular tasks' bound
+    (``DEFAULT_ANGLE_BOUND``): a tumbling system ends with the early-end penalty (its ``c_bound``
+    is the same as without a bound) instead of running on with rates, and so a cost, that grow
+    without limit; within the bound the angle features stay in ``+-10.5`` and do not wrap, as on
+    the circular tasks. Dynamics, cost, start and observation are those of ``-v0``.
+
     ## Arguments
     As :class:`~tss_gym.envs.climber_transfer.ClimberTransferEnv` (``formulation``, ``params``,
     ``torque_limit``, ``climber_force_limit``, ``dt``, ``substeps``, ``episode_steps``,

@@ -7,9 +7,11 @@ from ..dynamics import CircularModel
 from .base import TSSEnv
 from .task import (ANGLE_SCALE, DEFAULT_ANGLE_BOUND, DEFAULT_DT, DEFAULT_INIT_ANGLE,
                    DEFAULT_INIT_RATE, DEFAULT_SUBSTEPS, DEFAULT_TORQUE_LIMIT, OBS_LIMIT, RATE_SCALE,
-                   TaskContract, TaskSpec, check_stability_alpha, validate_common, weight_matrix)
+                   TaskContract, TaskSpec, check_bool, check_stability_alpha, validate_common,
+                   weight_matrix)
 
 ANGLE_NAMES = ("theta1/0.1", "theta2/0.1", "theta1_dot/(0.1 omega0)", "theta2_dot/(0.1 omega0)")
+CLOCK_NAME = "t/(episode_steps dt)"  #: the episode clock feature (as ClimberTransit's)
 
 
 def angle_task_parts(params):
@@ -54,6 +56,9 @@ class LibrationEnv(TSSEnv):
     | 3 | ``theta2_dot / (0.1 omega0)`` | rad/s |
 
     The reduced model is time-invariant, so this is Markov; ``task.decode`` returns ``t = 0``.
+    ``observe_clock=True`` appends the episode clock ``t / (episode_steps dt)`` (in [0, 1]), and
+    ``task.decode`` then returns ``t``: with a cost weight ``exp(2 stability_alpha t)`` the cost
+    still to come depends on ``t``, which the four features alone do not give.
 
     ## Rewards
     ``e = x / scale`` (the observation above, unclipped), ``a`` the clipped action; cost rate per
@@ -89,6 +94,7 @@ class LibrationEnv(TSSEnv):
     | ``l1_fixed`` | L/2 | m, climber position |
     | ``stability_alpha`` | 0 | 1/s, cost weight ``exp(2 stability_alpha t)`` (``TSSEnv``) |
     | ``slack_terminates`` | False | True: a slack tether segment ends the episode (``'tether_slack'``) |
+    | ``observe_clock`` | False | True: the observation ends with the episode clock ``t / (episode_steps dt)`` in [0, 1] |
     | ``obs_noise`` | None | std per observation entry (scaled units; scalar or (obs_dim,)) |
     | ``action_delay`` | 0 | whole steps between a command and its application |
     | ``actuator_lag`` | 0 | s, first-order lag time constant of the actuators (0: none) |
@@ -112,8 +118,10 @@ def libration_contract(formulation: str = "A", params=None,
                        angle_bound: float | None = DEFAULT_ANGLE_BOUND, Q=None, R=None,
                        l1_fixed: float | None = None,
                        stability_alpha: float = 0.0,
-                       slack_terminates: bool = False, **sensing) -> TaskContract:
-    """The contract of :class:`LibrationEnv` (its kwargs, validated)."""
+                       slack_terminates: bool = False, observe_clock: bool = False,
+                       **sensing) -> TaskContract:
+    """The contract of :class:`LibrationEnv` (its kwargs, validated). ``observe_clock``: the
+    observation ends with the episode clock ``t / (episode_steps dt)``."""
     (formulation, params, dt, substeps, torque_limit, episode_steps, angle_bound, init_angle,
      init_rate) = validate_common(dt=dt, substeps=substeps, torque_limit=torque_limit,
                                   episode_steps=episode_steps, angle_bound=angle_bound,
@@ -123,11 +131,15 @@ def libration_contract(formulation: str = "A", params=None,
         l1_fixed = params.check_l1(l1_fixed, "l1_fixed")
     model = CircularModel(params, formulation, climber="fixed", l1_fixed=l1_fixed)
     scale, off, osc, lo, hi, names = angle_task_parts(params)
+    clock = None
+    if check_bool("observe_clock", observe_clock):
+        clock = episode_steps * dt
+        names, lo, hi = names + (CLOCK_NAME,), np.append(lo, 0.0), np.append(hi, 1.0)
     task = TaskSpec(model, dt, substeps, [0, 1], [torque_limit] * 2, scale,
                     weight_matrix("Q", Q, 4, 1.0, positive=False),
                     weight_matrix("R", R, 2, 1.0, positive=True), np.zeros(4),
                     obs_index=[0, 1, 2, 3], obs_offset=off, obs_scale=osc, obs_low=lo,
-                    obs_high=hi, obs_names=names,
+                    obs_high=hi, obs_names=names, clock=clock,
                     stability_alpha=check_stability_alpha(stability_alpha, episode_steps, dt))
     return TaskContract.build(task, episode_steps=episode_steps, angle_bound=angle_bound,
                               base_state=np.zeros(4), init_angle=init_angle, init_rate=init_rate,

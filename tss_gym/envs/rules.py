@@ -178,7 +178,8 @@ I_PRESCRIBED_OBS = 9  # 1: the observation carries the prescribed climber and th
 I_TARGET_OBS = 10  # 1: the observation ends with the climber target
 I_NU = 11  # state index of the orbit angle whose reference is omega0 t (-1: none)
 I_TARGET = 12  # state index whose reference is the climber target (-1: none)
-N_INTS = 13
+I_CLOCK_OBS = 13  # 1: the feature after the state features is the clock t / F_TIME_HORIZON
+N_INTS = 14
 # ``floats``:
 F_DT = 0  # s, control interval
 F_H = 1  # s, RK4 step dt / substeps
@@ -189,7 +190,7 @@ F_C_BOUND = 6  # cost rate at an early end
 F_EPISODE_STEPS = 7
 F_ORBIT_RADIUS = 8  # m, r0 of the reduced model's circle
 F_PROFILE_DURATION = 9  # s, the prescribed climber's travel time (1 when none)
-F_TIME_HORIZON = 10  # s, the observation's clock scale (1 when none)
+F_TIME_HORIZON = 10  # s, the observation's clock scale (time_horizon or clock; 1 when none)
 F_CLIMBER_SCALE = 11  # m
 F_STABILITY_ALPHA = 12  # 1/s, the cost weight exp(2 alpha t) (0: unweighted)
 N_FLOATS = 13
@@ -307,6 +308,8 @@ def _row_rules(ints, floats, obs_index, vecs, Q, R, X0, X1, i, t0, cs0, steps, t
         for k in range(OBS.shape[1]):
             if k < m:
                 v = (X1[i, obs_index[k]] - vecs[V_OBS_OFFSET, k]) / vecs[V_OBS_SCALE, k]
+            elif ints[I_CLOCK_OBS] and k == m:
+                v = t1 / floats[F_TIME_HORIZON]
             elif prescribed_obs and k == m:
                 v = 2.0 * l1_obs / L - 1.0
             elif prescribed_obs and k == m + 1:
@@ -511,6 +514,7 @@ class CompiledStep:
         ints[I_TARGET_OBS] = int(task.target_index is not None)
         ints[I_NU] = -1 if task.nu_index is None else task.nu_index
         ints[I_TARGET] = -1 if task.target_index is None else task.target_index
+        ints[I_CLOCK_OBS] = int(task.clock is not None)
         self.ints = ints
         floats = np.zeros(N_FLOATS)
         floats[F_DT], floats[F_H], floats[F_OMEGA0] = task.dt, task.dt / task.substeps, task.omega0
@@ -520,7 +524,7 @@ class CompiledStep:
         floats[F_ORBIT_RADIUS] = p.orbit_radius
         floats[F_PROFILE_DURATION] = (model.profile.duration
                                       if getattr(model, "profile", None) is not None else 1.0)
-        floats[F_TIME_HORIZON] = task.time_horizon or 1.0
+        floats[F_TIME_HORIZON] = task.time_horizon or task.clock or 1.0
         floats[F_CLIMBER_SCALE] = CLIMBER_SCALE
         floats[F_STABILITY_ALPHA] = task.stability_alpha
         self.floats = floats

@@ -39,7 +39,10 @@ class SuppressionEnv(TSSEnv):
 
     ## Observation Space
     As LibrationEnv: ``Box(-1000, 1000, (4,), float32)``, ``(theta1/0.1, theta2/0.1,
-    theta1_dot/(0.1 omega0), theta2_dot/(0.1 omega0))`` (rad, rad/s).
+    theta1_dot/(0.1 omega0), theta2_dot/(0.1 omega0))`` (rad, rad/s). ``Suppression-<F>-v1``
+    (``observe_clock=True``) appends the episode clock ``t / (episode_steps dt)`` in [0, 1]
+    (``(5,)``; ``task.decode`` returns ``t``): the cost weight grows ~535x over the episode, so
+    the cost still to come depends on the time, which the four state features do not give.
 
     ## Rewards
     As LibrationEnv, with each step's cost terms weighted by ``w(t) = exp(2 stability_alpha t)``
@@ -81,6 +84,7 @@ class SuppressionEnv(TSSEnv):
     | ``stability_alpha`` | 0.05 omega0 | 1/s, cost weight ``exp(2 stability_alpha t)``; in ``[0, 25 / (episode_steps dt)]`` |
     | ``success_angle`` | 0.1 deg | rad, success threshold of the last orbit's largest angle |
     | ``slack_terminates`` | False | True: a slack tether segment ends the episode (``'tether_slack'``) |
+    | ``observe_clock`` | False | True (the ``-v1`` IDs): the observation ends with the episode clock ``t / (episode_steps dt)`` |
     | ``obs_noise`` | None | std per observation entry (scaled units; scalar or (obs_dim,)) |
     | ``action_delay`` | 0 | whole steps between a command and its application |
     | ``actuator_lag`` | 0 | s, first-order lag time constant of the actuators (0: none) |
@@ -102,9 +106,11 @@ def suppression_contract(formulation: str = "A", params=None,
                          angle_bound: float | None = DEFAULT_ANGLE_BOUND, Q=None, R=None,
                          stability_alpha: float | None = None,
                          success_angle: float = SUCCESS_ANGLE,
-                         slack_terminates: bool = False, **sensing) -> TaskContract:
+                         slack_terminates: bool = False, observe_clock: bool = False,
+                         **sensing) -> TaskContract:
     """The contract of :class:`SuppressionEnv` (its kwargs, validated): the libration contract
-    with this task's defaults and its success criterion. ``stability_alpha`` None: 0.05 omega0."""
+    with this task's defaults and its success criterion. ``stability_alpha`` None: 0.05 omega0;
+    ``observe_clock``: the observation ends with the episode clock (the ``-v1`` IDs)."""
     formulation = check_formulation(formulation)
     p = TSSParams.for_formulation(formulation) if params is None else params
     if not isinstance(p, TSSParams):
@@ -116,7 +122,8 @@ def suppression_contract(formulation: str = "A", params=None,
         stability_alpha = SUPPRESSION_ALPHA * p.orbit_rate
     success_angle = check_range("success_angle", success_angle, 0.0, math.pi)
     base = libration_contract(formulation, p, torque_limit, dt, substeps, episode_steps,
-                              init_angle, init_rate, angle_bound, Q, R, None, stability_alpha)
+                              init_angle, init_rate, angle_bound, Q, R, None, stability_alpha,
+                              observe_clock=observe_clock)
     orbit_steps = default_episode_steps(p.orbit_rate, dt, 1.0)
     return TaskContract.build(base.task, episode_steps=base.rules.episode_steps,
                               angle_bound=base.rules.angle_bound,

@@ -154,6 +154,9 @@ class TaskSpec:
             (``obs_names`` lists them all).
         time_horizon: s, for tasks whose dynamics depend on t (the climber profile): the episode
             length; the observation then carries the profile phase and ``t / time_horizon``.
+        clock: s, for time-invariant tasks that observe the episode clock (``observe_clock``):
+            the episode length; the observation's feature after the state features is then
+            ``t / clock`` (None: no clock; a task has ``time_horizon`` or ``clock``, not both).
         stability_alpha: 1/s, the cost weight ``w(t) = exp(2 stability_alpha t)``
             (:meth:`cost_weight`; 0: unweighted).
     """
@@ -163,7 +166,7 @@ class TaskSpec:
                  target: float | None = None, target_index: int | None = None,
                  time_horizon: float | None = None, nu_index: int | None = None,
                  angle_index=(0, 1), rate_index=(2, 3), climber_index=None,
-                 stability_alpha: float = 0.0):
+                 stability_alpha: float = 0.0, clock: float | None = None):
         self.model = model
         self.params: TSSParams = model.params
         self.omega0 = self.params.orbit_rate
@@ -185,6 +188,8 @@ class TaskSpec:
         self.climber_index = None if climber_index is None else tuple(climber_index)
         self.nu_index = nu_index  # the orbit angle's reference is omega0 t (full model)
         self.time_horizon = None if time_horizon is None else float(time_horizon)
+        self.clock = None if clock is None else float(clock)
+        assert self.clock is None or self.time_horizon is None
         self.stability_alpha = float(stability_alpha)
         self.obs_index = np.asarray(obs_index, dtype=int)
         self.obs_offset = np.asarray(obs_offset, dtype=float)
@@ -287,6 +292,8 @@ class TaskSpec:
         L = self.params.tether_length
         if batch == () and _scalar(t) and _scalar(target):  # one state: no broadcasting
             extra = []
+            if self.clock is not None:  # the episode clock of a time-invariant task
+                extra.append(float(t) / self.clock)
             if self.time_horizon is not None:  # prescribed climber: l1, l1_dot, phase, clock
                 l1, l1d, _ = self.model.climber_state(t, x)
                 extra += [2.0 * l1 / L - 1.0, l1d / (self.omega0 * CLIMBER_SCALE),
@@ -297,6 +304,9 @@ class TaskSpec:
             if extra:
                 parts.append(np.array(extra))
         else:
+            if self.clock is not None:  # the episode clock of a time-invariant task
+                tt = np.broadcast_to(np.asarray(t, dtype=float), batch)
+                parts.append((tt / self.clock)[..., None])
             if self.time_horizon is not None:  # prescribed climber: l1, l1_dot, phase, clock
                 l1, l1d, _ = self.model.climber_state(t, x)
                 tt = np.broadcast_to(np.asarray(t, dtype=float), batch)
@@ -317,7 +327,8 @@ class TaskSpec:
     def decode(self, obs):
         """(t, x) from observations (..., obs_dim): the inverse of :meth:`encode` up to float32
         rounding (and the clipping). ``t`` is recovered where the dynamics depend on it (the
-        climber profile); elsewhere the task is time-invariant and ``t = 0`` is returned. The full
+        climber profile) or the observation carries the episode clock (``clock``); elsewhere the
+        task is time-invariant and ``t = 0`` is returned. The full
         model's orbit angle ``nu`` is cyclic (the dynamics do not depend on it) and not observed:
         ``x[nu] = 0``."""
         obs = np.asarray(obs, dtype=float)
@@ -327,6 +338,8 @@ class TaskSpec:
         x[..., self.obs_index] = obs[..., :k] * self.obs_scale + self.obs_offset
         if self.time_horizon is not None:
             t = obs[..., k + 3] * self.time_horizon
+        elif self.clock is not None:
+            t = obs[..., k] * self.clock
         else:
             t = np.zeros(batch)
         if batch == ():
