@@ -167,6 +167,22 @@ tasks:
     sdre_alpha: 3.646e-6
     ppo: {}
     sac: {}
+  FullOrbit-A-v1:               # the -v0 dynamics with the 60 deg angle bound
+    sdre_alpha: 0.0
+    ppo: {}
+    sac: {}
+  FullOrbit-C-v1:
+    sdre_alpha: 0.0
+    ppo: {}
+    sac: {}
+  Suppression-A-v1:             # the -v0 task with the episode clock observed
+    sdre_alpha: 3.646e-6
+    ppo: {}
+    sac: {}
+  Suppression-C-v1:
+    sdre_alpha: 3.646e-6
+    ppo: {}
+    sac: {}
   RobustLibration-A-v0:          # single envs only (per-episode truth, sensing): SB3's DummyVecEnv
     sdre_alpha: 0.0
     ppo: {vec: dummy}
@@ -204,6 +220,22 @@ tasks:
     ppo: {vec: dummy}
     sac: {vec: dummy}
   RobustSuppression-C-v0:          # single envs only (per-episode truth, sensing): SB3's DummyVecEnv
+    sdre_alpha: 3.646e-6
+    ppo: {vec: dummy}
+    sac: {vec: dummy}
+  RobustFullOrbit-A-v1:          # single envs only (per-episode truth, sensing): SB3's DummyVecEnv
+    sdre_alpha: 0.0
+    ppo: {vec: dummy}
+    sac: {vec: dummy}
+  RobustFullOrbit-C-v1:          # single envs only (per-episode truth, sensing): SB3's DummyVecEnv
+    sdre_alpha: 0.0
+    ppo: {vec: dummy}
+    sac: {vec: dummy}
+  RobustSuppression-A-v1:          # single envs only (per-episode truth, sensing): SB3's DummyVecEnv
+    sdre_alpha: 3.646e-6
+    ppo: {vec: dummy}
+    sac: {vec: dummy}
+  RobustSuppression-C-v1:          # single envs only (per-episode truth, sensing): SB3's DummyVecEnv
     sdre_alpha: 3.646e-6
     ppo: {vec: dummy}
     sac: {vec: dummy}
