@@ -4,7 +4,7 @@ PY := $(VENV)/bin/python
 PIP := $(VENV)/bin/pip
 STAMP := $(VENV)/.installed
 
-.PHONY: run test paper sdre bench install clean
+.PHONY: run test paper sdre bench docs install clean
 
 $(STAMP): pyproject.toml
 	python3 -m venv $(VENV)
@@ -17,12 +17,23 @@ $(STAMP): pyproject.toml
 install: $(STAMP)
 
 run: $(STAMP)   ## the main job: the paper's simulations, the SDRE cases, then the default training run
-	$(PY) -m tss_gym.scenarios --out results/paper
-	$(PY) -m agents.sdre_cases --out results/sdre
+	$(PY) -m studies.paper --out results/paper
+	$(PY) -m studies.sdre_cases --out results/sdre
 	$(PY) train.py --out results/train
 
 paper: $(STAMP)
-	$(PY) -m tss_gym.scenarios --out results/paper
+	$(PY) -m studies.paper --out results/paper
+
+# Every docs script (docs/_scripts/<page>.py), from committed data only (seconds). A script that
+# is not there is named and skipped.
+DOCS_SCRIPTS := paper envs sdre robustness curves time_to_sdre mpc_speed benchmark agents optimal speed
+
+docs: $(STAMP)   ## rewrite every generated block of README.md and docs/ from the committed data
+	@for s in $(DOCS_SCRIPTS); do \
+	  if [ -f docs/_scripts/$$s.py ]; then \
+	    echo "$(PY) docs/_scripts/$$s.py"; $(PY) docs/_scripts/$$s.py || exit 1; \
+	  else echo "docs/_scripts/$$s.py: not in this tree, skipped"; fi; \
+	done
 
 test: $(STAMP)
 	$(PY) -m pytest -q -n 2

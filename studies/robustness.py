@@ -1,6 +1,6 @@
 """Robustness to model mismatch and to the realism options: where does learning overtake SDRE?
 
-``python -m agents.robustness [--tasks Libration-A-v0 ClimberTransfer-A-v0] [--episodes 20]
+``python -m studies.robustness [--tasks Libration-A-v0 ClimberTransfer-A-v0] [--episodes 20]
 [--out results/robustness] [--docs]`` scores, on the first ``--episodes`` test starts
 (:data:`agents.seeds.TEST`), each task's policies
 
@@ -24,8 +24,9 @@ and the episodes that ended early. The **break-even** of an axis: on each side o
 model, the first factor (outwards from 1) at which a learned agent's mean cost is at or below
 SDRE's with the nominal model ("none in the grid" otherwise), unless an agent is there already
 without mismatch.
-``--docs`` writes the tables into ``docs/robustness.md`` and its figure
-``docs/figures/robustness.png``.
+The rows go to ``results/robustness/robustness.json`` with the figure; ``--docs`` also writes
+them to ``docs/data/robustness.json`` and the figure to ``docs/figures/robustness.png``, from
+which ``python docs/_scripts/robustness.py`` writes the tables into ``docs/robustness.md``.
 """
 from __future__ import annotations
 
@@ -36,18 +37,19 @@ from pathlib import Path
 
 import numpy as np
 
-from .evaluate import load_agent, rollout
-from .policy import SDREPolicy
-from .seeds import TEST
-from .stats import stratified_bootstrap
+from agents.evaluate import load_agent, rollout
+from agents.optimal import PRETRAINED
+from agents.policy import SDREPolicy
+from agents.seeds import TEST
+from agents.stats import stratified_bootstrap
 
 DEFAULT_TASKS = ("Libration-A-v0", "ClimberTransfer-A-v0")
 #: Parameter -> factors of the true value over the nominal one (1 = no mismatch).
 MISMATCH = {"m_B": (0.5, 1.0, 2.0, 3.0, 5.0),
             "m_D": (0.7, 1.0, 1.3),
             "tether_length": (0.8, 1.0, 1.2)}
-PRETRAINED = Path(__file__).with_name("pretrained")
-COMMAND = "python -m agents.robustness --docs"
+ROOT = Path(__file__).resolve().parents[1]
+DATA = Path("docs") / "data" / "robustness.json"  # relative to the repository
 
 
 class OracleSDRE:
@@ -149,133 +151,6 @@ def evaluate_task(task: str, n_episodes: int, verbose: bool = True, env_kwargs=N
     return rows
 
 
-def break_even(rows: list[dict]) -> dict:
-    """{(task, axis): text}: per side of the nominal model (factors below 1, above 1), walking
-    outwards from 1, the first factor at which a learned agent's mean cost is at or below SDRE's
-    with the nominal model; or that a learned agent is already there without mismatch."""
-    agents = ("PPO", "PPO (robust-trained)")
-    out = {}
-    for (task, axis) in sorted({(r["task"], r["axis"]) for r in rows if r["axis"] != "realism"}):
-        cells = {(r["condition"], r["policy"]): r["mean"] for r in rows
-                 if r["task"] == task and r["axis"] == axis}
-
-        def winner(f):
-            sdre = cells.get((f"{f:g}", "SDRE (nominal model)"))
-            for agent in agents:
-                c = cells.get((f"{f:g}", agent))
-                if sdre is not None and c is not None and c <= sdre:
-                    return agent
-            return None
-
-        factors = MISMATCH[axis]
-        if 1.0 in factors and winner(1.0):
-            out[(task, axis)] = f"{winner(1.0)} at or below SDRE already without mismatch"
-            continue
-        parts = []
-        for side, fs in (("below", sorted((f for f in factors if f < 1), reverse=True)),
-                         ("above", sorted(f for f in factors if f > 1))):
-            if not fs:
-                continue
-            hit = next(((f, winner(f)) for f in fs if winner(f)), None)
-            parts.append(f"x{hit[0]:g} ({hit[1]})" if hit else
-                         f"none {side} 1 in the grid ({', '.join(f'x{f:g}' for f in fs)})")
-        out[(task, axis)] = "; ".join(parts)
-    return out
-
-
-def degradation(rows: list[dict], names: list[str]) -> list[str]:
-    """Markdown lines: per task, every condition's mean cost over the same policy's without
-    mismatch or option (the nominal model's); how much each policy loses, whatever its level."""
-    lines = []
-    for task in dict.fromkeys(r["task"] for r in rows):
-        mine = [r for r in rows if r["task"] == task]
-        base = {r["policy"]: r["mean"] for r in mine
-                if r["axis"] == "realism" and r["condition"] == "nominal"}
-        if not base:
-            continue
-        lines += [f"**{task}: cost relative to the same policy on the nominal task**", "",
-                  "| condition | " + " | ".join(names) + " |", "|---|" + "---:|" * len(names)]
-        for axis, cond in dict.fromkeys((r["axis"], r["condition"]) for r in mine):
-            if (axis == "realism" and cond == "nominal") or (axis != "realism" and cond == "1"):
-                continue
-            cells = []
-            for n in names:
-                m = [r["mean"] for r in mine if r["axis"] == axis and r["condition"] == cond
-                     and r["policy"] == n]
-                cells.append(f"{m[0] / base[n]:.2f}x" if m and base.get(n) else "")
-            label = cond if axis == "realism" else f"{axis} x {cond}"
-            lines.append(f"| {label} | " + " | ".join(cells) + " |")
-        lines.append("")
-    return lines
-
-
-def findings(rows: list[dict]) -> list[str]:
-    """Markdown bullet lines read off the table: per task the best policy on the nominal task,
-    the realism option that costs SDRE (nominal model) the most and what it costs PPO, and the
-    full robust variant's SDRE / PPO cost ratio."""
-    out = []
-    for task in dict.fromkeys(r["task"] for r in rows):
-        cell = {(r["axis"], r["condition"], r["policy"]): r["mean"] for r in rows
-                if r["task"] == task}
-        nom = {p: c for (a, k, p), c in cell.items() if a == "realism" and k == "nominal"}
-        if not nom or "SDRE (nominal model)" not in nom:
-            continue
-        best = min(nom, key=nom.get)
-        out.append(f"- {task}: on the nominal task {best} has the lowest mean cost "
-                   f"({nom[best]:.4g} against SDRE's {nom['SDRE (nominal model)']:.4g}).")
-        opts = [k for (a, k, p) in cell if a == "realism" and p == "SDRE (nominal model)"
-                and k not in ("nominal", "robust variant (all)")]
-        if opts and "PPO" in nom:
-            worst = max(opts, key=lambda k: cell[("realism", k, "SDRE (nominal model)")])
-            r_s = cell[("realism", worst, "SDRE (nominal model)")] / nom["SDRE (nominal model)"]
-            r_p = cell[("realism", worst, "PPO")] / nom["PPO"]
-            out.append(f"  The option that costs SDRE the most is `{worst}`: x{r_s:.2f} for "
-                       f"SDRE (nominal model), x{r_p:.2f} for PPO.")
-        full = ("realism", "robust variant (all)")
-        if (*full, "PPO") in cell and (*full, "SDRE (nominal model)") in cell:
-            out.append(f"  On the full robust variant SDRE (nominal model) costs "
-                       f"{cell[(*full, 'SDRE (nominal model)')]:.4g}, PPO "
-                       f"{cell[(*full, 'PPO')]:.4g} (ratio "
-                       f"{cell[(*full, 'SDRE (nominal model)')] / cell[(*full, 'PPO')]:.2f}).")
-    return out
-
-
-def markdown(rows: list[dict], n_episodes: int) -> str:
-    """The generated tables: per task and axis, conditions x policies."""
-    names = list(dict.fromkeys(r["policy"] for r in rows))
-    lines = [f"Mean cost (minus the return) over the first {n_episodes} test starts "
-             f"(reset seeds {TEST.start:,}..), 95% bootstrap interval in brackets; "
-             "`(k ended)`: episodes that ended early. Generated by "
-             f"`{COMMAND}`.", ""]
-    lines += ["**Findings** (read off the tables below by the same command):", ""]
-    lines += findings(rows) + [""]
-    for task in dict.fromkeys(r["task"] for r in rows):
-        for axis in dict.fromkeys(r["axis"] for r in rows if r["task"] == task):
-            head = "truth / nominal" if axis != "realism" else "condition"
-            lines += [f"**{task}, {axis}**", "",
-                      f"| {head} | " + " | ".join(names) + " |",
-                      "|---|" + "---:|" * len(names)]
-            for cond in dict.fromkeys(r["condition"] for r in rows
-                                      if r["task"] == task and r["axis"] == axis):
-                cells = []
-                for n in names:
-                    (r,) = [r for r in rows if r["task"] == task and r["axis"] == axis
-                            and r["condition"] == cond and r["policy"] == n]
-                    why = ", ".join(f"{k} {v}" for k, v in sorted(r.get("terminations", {}).items()))
-                    ended = (f" ({r['ended_early']} ended{': ' + why if why else ''})"
-                             if r["ended_early"] else "")
-                    cells.append(f"{r['mean']:.4g} [{r['low']:.4g}, {r['high']:.4g}]{ended}")
-                label = f"{axis} x {cond}" if axis != "realism" else cond
-                lines.append(f"| {label} | " + " | ".join(cells) + " |")
-            lines.append("")
-    lines += degradation(rows, names)
-    lines += ["**Break-even** (per side of the nominal model, the first factor outwards from 1 at "
-              "which a learned agent's mean cost is at or below SDRE's with the nominal model):", ""]
-    for (task, axis), text in break_even(rows).items():
-        lines.append(f"- {task}, {axis}: {text}")
-    return "\n".join(lines) + "\n"
-
-
 def plot(rows: list[dict], path) -> None:
     """Cost against the climber-mass factor per task, one line per policy (log scale)."""
     import matplotlib
@@ -303,15 +178,17 @@ def plot(rows: list[dict], path) -> None:
     plt.close(fig)
 
 
-def write_docs(rows: list[dict], n_episodes: int) -> None:
-    """The block ``robustness`` of ``docs/robustness.md`` and its figure."""
-    from tss_gym.readme_blocks import DOCS as DOCS_DIR, update_doc
-    png = DOCS_DIR / "figures" / "robustness.png"
-    png.parent.mkdir(exist_ok=True)
+def write_docs_data(rows: list[dict], root=ROOT) -> Path:
+    """``docs/data/robustness.json`` (the rows) and the figure ``docs/figures/robustness.png``
+    under ``root``; ``python docs/_scripts/robustness.py`` writes the page from them."""
+    root = Path(root)
+    png = root / "docs" / "figures" / "robustness.png"
+    png.parent.mkdir(parents=True, exist_ok=True)
     plot(rows, png)
-    body = (markdown(rows, n_episodes)
-            + "\n![cost against the climber-mass mismatch](figures/robustness.png)\n")
-    update_doc("robustness.md", "robustness", body)
+    data = root / DATA
+    data.parent.mkdir(parents=True, exist_ok=True)
+    data.write_text(json.dumps(rows, indent=1))
+    return data
 
 
 def main(argv=None) -> int:
@@ -320,9 +197,11 @@ def main(argv=None) -> int:
     ap.add_argument("--tasks", nargs="+", default=list(DEFAULT_TASKS))
     ap.add_argument("--episodes", type=int, default=20, help="test starts per cell (default 20)")
     ap.add_argument("--out", default="results/robustness")
-    ap.add_argument("--docs", action="store_true", help="write the block of docs/robustness.md")
+    ap.add_argument("--docs", action="store_true",
+                    help="write docs/data/robustness.json and docs/figures/robustness.png")
     ap.add_argument("--from-json", metavar="FILE",
-                    help="re-render the tables and figure from an earlier run's robustness.json")
+                    help="redraw the figure (and with --docs rewrite the data) from an earlier "
+                         "run's robustness.json")
     args = ap.parse_args(argv)
     if args.episodes < 2:
         ap.error(f"--episodes = {args.episodes} is outside the allowed range [2, inf)")
@@ -336,11 +215,12 @@ def main(argv=None) -> int:
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     (out / "robustness.json").write_text(json.dumps(rows, indent=1))
-    (out / "robustness.md").write_text(markdown(rows, args.episodes))
     plot(rows, out / "robustness.png")
-    print(markdown(rows, args.episodes))
+    print(f"{len(rows)} cells of {args.episodes} episodes: {out / 'robustness.json'}, "
+          f"{out / 'robustness.png'}")
     if args.docs:
-        write_docs(rows, args.episodes)
+        print(f"wrote {write_docs_data(rows)} and docs/figures/robustness.png; "
+              "python docs/_scripts/robustness.py rewrites docs/robustness.md")
     return 0
 
 

@@ -1,14 +1,18 @@
-"""The documentation is self-contained and its generated blocks are where the commands write them."""
+"""The documentation is self-contained, its generated blocks are where the commands write them,
+and the docs scripts reproduce the committed blocks from the committed data."""
+import ast
 import re
 from pathlib import Path
 
 import pytest
 
-from tss_gym import readme_blocks as rb
+from tests._docs_scripts import SCRIPTS, load_script
+
+rb = load_script("blocks")
 
 ROOT = Path(__file__).resolve().parents[1]
 PAGES = [ROOT / "README.md", ROOT / "CHANGELOG.md", *sorted((ROOT / "docs").glob("*.md"))]
-SOURCE_DIRS = ("tss_gym", "agents", "tools", "benchmarks", "tests", "docs")
+SOURCE_DIRS = ("tss_gym", "agents", "tools", "benchmarks", "studies", "tests", "docs")
 SOURCE_FILES = ("README.md", "CHANGELOG.md", "train.py", "Makefile", "pyproject.toml")
 
 
@@ -81,3 +85,61 @@ def test_readme_page_and_relative_links(tmp_path):
 
 def test_readme_stays_a_front_page():
     assert len((ROOT / "README.md").read_text()) < 15_000
+
+
+#: The docs scripts whose blocks render committed data (the curves' script is tested below: its
+#: data is exported from a sweep's run directories).
+RENDERED = ("paper", "envs", "sdre", "robustness", "time_to_sdre", "mpc_speed")
+
+
+@pytest.mark.parametrize("script", RENDERED)
+def test_docs_script_reproduces_the_committed_blocks(script):
+    """Rendering the committed data gives the committed text, byte for byte."""
+    rendered = load_script(script).render()
+    assert rendered, f"{script}.py renders no block"
+    for (page, name), content in rendered.items():
+        text = rb.doc_path(page).read_text()
+        assert rb.replace_block(text, name, content) == text, (
+            f"{page} block {name} differs from what docs/_scripts/{script}.py renders")
+        assert rb.BLOCKS[name][1] == f"python docs/_scripts/{script}.py", name
+
+
+def test_curves_blocks_are_left_as_committed_while_their_data_is_missing(capsys):
+    curves = load_script("curves")
+    gaps = curves.missing()
+    expected = curves.expected_runs()
+    assert len(expected) == 100  # 10 IDs x 2 algorithms x 5 seeds shipped
+    if gaps:
+        assert curves.render() == {}
+        curves.main()
+        out = capsys.readouterr().out
+        runs = [g for g in gaps if g != "baselines.json"]
+        assert "LEFT AS COMMITTED" in out and f"{len(runs)} of {len(expected)} runs" in out
+
+
+def test_make_docs_runs_every_docs_script():
+    make = (rb.ROOT / "Makefile").read_text()
+    listed = re.search(r"^DOCS_SCRIPTS :=(.*)$", make, re.M).group(1).split()
+    present = {p.stem for p in SCRIPTS.glob("*.py")} - {"blocks"}
+    assert present <= set(listed), sorted(present - set(listed))
+
+
+def _imported(path: Path) -> set[str]:
+    out = set()
+    for node in ast.walk(ast.parse(path.read_text())):
+        if isinstance(node, ast.Import):
+            out.update(a.name.split(".")[0] for a in node.names)
+        elif isinstance(node, ast.ImportFrom) and not node.level and node.module:
+            out.add(node.module.split(".")[0])
+    return out
+
+
+def test_the_library_imports_no_study_and_no_docs_script():
+    docs_modules = {p.stem for p in SCRIPTS.glob("*.py")}
+    bad = {}
+    for pkg in ("tss_gym", "agents"):
+        for path in (rb.ROOT / pkg).rglob("*.py"):
+            hit = _imported(path) & ({"studies", "docs"} | docs_modules)
+            if hit:
+                bad[str(path.relative_to(rb.ROOT))] = sorted(hit)
+    assert not bad, bad

@@ -1,13 +1,22 @@
-"""The paper's section-4 scenarios (tss_gym.scenarios), in shortened runs (--quick)."""
+"""The paper's section-4 scenarios (studies.paper), in shortened runs (--quick)."""
 import json
 
 import numpy as np
 import pytest
 
-from tss_gym import scenarios
+from studies import paper as scenarios
+from tests._docs_scripts import load_script
 from tss_gym.dynamics import FullModel, inertial_kinematics
 from tss_gym.params import TSSParams
-from tss_gym.readme_blocks import replace_block
+
+replace_block = load_script("blocks").replace_block
+paper_docs = load_script("paper")
+
+
+def write_docs(result, root):
+    """The study's data and figures, then the docs script's blocks, under ``root``."""
+    scenarios.write_docs_data(result, root)
+    paper_docs.main(root)
 
 FIGURES = [f"fig{n:02d}" for n in range(4, 16)]
 
@@ -80,7 +89,7 @@ def test_docs_blocks_only(quick, tmp_path):
     paper.write_text("# title\n<!-- BEGIN paper -->\nold paper\n<!-- END paper -->\nkeep me\n")
     model.write_text("prose\n<!-- BEGIN model-parameters -->\nold\n<!-- END model-parameters -->\n"
                      "<!-- BEGIN envs -->\nenvs text\n<!-- END envs -->\n")
-    scenarios.write_docs(quick, tmp_path)
+    write_docs(quick, tmp_path)
     after, after_model = paper.read_text(), model.read_text()
     assert "old paper" not in after and "keep me" in after and after.startswith("# title\n")
     assert "\nold\n" not in after_model and "prose" in after_model and "envs text" in after_model
@@ -101,7 +110,7 @@ def test_docs_need_their_markers(quick, tmp_path):
     (tmp_path / "docs" / "MODEL.md").write_text("<!-- BEGIN model-parameters -->\n"
                                                 "<!-- END model-parameters -->\n")
     with pytest.raises(ValueError, match="paper.md"):
-        scenarios.write_docs(quick, tmp_path)
+        write_docs(quick, tmp_path)
 
 
 @pytest.mark.parametrize("flag", ["--docs", "--readme"])

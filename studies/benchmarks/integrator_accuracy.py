@@ -1,7 +1,7 @@
 """Energy / angular-momentum drift of the integrators: RK4 at the environments' step
 (dt = 240 s, 2 RK4 substeps) against the DOP853 reference (rtol 1e-12).
 
-    .venv/bin/python benchmarks/integrator_accuracy.py
+    .venv/bin/python -m studies.benchmarks.integrator_accuracy
 
 Cases (free motion, Q = 0):
 - full model, the paper's section 4.1 state (climber at mid-tether), to the climber-limit event

@@ -1,4 +1,3 @@
-#!/usr/bin/env python
 """Time to SDRE: how long PPO and SAC train before their held-out cost reaches SDRE's.
 
 For every task and algorithm this runs ``train.py --env ID --algo A --seed S`` with the
@@ -10,14 +9,15 @@ env steps. SDRE's cost on the same states (``agents.evaluate.evaluate_policy_on`
 yaml) is the line the curve has to reach; the table gives the first evaluation at or below it,
 and at or below 1.02 x it.
 
-Resumable: ``benchmarks/time_to_sdre.json`` holds every finished run and every SDRE cost; a
-second invocation skips what is there (``--force`` reruns). ``--docs`` writes the table into
-``docs/agents.md`` (block ``time-to-sdre``) and the figures ``benchmarks/time_to_sdre*.png``::
+Resumable: ``studies/benchmarks/time_to_sdre.json`` holds every finished run and every SDRE
+cost; a second invocation skips what is there (``--force`` reruns). ``--docs`` draws the figures
+``studies/benchmarks/time_to_sdre*.png``; ``python docs/_scripts/time_to_sdre.py`` writes the
+table into ``docs/agents.md`` (block ``time-to-sdre``) from the JSON::
 
-    python benchmarks/time_to_sdre.py --algo ppo                  # every ID
-    python benchmarks/time_to_sdre.py --algo sac --env tss_gym/Libration-A-v0 tss_gym/Libration-C-v0
-    python benchmarks/time_to_sdre.py --docs --table-only         # table and figures from the JSON
-    python benchmarks/time_to_sdre.py --from-sweep runs/sweep --algo sac   # import, no training
+    python -m studies.benchmarks.time_to_sdre --algo ppo                  # every ID
+    python -m studies.benchmarks.time_to_sdre --algo sac --env tss_gym/Libration-A-v0 tss_gym/Libration-C-v0
+    python -m studies.benchmarks.time_to_sdre --docs --table-only         # figures from the JSON
+    python -m studies.benchmarks.time_to_sdre --from-sweep runs/sweep --algo sac   # import, no training
 
 ``--from-sweep DIR`` takes the runs of a finished ``agents.sweep`` (its ``runs/*/run.json``: the
 same ``train()`` with the yaml defaults and the same held-out curve) instead of training again;
@@ -35,13 +35,13 @@ import sys
 import time
 from pathlib import Path
 
+import tss_gym
+from agents.evaluate import evaluate_policy_on, reference_policies
 from agents.seeds import VALIDATION
 
-ROOT = Path(__file__).resolve().parents[1]
-if str(ROOT) not in sys.path:
-    sys.path.insert(0, str(ROOT))
-
-JSON = ROOT / "benchmarks" / "time_to_sdre.json"
+HERE = Path(__file__).resolve().parent
+ROOT = HERE.parents[1]
+JSON = HERE / "time_to_sdre.json"
 RUNS = ROOT / "runs" / "time_to_sdre"
 WITHIN = 0.02  # the second threshold: within 2 % of SDRE's cost
 #: env steps between held-out evaluations (resolution of the time-to-SDRE figure)
@@ -56,7 +56,11 @@ def loadavg() -> list[float]:
 
 
 def read_json(path=JSON) -> dict:
-    return json.loads(Path(path).read_text()) if Path(path).exists() else {"sdre": {}, "runs": {}}
+    data = (json.loads(Path(path).read_text()) if Path(path).exists()
+            else {"sdre": {}, "runs": {}})
+    # what the docs' table says of this study's runs
+    data["settings"] = {"eval_freq": dict(EVAL_FREQ), "within": WITHIN}
+    return data
 
 
 def write_json(data: dict, path=JSON):
@@ -67,10 +71,9 @@ def write_json(data: dict, path=JSON):
 
 def sdre_cost(env_id: str, n_episodes: int) -> dict:
     """SDRE's mean cost on the held-out states (the alpha agents/hyperparams.yaml sets)."""
-    from agents import evaluate as ev
     t = time.time()
-    label, policy = ev.reference_policies(env_id, {}, zero=False)[0]
-    res = ev.evaluate_policy_on(policy, env_id, n_episodes, VALIDATION.start)
+    label, policy = reference_policies(env_id, {}, zero=False)[0]
+    res = evaluate_policy_on(policy, env_id, n_episodes, VALIDATION.start)
     return {"policy": label, "cost": res["cost"]["mean"], "n_episodes": n_episodes,
             "seed": VALIDATION.start, "wall_s": round(time.time() - t, 1)}
 
@@ -121,64 +124,10 @@ def sweep_run(sweep_dir, env_id: str, algo: str, seed: int, n_episodes: int) -> 
             "eval_freq": info.get("eval_freq"), "loadavg_before": None, "loadavg_after": None}
 
 
-def first_reach(curve: list[dict], level: float):
-    """The first curve point with cost <= level, or None."""
-    for p in curve:
-        if p["cost"] <= level:
-            return p
-    return None
-
-
-def _reach_text(p) -> str:
-    if p is None:
-        return "not reached"
-    cpu = f" / {p['learn_cpu_s']:.0f} s CPU" if "learn_cpu_s" in p else ""
-    return f"{p['learn_s']:.0f} s{cpu} ({p['steps']:,} steps)"
-
-
-def table(data: dict) -> str:
-    import tss_gym
-    rows = ["| task | algorithm | SDRE cost | final cost | best cost | time to SDRE | "
-            "time to 1.02 x SDRE | learning wall / CPU time (steps) | load (1 min, before/after) |",
-            "| --- | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: |"]
-    for env_id in tss_gym.ENV_IDS:
-        ref = data["sdre"].get(env_id)
-        for key, r in sorted(data["runs"].items()):
-            if r["env_id"] != env_id or ref is None:
-                continue
-            c, sd = r["curve"], ref["cost"]
-            reach, near = first_reach(c, sd), first_reach(c, (1 + WITHIN) * sd)
-            best = min(p["cost"] for p in c)
-            la = r.get("loadavg_before") or [r.get("source", "?")]
-            lb = r.get("loadavg_after") or [r.get("source", "?")]
-            rows.append(
-                f"| {env_id.split('/')[-1]} | {r['algo_class']} (seed {r['seed']}) | {sd:.4g} | "
-                f"{c[-1]['cost']:.4g} ({c[-1]['cost'] / sd:.3f} x) | {best:.4g} | "
-                f"{_reach_text(reach)} | {_reach_text(near)} | "
-                f"{r['wall_s']:.0f} s / {r.get('cpu_s', float('nan')):.0f} s CPU "
-                f"({r['num_timesteps']:,}) | {la[0]} / {lb[0]} |")
-    n = next(iter(data["sdre"].values()), {}).get("n_episodes", "?")
-    cpus = {r.get("cpus") for r in data["runs"].values()}
-    rows += ["", f"Cost: mean over {n} held-out episodes (the validation reset seeds from {VALIDATION.start:,}), the deterministic "
-             "policy; SDRE on the same states. Times are learning wall time (train.py's "
-             "run.json `wall_s`, and `cpu_s`, the process's CPU time: the periodic evaluations "
-             "excluded), one process, torch 1 thread, "
-             f"on a machine with {', '.join(str(c) for c in sorted(cpus, key=str))} CPU(s); "
-             "the load columns are /proc/loadavg's 1-minute value when each run started / ended "
-             "(> 1 means other work shared the cores and the times are longer than on a quiet "
-             "machine). \"Time to\" = the first periodic evaluation at or below the level "
-             f"(evaluations every {EVAL_FREQ['ppo']:,} steps for PPO, {EVAL_FREQ['sac']:,} for "
-             "SAC; a run whose load column says `sweep` comes from the benchmark's sweep, "
-             "`--from-sweep`: its evaluation interval is the yaml's `eval_freq`, and it shared the "
-             "machine with a second trial, so read its CPU time)."]
-    return "\n".join(rows)
-
-
 def plot(data: dict, path: Path, x: str):
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    import tss_gym
     ids = [e for e in tss_gym.ENV_IDS if e in data["sdre"]]
     if not ids:
         return None
@@ -210,25 +159,15 @@ def plot(data: dict, path: Path, x: str):
     return path
 
 
-def write_docs(data: dict):
-    from tss_gym.readme_blocks import doc_path, relative_link, update_doc
-    page = doc_path("agents.md")
-    figs = [plot(data, ROOT / "benchmarks" / "time_to_sdre.png", "time"),
-            plot(data, ROOT / "benchmarks" / "time_to_sdre_steps.png", "steps")]
-    text = page.read_text()
-    if "<!-- BEGIN time-to-sdre -->" not in text:  # first time: the block goes at the end
-        page.write_text(text.rstrip("\n") + "\n\n<!-- BEGIN time-to-sdre -->\n"
-                        "<!-- END time-to-sdre -->\n")
-    links = " ".join(f"![time to SDRE]({relative_link(f, 'agents.md')})" for f in figs if f)
-    body = ("Generated by `python benchmarks/time_to_sdre.py --docs` from "
-            "`benchmarks/time_to_sdre.json` (the runs: `python benchmarks/time_to_sdre.py "
-            "[--env ID ...] [--algo ppo sac]`).\n\n" + table(data) + "\n\n" + links + "\n")
-    update_doc("agents.md", "time-to-sdre", body)
-    print(f"written: {page} (block time-to-sdre), {', '.join(str(f) for f in figs if f)}")
+def write_figures(data: dict) -> list[Path]:
+    """The figures ``studies/benchmarks/time_to_sdre.png`` (against learning wall time) and
+    ``time_to_sdre_steps.png`` (against env steps) from the runs in ``data``."""
+    figs = [plot(data, HERE / "time_to_sdre.png", "time"),
+            plot(data, HERE / "time_to_sdre_steps.png", "steps")]
+    return [f for f in figs if f]
 
 
 def main(argv=None):
-    import tss_gym
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0],
                                  formatter_class=argparse.RawDescriptionHelpFormatter,
                                  epilog=__doc__.split("\n", 2)[2])
@@ -237,8 +176,8 @@ def main(argv=None):
     ap.add_argument("--seeds", nargs="*", type=int, default=[0], help="training seeds (agents.seeds.TRAINING)")
     ap.add_argument("--episodes", type=int, default=20, help="held-out episodes per evaluation")
     ap.add_argument("--force", action="store_true", help="rerun runs already in the JSON")
-    ap.add_argument("--table-only", action="store_true", help="no runs: table/figures from JSON")
-    ap.add_argument("--docs", action="store_true", help="write docs/agents.md's block and figures")
+    ap.add_argument("--table-only", action="store_true", help="no runs: figures from the JSON")
+    ap.add_argument("--docs", action="store_true", help="draw the figures beside the JSON")
     ap.add_argument("--json", default=str(JSON))
     ap.add_argument("--from-sweep", default=None, metavar="DIR",
                     help="import the runs of an agents.sweep directory instead of training")
@@ -276,14 +215,15 @@ def main(argv=None):
                     r, sd = data["runs"][key], data["sdre"][env_id]["cost"]
                     print(f"{key}: learning {r['wall_s']:.0f} s, process "
                           f"{r.get('process_s', float('nan')):.0f} s, "
-                          f"final cost {r['curve'][-1]['cost']:.4g} (SDRE {sd:.4g}), time to "
-                          f"SDRE {_reach_text(first_reach(r['curve'], sd))}, load "
+                          f"final cost {r['curve'][-1]['cost']:.4g} (SDRE {sd:.4g}), best "
+                          f"{min(p['cost'] for p in r['curve']):.4g}, load "
                           f"{(r['loadavg_before'] or [r.get('source')])[:1]} -> "
                           f"{(r['loadavg_after'] or [r.get('source')])[:1]}", flush=True)
-    print(table(data))
-    print(f"total {time.time() - t_all:.0f} s")
+    print(f"total {time.time() - t_all:.0f} s; {len(data['runs'])} runs in {a.json}")
     if a.docs:
-        write_docs(data)
+        figs = write_figures(data)
+        print(f"written: {', '.join(str(f) for f in figs)}; python docs/_scripts/time_to_sdre.py "
+              "writes the table of docs/agents.md")
 
 
 if __name__ == "__main__":

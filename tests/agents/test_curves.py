@@ -1,4 +1,5 @@
-"""agents.curves: the seeds' curves on a common grid, their median and band, the figure and table."""
+"""studies.curves: the seeds' curves on a common grid, their median and band, the figure; the
+docs script's table from the exported data."""
 from __future__ import annotations
 
 import json
@@ -6,7 +7,10 @@ import json
 import numpy as np
 import pytest
 
-from agents import curves
+from studies import curves
+from tests._docs_scripts import load_script
+
+curves_docs = load_script("curves")
 
 
 def _run(tmp_path, seed, costs, cpu_per_point, env_id="tss_gym/Libration-A-v0", algo="ppo",
@@ -43,7 +47,8 @@ def test_report_draws_and_tabulates(tmp_path):
     pytest.importorskip("matplotlib")
     for s in range(2):
         _run(tmp_path, s, [900 - s, 700, 600 + s], 1.0)
-    text = curves.report(tmp_path, tmp_path / "fig", link_prefix="")
+    curves.export(tmp_path, tmp_path / "data", tmp_path / "fig")
+    text = curves_docs.report(*curves_docs.load(tmp_path / "data"), link_prefix="")
     assert (tmp_path / "fig" / "curves_Libration-A-v0.png").stat().st_size > 0
     row = [l for l in text.splitlines() if l.startswith("| Libration-A-v0 | PPO")]
     assert row and "600.5 [600, 601]" in row[0]
@@ -54,7 +59,7 @@ def test_compute_table_sums_the_runs_records(tmp_path):
     _run(tmp_path, 1, [9, 8], 1.0, num_timesteps=1000, wall_s=60.0, cpu_s=50.0, eval_cpu_s=2.0)
     _run(tmp_path, 0, [9, 8], 1.0, algo="sac", num_timesteps=500, wall_s=7200.0,
          cpu_s=3600.0, eval_cpu_s=0.0)
-    text = curves.compute_table(tmp_path)
+    text = curves_docs.compute_table(curves.load_curves(tmp_path))
     ppo = [l for l in text.splitlines() if l.startswith("| Libration-A-v0 | PPO")][0]
     # medians of wall 40/60 and CPU 30/50, evaluation 6/2; total (36 + 52) s = 0.02 core-h
     assert ppo.split("|")[3:9] == [" 2 ", " 1,000 ", " 50 ", " 40 ", " 4 ", " 0.02 "]

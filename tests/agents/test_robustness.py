@@ -1,4 +1,4 @@
-"""agents.robustness: the conditions are what they say, the oracle knows each episode's truth,
+"""studies.robustness: the conditions are what they say, the oracle knows each episode's truth,
 the break-even reads the table right."""
 from __future__ import annotations
 
@@ -8,7 +8,10 @@ import pytest
 
 import tss_gym
 from agents import SDREPolicy
-from agents import robustness as rb
+from studies import robustness as rb
+from tests._docs_scripts import load_script
+
+rb_docs = load_script("robustness")  # the page's tables: break-even, Markdown
 
 
 def test_mismatch_conditions_scale_one_parameter_of_the_truth():
@@ -63,10 +66,10 @@ def test_break_even_walks_outwards_from_the_nominal_model():
     costs = {(f, "SDRE (nominal model)"): sdre[f] for f in fs}
     costs.update({(f, "PPO"): ppo[f] for f in fs})
     costs.update({(f, "PPO (robust-trained)"): 9.0 for f in fs})
-    text = rb.break_even(_rows(costs))[("T", "m_B")]
+    text = rb_docs.break_even(_rows(costs))[("T", "m_B")]
     assert "none below 1" in text and "x3 (PPO)" in text and "x5" not in text.split(";")[1]
     costs[(1.0, "PPO (robust-trained)")] = 0.5  # ahead without mismatch
-    assert "already" in rb.break_even(_rows(costs))[("T", "m_B")]
+    assert "already" in rb_docs.break_even(_rows(costs))[("T", "m_B")]
 
 
 def test_evaluate_task_scores_every_condition():
@@ -83,5 +86,5 @@ def test_evaluate_task_scores_every_condition():
     # with a heavy climber the oracle differs from the nominal belief
     heavy = [r for r in rows if r["axis"] == "m_B" and r["condition"] == "5"]
     assert heavy[0]["costs"] != pytest.approx(heavy[1]["costs"], rel=1e-9)
-    text = rb.markdown(rows, 2)
+    text = rb_docs.markdown(rows, 2)
     assert "SDRE (true model)" in text and "Break-even" in text

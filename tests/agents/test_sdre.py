@@ -209,7 +209,7 @@ def test_fallback_when_no_solution(monkeypatch):
 
 def test_alpha_settles_faster_peaks_higher_zero_torque_does_not_settle():
     """The paper's claim on the same initial state, in the unsaturated regime (0.1 deg)."""
-    from agents.sdre_cases import metrics, run_formulation
+    from studies.sdre_cases import metrics, run_formulation
     th0 = (0.1, -0.1)
     res = run_formulation("C", 2.0, [("a0", 0.0, 1.0, 1.0, th0), ("a2", 0.2, 1.0, 1.0, th0)])
     m = {r["label"]: r for r in metrics(res)}

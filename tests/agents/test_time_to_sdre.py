@@ -1,14 +1,13 @@
-"""benchmarks/time_to_sdre.py: the first curve point at a level, and runs imported from a sweep."""
+"""studies.benchmarks.time_to_sdre: the first curve point at a level (the docs' table), and runs
+imported from a sweep."""
 from __future__ import annotations
 
-import importlib.util
 import json
-from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[2]
-_spec = importlib.util.spec_from_file_location("time_to_sdre", ROOT / "benchmarks" / "time_to_sdre.py")
-tts = importlib.util.module_from_spec(_spec)
-_spec.loader.exec_module(tts)
+from studies.benchmarks import time_to_sdre as tts
+from tests._docs_scripts import load_script
+
+tts_docs = load_script("time_to_sdre")  # the table of docs/agents.md
 
 ENV = "tss_gym/Libration-C-v0"
 
@@ -27,8 +26,8 @@ def _sweep_run(tmp_path, eval_episodes=20):
 
 def test_first_reach_is_the_first_point_at_or_below():
     curve = [{"cost": 3.0}, {"cost": 2.0}, {"cost": 1.0}, {"cost": 2.0}]
-    assert tts.first_reach(curve, 2.0) is curve[1]
-    assert tts.first_reach(curve, 0.5) is None
+    assert tts_docs.first_reach(curve, 2.0) is curve[1]
+    assert tts_docs.first_reach(curve, 0.5) is None
 
 
 def test_a_sweep_run_is_imported_with_its_class_and_marked(tmp_path):
@@ -37,8 +36,9 @@ def test_a_sweep_run_is_imported_with_its_class_and_marked(tmp_path):
     assert tts.sweep_run(tmp_path, ENV, "sac", 0, 10) is None  # other held-out episodes
     r = tts.sweep_run(tmp_path, ENV, "sac", 0, 20)
     assert r["algo_class"] == "TQC" and r["source"] == "sweep" and r["cpu_s"] == 41.0
-    data = {"sdre": {ENV: {"cost": 200.0, "n_episodes": 20}}, "runs": {"sac|x|0": r}}
-    (row,) = [ln for ln in tts.table(data).splitlines() if ln.startswith("| Libration-C-v0")]
+    data = {"sdre": {ENV: {"cost": 200.0, "n_episodes": 20}}, "runs": {"sac|x|0": r},
+            "settings": tts.read_json(tmp_path / "none.json")["settings"]}
+    (row,) = [ln for ln in tts_docs.table(data).splitlines() if ln.startswith("| Libration-C-v0")]
     # SDRE 200: reached at 20k steps; within 2% (204) not yet at 10k (205)
     assert "| TQC (seed 0) |" in row and "60 s / 40 s CPU (20,000 steps)" in row
     assert row.count("60 s / 40 s CPU (20,000 steps)") == 2 and "| 61 s / 41 s CPU (20,000) |" in row

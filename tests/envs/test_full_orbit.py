@@ -1,6 +1,6 @@
 """FullOrbit replays the model's free flight: zero action from the paper's section 4.1 state.
 
-Measured accuracy (``python -m tss_gym.envs._measure``): over the 137 steps (9.1 h) until the
+Measured accuracy (``python -m studies.env_measurements``): over the 137 steps (9.1 h) until the
 climber reaches the end, RK4 at the default h = 120 s keeps max |E - E0| / |E0| at 3.9e-9 (A) /
 8.7e-10 (C) and max |H - H0| / |H0| at 6.6e-9 / 4.6e-10; halving h cuts both by 10-11 times
 (fourth order). The tests assert the documented bound 1e-8 and the order (at least 8x per halving).

@@ -73,7 +73,8 @@ class ClimberTransferEnv(TSSEnv):
     cost rate ``e'Qe + a'Ra`` (``Q = I6``, ``R = I3``), reward ``-(omega0 dt)`` times its trapezoid
     over the step, minus the early-end penalty (:class:`~tss_gym.envs.base.TSSEnv`). With zero
     action the climber drifts to a tether end and the episode ends early; the PD law of
-    ``tss_gym.envs._measure`` costs several times less (measured by ``python -m tss_gym.envs._measure --docs``: ``docs/envs.md``).
+    ``agents.baselines.PDPolicy`` costs several times less (measured by
+    ``python -m studies.env_measurements --docs``: ``docs/envs.md``).
 
     ## Starting State
     Climber at ``init_l1`` (default L/2) at rest; angles uniform in ``+-init_angle`` (5 deg), rates

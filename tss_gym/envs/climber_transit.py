@@ -45,8 +45,8 @@ class ClimberTransitEnv(TSSEnv):
     As :class:`~tss_gym.envs.libration.LibrationEnv`: ``e = (theta/0.1, theta_dot/(0.1 omega0))``,
     cost rate ``e'Qe + a'Ra`` (``Q = I4``, ``R = I2``), reward ``-(omega0 dt)`` times its trapezoid
     over the step, minus the early-end penalty. The climber is prescribed, so it has no cost term.
-    Zero torque costs clearly more than the PD law of ``tss_gym.envs._measure``
-    (measured by ``python -m tss_gym.envs._measure --docs``: ``docs/envs.md``).
+    Zero torque costs clearly more than the PD law of ``agents.baselines.PDPolicy``
+    (measured by ``python -m studies.env_measurements --docs``: ``docs/envs.md``).
 
     ## Starting State
     ``t = 0``, climber at ``l_start`` at rest (it starts moving at once); angles uniform in

@@ -56,7 +56,8 @@ class FullOrbitEnv(TSSEnv):
     forces cannot regulate the orbit), ``R = I3``. Reward ``-(omega0 dt)`` times the trapezoid of
     ``e'Qe + a'Ra`` over the step, minus the early-end penalty (:class:`~tss_gym.envs.base.TSSEnv`;
     with no angle bound its ``c_bound`` uses 60 deg). Zero action mostly ends at the climber limit;
-    the PD law of ``tss_gym.envs._measure`` costs less (measured by ``python -m tss_gym.envs._measure --docs``: ``docs/envs.md``).
+    the PD law of ``agents.baselines.PDPolicy`` costs less (measured by
+    ``python -m studies.env_measurements --docs``: ``docs/envs.md``).
 
     ## Accuracy
     Zero action from the exact section 4.1 state replays the free flight until the climber comes
@@ -64,7 +65,7 @@ class FullOrbitEnv(TSSEnv):
     h = 120 s keeps the relative drift of the energy and the angular momentum (from
     ``info['positions']``/``['velocities']``) below 1e-8 (``tests/envs/test_full_orbit.py``), and
     halving h shrinks it at RK4's order; measured values: ``docs/envs.md``
-    (``python -m tss_gym.envs._measure --docs``).
+    (``python -m studies.env_measurements --docs``).
 
     ## Starting State
     The paper's section 4.1 state (``r = r0`` = 42,522 km (A) / 47,522 km (C), ``nu = 0``,

@@ -61,8 +61,8 @@ class LibrationEnv(TSSEnv):
     ``-(omega0 dt) (c(t0) + c(t1)) / 2`` per step, minus the early-end penalty of
     :class:`~tss_gym.envs.base.TSSEnv` on termination. A 5-degree oscillation of the fast mode has
     scaled rates far above 1, so the rate terms dominate and reward damping that mode. Zero torque
-    is clearly worse than a simple PD law on the scaled errors (``tss_gym.envs._measure.pd_policy``)
-    (measured by ``python -m tss_gym.envs._measure --docs``: ``docs/envs.md``).
+    is clearly worse than a simple PD law on the scaled errors (``agents.baselines.PDPolicy``)
+    (measured by ``python -m studies.env_measurements --docs``: ``docs/envs.md``).
 
     ## Starting State
     ``theta1, theta2`` uniform in ``+-init_angle`` (5 deg), ``theta1_dot, theta2_dot`` uniform in

@@ -1,9 +1,8 @@
 """Libration suppression (paper section 5): the libration task with a torque limit and a horizon in
 which suppression is possible, a success criterion, and a cost weighted by ``exp(2 alpha t)``.
 
-``python -m agents.suppression_cases --docs`` measures SDRE with a prescribed degree of stability
-on it and writes the block ``suppression`` of
-``docs/envs.md``.
+``python -m studies.suppression_cases --docs`` measures SDRE with a prescribed degree of stability
+on it; ``python docs/_scripts/envs.py`` writes the block ``suppression`` of ``docs/envs.md``.
 """
 from __future__ import annotations
 

@@ -1,0 +1,1 @@
+"""Benchmark studies: ``python -m studies.benchmarks.<name>`` from the repository root."""
