@@ -122,8 +122,9 @@ observation only.
   reports why) the previous gain, the gain at the reference, or zero feedback. Speed:
   `python benchmarks/sdre_speed.py` ([below](#speed)).
 
-**Cases 1-4** (`{cmd}`): Libration-A/C tasks (circular orbit, climber fixed at mid-tether), env cost
-Q = I, R = I, torque limit 1 MN*m, control interval 240 s, the env's RK4 (2 steps per interval),
+**Cases 1-4** (`{cmd}`; this block: `python docs/_scripts/sdre.py` from
+`docs/data/sdre_cases.json`): Libration-A/C tasks (circular orbit, climber fixed at mid-tether),
+env cost Q = I, R = I, torque limit 1 MN*m, control interval 240 s, the env's RK4 (2 steps per interval),
 `theta1 = 2 deg, theta2 = -2 deg` at rest (also +-0.1 deg: no saturation), {orbits:g} orbits of
 2 pi / omega0 = 86,164 s, all runs of a formulation in one batch (`studies/sdre_cases.py`). The paper's
 Q, R, alpha and initial angles were lost, so the alphas are round fractions of omega0 chosen to show
