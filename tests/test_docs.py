@@ -95,7 +95,11 @@ RENDERED = ("paper", "envs", "sdre", "robustness", "time_to_sdre", "mpc_speed")
 @pytest.mark.parametrize("script", RENDERED)
 def test_docs_script_reproduces_the_committed_blocks(script):
     """Rendering the committed data gives the committed text, byte for byte."""
-    rendered = load_script(script).render()
+    module = load_script(script)
+    if script == "robustness" and not (rb.ROOT / module.DATA).exists():  # a 45-min study
+        pytest.skip(f"{module.DATA} is not committed (test_robustness_renderer_rebuilds_the_"
+                    "committed_tables checks the renderer against the page meanwhile)")
+    rendered = module.render()
     assert rendered, f"{script}.py renders no block"
     for (page, name), content in rendered.items():
         text = rb.doc_path(page).read_text()
@@ -143,3 +147,60 @@ def test_the_library_imports_no_study_and_no_docs_script():
             if hit:
                 bad[str(path.relative_to(rb.ROOT))] = sorted(hit)
     assert not bad, bad
+
+
+_CELL = re.compile(r"^(?P<mean>\S+) \[(?P<low>\S+), (?P<high>\S+)\]"
+                   r"(?: \((?P<ended>\d+) ended(?:: (?P<why>[^)]*))?\))?$")
+
+
+def _robustness_rows_of_the_page(block: str) -> list[dict]:
+    """The rows of the committed robustness tables (per task and axis, condition x policy), read
+    back from the page: values to the page's 4 significant digits."""
+    rows, task, axis, names = [], None, None, None
+    for line in block.splitlines():
+        head = re.match(r"^\*\*(\S+), (\S+)\*\*$", line)
+        if head:
+            task, axis, names = head.group(1), head.group(2), None
+            continue
+        if not line.startswith("| ") or task is None:
+            if not line.strip() and names is not None:
+                task = None  # a table ended
+            continue
+        cells = [c.strip() for c in line.strip("|").split("|")]
+        if names is None:
+            names = cells[1:]
+            continue
+        cond = cells[0] if axis == "realism" else cells[0].split(" x ", 1)[1]
+        for name, cell in zip(names, cells[1:]):
+            m = _CELL.match(cell)
+            why = dict((w.rsplit(" ", 1)[0], int(w.rsplit(" ", 1)[1]))
+                       for w in (m.group("why") or "").split(", ") if w)
+            rows.append({"task": task, "axis": axis, "condition": cond, "policy": name,
+                         "mean": float(m.group("mean")), "low": float(m.group("low")),
+                         "high": float(m.group("high")), "ended_early": int(m.group("ended") or 0),
+                         "episodes": 20, "terminations": why})
+    return rows
+
+
+def test_robustness_renderer_rebuilds_the_committed_tables():
+    """Independently of docs/data/robustness.json: the rows read back from the committed tables
+    render to the same table lines, in the same order (findings and ratios are left out: they
+    would be recomputed from the page's rounded values)."""
+    script = load_script("robustness")
+    block = rb.read_block(rb.doc_path("robustness.md").read_text(), "robustness")
+    rows = _robustness_rows_of_the_page(block)
+    assert {r["task"] for r in rows} == {"Libration-A-v0", "ClimberTransfer-A-v0"}
+    assert len({r["policy"] for r in rows}) == 4
+
+    def tables(text):
+        out, inside = [], False
+        for line in text.splitlines():
+            if re.match(r"^\*\*\S+, \S+\*\*$", line):
+                inside = True
+            elif line.startswith("**"):
+                inside = False
+            if inside and line.strip():
+                out.append(line)
+        return out
+
+    assert tables(script.markdown(rows, 20)) == tables(block)

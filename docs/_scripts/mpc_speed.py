@@ -15,6 +15,14 @@ DATA = Path("docs") / "data" / "mpc_speed.json"  # relative to the repository
 PAGES = ("optimal.md", "speed.md")
 
 
+def _load(data: dict) -> str:
+    """``, 2 CPUs, load 5.1 / 5.6`` when the data records them (1-minute load before / after)."""
+    if "loadavg_1min" not in data:
+        return ""
+    before, after = data["loadavg_1min"]
+    return f", {data['cpus']} CPUs, 1-minute load {before:.1f} before / {after:.1f} after"
+
+
 def table(data: dict) -> str:
     """The ``mpc-speed`` block from ``docs/data/mpc_speed.json``."""
     rows, steps, horizon = data["rows"], data["steps"], data["horizon"]
@@ -29,8 +37,9 @@ def table(data: dict) -> str:
               f"(the measurement: `python -m studies.benchmarks.mpc_speed --steps {steps} --horizon "
               f"{horizon} --docs`): MPC horizon {horizon} control intervals, along the first {steps} "
               f"states of an SDRE episode (seed 10,000), one decision at a time, one process "
-              f"({data['processor']}, Python {data['python']}, a shared machine). The rates and "
-              "their ratio are machine-dependent timings: compare the ratio, not the absolute rates."]
+              f"({data['processor']}, Python {data['python']}, a shared machine{_load(data)}). The "
+              "rates and their ratio are machine-dependent timings: compare the ratio, not the "
+              "absolute rates."]
     return "\n".join(lines)
 
 

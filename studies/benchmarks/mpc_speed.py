@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import platform
 import time
 from pathlib import Path
@@ -66,11 +67,13 @@ def measure(env_id: str, steps: int, horizon: int) -> dict:
             "failed": mpc.stats["failed"], "variables": mpc.nlp.n_variables}
 
 
-def docs_data(rows, steps: int, horizon: int) -> dict:
-    """The JSON of ``docs/data/mpc_speed.json``: the rows and where they were measured."""
+def docs_data(rows, steps: int, horizon: int, load: tuple) -> dict:
+    """The JSON of ``docs/data/mpc_speed.json``: the rows and where they were measured (``load``:
+    the 1-minute load average before and after the measurement)."""
     return {"steps": steps, "horizon": horizon,
             "processor": platform.processor() or platform.machine(),
-            "python": platform.python_version(), "rows": rows}
+            "python": platform.python_version(), "cpus": os.cpu_count(),
+            "loadavg_1min": list(load), "rows": rows}
 
 
 def main(argv=None):
@@ -80,13 +83,14 @@ def main(argv=None):
     ap.add_argument("--ids", nargs="*", default=list(IDS))
     ap.add_argument("--docs", action="store_true")
     args = ap.parse_args(argv)
-    rows = []
+    rows, load_before = [], os.getloadavg()[0]
     for env_id in args.ids:
         rows.append(measure(env_id, args.steps, args.horizon))
         print(rows[-1], flush=True)
     if args.docs:
         DATA.parent.mkdir(parents=True, exist_ok=True)
-        DATA.write_text(json.dumps(docs_data(rows, args.steps, args.horizon), indent=1) + "\n")
+        DATA.write_text(json.dumps(docs_data(rows, args.steps, args.horizon,
+                                              (load_before, os.getloadavg()[0])), indent=1) + "\n")
         print(f"wrote {DATA}; python docs/_scripts/mpc_speed.py writes the pages")
     return rows
 
