@@ -156,6 +156,10 @@ def render(root=ROOT) -> dict:
 
 
 def main(root=ROOT) -> int:
+    if not (Path(root) / DATA).is_file():
+        print(f"robustness block of docs/robustness.md LEFT AS COMMITTED: {DATA} is missing "
+              f"(`{STUDY}` writes it, about 45 min)")
+        return 0
     for (page, name), text in render(root).items():
         print(f"wrote block {name} of {update_doc(page, name, text, root=root)}")
     return 0
