@@ -18,6 +18,7 @@ script reads the task tables from the registered envs themselves).
 from __future__ import annotations
 
 import argparse
+import inspect
 import json
 import time
 from pathlib import Path
@@ -107,8 +108,6 @@ def measure_drift() -> dict:
 
 def pd_gains() -> dict:
     """The PD law's default gains (``PDPolicy``'s keyword defaults), as the page quotes them."""
-    import inspect
-
     sig = inspect.signature(PDPolicy.__init__).parameters
     return {k: sig[k].default for k in ("kp", "kd", "kp_l", "kd_l")}
 
