@@ -35,8 +35,10 @@ import collections
 import json
 from pathlib import Path
 
+import gymnasium as gym
 import numpy as np
 
+import tss_gym
 from agents.evaluate import load_agent, rollout
 from agents.optimal import PRETRAINED
 from agents.policy import SDREPolicy
@@ -67,7 +69,6 @@ class OracleSDRE:
 
 
 def _truth_kwargs(env_id: str, name: str, factor: float) -> dict:
-    import gymnasium as gym
     nominal = gym.make(env_id).unwrapped.nominal_params
     truth = nominal.replace(**{name: getattr(nominal, name) * float(factor)})
     return {"randomize": lambda rng, _t=truth: _t}
@@ -75,7 +76,6 @@ def _truth_kwargs(env_id: str, name: str, factor: float) -> dict:
 
 def conditions(task: str) -> list[tuple[str, str, dict]]:
     """(axis, label, gym.make kwargs) of every condition of ``task`` ('Libration-A-v0')."""
-    import tss_gym
     env_id = f"tss_gym/{task}"
     out = []
     for name, factors in MISMATCH.items():
@@ -115,22 +115,20 @@ def _cell(costs, terminated) -> dict:
             "episodes": len(c), "costs": c.tolist()}
 
 
+class LastInfo(gym.Wrapper):
+    """Keeps the last step's info (the termination reason)."""
+
+    def step(self, action):
+        out = self.env.step(action)
+        self.last_info = out[4]
+        return out
+
+
 def evaluate_task(task: str, n_episodes: int, verbose: bool = True, env_kwargs=None,
                   policies_fn=None) -> list[dict]:
     """Rows ``{task, axis, condition, policy, mean, low, high, ended_early, episodes, costs}``;
     ``env_kwargs`` under every condition's (e.g. a shorter ``episode_steps``), ``policies_fn(env,
     task)`` instead of :func:`policies`."""
-    import gymnasium as gym
-    import tss_gym  # noqa: F401
-
-    class LastInfo(gym.Wrapper):
-        """Keeps the last step's info (the termination reason)."""
-
-        def step(self, action):
-            out = self.env.step(action)
-            self.last_info = out[4]
-            return out
-
     env_id = f"tss_gym/{task}"
     rows = []
     for axis, label, kw in conditions(task):

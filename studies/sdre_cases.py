@@ -37,7 +37,9 @@ import numpy as np
 
 from agents.riccati import solve_care
 from agents.sdre import SDREController
-from tss_gym.dynamics import rk4_step
+from tss_gym.dynamics import reduced_terms, rk4_step
+from tss_gym.envs.libration import LibrationEnv
+from tss_gym.params import TSSParams
 
 DATA = Path(__file__).resolve().parents[1] / "docs" / "data" / "sdre_cases.json"
 
@@ -56,7 +58,6 @@ SETTLE_FRACTION = 0.01
 
 def make_task(formulation: str):
     """The Libration task's TaskSpec (the env is built only for its task)."""
-    from tss_gym.envs.libration import LibrationEnv
     return LibrationEnv(formulation=formulation).task
 
 
@@ -207,8 +208,6 @@ def plot_case(res, j, path, title):
 
 def det_ratio(deg=5.0):
     """det of the theta mass block at +-deg over its value at theta = 0 (formulation A)."""
-    from tss_gym.dynamics import reduced_terms
-    from tss_gym.params import TSSParams
     p = TSSParams.for_formulation("A")
     d = []
     for a in (0.0, deg):

@@ -39,9 +39,6 @@ def markdown_table(rows) -> str:
 def _scales_table() -> str:
     """The scaled units of the shared cost, read from the tasks themselves (``TaskSpec.scale``,
     ``Q``, ``force_limits``) rather than retyped."""
-    import gymnasium as gym
-
-
     p = TSSParams()
     rows = []
     seen = set()
