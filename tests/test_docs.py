@@ -1,14 +1,18 @@
-"""The documentation is self-contained and its generated blocks are where the commands write them."""
+"""The documentation is self-contained, its generated blocks are where the commands write them,
+and the docs scripts reproduce the committed blocks from the committed data."""
+import ast
 import re
 from pathlib import Path
 
 import pytest
 
-from tss_gym import readme_blocks as rb
+from tests._docs_scripts import SCRIPTS, load_script
+
+rb = load_script("blocks")
 
 ROOT = Path(__file__).resolve().parents[1]
 PAGES = [ROOT / "README.md", ROOT / "CHANGELOG.md", *sorted((ROOT / "docs").glob("*.md"))]
-SOURCE_DIRS = ("tss_gym", "agents", "tools", "benchmarks", "tests", "docs")
+SOURCE_DIRS = ("tss_gym", "agents", "tools", "benchmarks", "studies", "tests", "docs")
 SOURCE_FILES = ("README.md", "CHANGELOG.md", "train.py", "Makefile", "pyproject.toml")
 
 
@@ -81,3 +85,122 @@ def test_readme_page_and_relative_links(tmp_path):
 
 def test_readme_stays_a_front_page():
     assert len((ROOT / "README.md").read_text()) < 15_000
+
+
+#: The docs scripts whose blocks render committed data (the curves' script is tested below: its
+#: data is exported from a sweep's run directories).
+RENDERED = ("paper", "envs", "sdre", "robustness", "time_to_sdre", "mpc_speed")
+
+
+@pytest.mark.parametrize("script", RENDERED)
+def test_docs_script_reproduces_the_committed_blocks(script):
+    """Rendering the committed data gives the committed text, byte for byte."""
+    module = load_script(script)
+    if script == "robustness" and not (rb.ROOT / module.DATA).exists():  # a 45-min study
+        pytest.skip(f"{module.DATA} is not committed (test_robustness_renderer_rebuilds_the_"
+                    "committed_tables checks the renderer against the page meanwhile)")
+    rendered = module.render()
+    assert rendered, f"{script}.py renders no block"
+    for (page, name), content in rendered.items():
+        text = rb.doc_path(page).read_text()
+        assert rb.replace_block(text, name, content) == text, (
+            f"{page} block {name} differs from what docs/_scripts/{script}.py renders")
+        assert rb.BLOCKS[name][1] == f"python docs/_scripts/{script}.py", name
+
+
+def test_curves_blocks_are_left_as_committed_while_their_data_is_missing(capsys):
+    curves = load_script("curves")
+    gaps = curves.missing()
+    expected = curves.expected_runs()
+    assert len(expected) == 100  # 10 IDs x 2 algorithms x 5 seeds shipped
+    if gaps:
+        assert curves.render() == {}
+        curves.main()
+        out = capsys.readouterr().out
+        runs = [g for g in gaps if g != "baselines.json"]
+        assert "LEFT AS COMMITTED" in out and f"{len(runs)} of {len(expected)} runs" in out
+
+
+def test_make_docs_runs_every_docs_script():
+    make = (rb.ROOT / "Makefile").read_text()
+    listed = re.search(r"^DOCS_SCRIPTS :=(.*)$", make, re.M).group(1).split()
+    present = {p.stem for p in SCRIPTS.glob("*.py")} - {"blocks"}
+    assert present <= set(listed), sorted(present - set(listed))
+
+
+def _imported(path: Path) -> set[str]:
+    out = set()
+    for node in ast.walk(ast.parse(path.read_text())):
+        if isinstance(node, ast.Import):
+            out.update(a.name.split(".")[0] for a in node.names)
+        elif isinstance(node, ast.ImportFrom) and not node.level and node.module:
+            out.add(node.module.split(".")[0])
+    return out
+
+
+def test_the_library_imports_no_study_and_no_docs_script():
+    docs_modules = {p.stem for p in SCRIPTS.glob("*.py")}
+    bad = {}
+    for pkg in ("tss_gym", "agents"):
+        for path in (rb.ROOT / pkg).rglob("*.py"):
+            hit = _imported(path) & ({"studies", "docs"} | docs_modules)
+            if hit:
+                bad[str(path.relative_to(rb.ROOT))] = sorted(hit)
+    assert not bad, bad
+
+
+_CELL = re.compile(r"^(?P<mean>\S+) \[(?P<low>\S+), (?P<high>\S+)\]"
+                   r"(?: \((?P<ended>\d+) ended(?:: (?P<why>[^)]*))?\))?$")
+
+
+def _robustness_rows_of_the_page(block: str) -> list[dict]:
+    """The rows of the committed robustness tables (per task and axis, condition x policy), read
+    back from the page: values to the page's 4 significant digits."""
+    rows, task, axis, names = [], None, None, None
+    for line in block.splitlines():
+        head = re.match(r"^\*\*(\S+), (\S+)\*\*$", line)
+        if head:
+            task, axis, names = head.group(1), head.group(2), None
+            continue
+        if not line.startswith("| ") or task is None:
+            if not line.strip() and names is not None:
+                task = None  # a table ended
+            continue
+        cells = [c.strip() for c in line.strip("|").split("|")]
+        if names is None:
+            names = cells[1:]
+            continue
+        cond = cells[0] if axis == "realism" else cells[0].split(" x ", 1)[1]
+        for name, cell in zip(names, cells[1:]):
+            m = _CELL.match(cell)
+            why = dict((w.rsplit(" ", 1)[0], int(w.rsplit(" ", 1)[1]))
+                       for w in (m.group("why") or "").split(", ") if w)
+            rows.append({"task": task, "axis": axis, "condition": cond, "policy": name,
+                         "mean": float(m.group("mean")), "low": float(m.group("low")),
+                         "high": float(m.group("high")), "ended_early": int(m.group("ended") or 0),
+                         "episodes": 20, "terminations": why})
+    return rows
+
+
+def test_robustness_renderer_rebuilds_the_committed_tables():
+    """Independently of docs/data/robustness.json: the rows read back from the committed tables
+    render to the same table lines, in the same order (findings and ratios are left out: they
+    would be recomputed from the page's rounded values)."""
+    script = load_script("robustness")
+    block = rb.read_block(rb.doc_path("robustness.md").read_text(), "robustness")
+    rows = _robustness_rows_of_the_page(block)
+    assert {r["task"] for r in rows} == {"Libration-A-v0", "ClimberTransfer-A-v0"}
+    assert len({r["policy"] for r in rows}) == 4
+
+    def tables(text):
+        out, inside = [], False
+        for line in text.splitlines():
+            if re.match(r"^\*\*\S+, \S+\*\*$", line):
+                inside = True
+            elif line.startswith("**"):
+                inside = False
+            if inside and line.strip():
+                out.append(line)
+        return out
+
+    assert tables(script.markdown(rows, 20)) == tables(block)

@@ -102,7 +102,7 @@ def test_vector_env_clock_matches_the_single_env(env_id):
 def test_sdre_alpha_acts_on_v1_as_on_v0(env_id):
     """SDRE-alpha decodes the -v1 observation (t, x) and acts as on -v0: the same states and
     costs from the same reset seed."""
-    from agents.baselines import make_sdre
+    from agents.control.baselines import make_sdre
 
     steps = 150
     results = []
@@ -163,7 +163,7 @@ def test_full_orbit_v1_ends_at_the_bound_with_the_early_end_penalty(env_id):
 def test_sdre_within_the_bound_costs_on_v1_what_it_costs_on_v0(env_id):
     """A whole SDRE episode (alpha = 0, the task's) that stays inside 60 deg on -v0: -v1 gives
     the same states and cost."""
-    from agents.baselines import make_sdre
+    from agents.control.baselines import make_sdre
 
     runs = []
     for eid in (v0_of(env_id), env_id):
