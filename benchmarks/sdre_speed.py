@@ -36,8 +36,8 @@ import numpy as np  # noqa: E402
 import scipy.linalg  # noqa: E402
 
 import tss_gym  # noqa: E402,F401
-from agents.riccati import solve_care  # noqa: E402
-from agents.sdre import SDREController  # noqa: E402
+from agents.control.sdre.riccati import solve_care  # noqa: E402
+from agents.control.sdre.controller import SDREController  # noqa: E402
 from tss_gym.dynamics import rk4_step  # noqa: E402
 
 #: every circular-orbit task, formulations A and C

@@ -29,10 +29,10 @@ import gymnasium as gym
 import numpy as np
 
 import tss_gym  # noqa: F401  (registers the IDs)
-from agents.baselines import ZeroPolicy
-from agents.evaluate import sdre_alpha_for
-from agents.policy import SDREPolicy
-from agents.training import heldout_costs
+from agents.control.baselines import ZeroPolicy
+from agents.rl.hyperparams import sdre_alpha_for
+from agents.control.sdre.policy import SDREPolicy
+from agents.evaluation.heldout import heldout_costs
 
 ROOT = Path(__file__).resolve().parents[1]
 

@@ -27,7 +27,7 @@ import gymnasium as gym
 import numpy as np
 
 import tss_gym
-from agents.baselines import PDPolicy
+from agents.control.baselines import PDPolicy
 from tss_gym.dynamics.kinematics import angular_momentum_of, energy_of
 
 DATA = Path(__file__).resolve().parents[1] / "docs" / "data" / "env_measurements.json"

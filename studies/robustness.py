@@ -39,11 +39,12 @@ import gymnasium as gym
 import numpy as np
 
 import tss_gym
-from agents.evaluate import load_agent, rollout
-from agents.optimal import PRETRAINED
-from agents.policy import SDREPolicy
-from agents.seeds import TEST
-from agents.stats import stratified_bootstrap
+from agents.evaluation.loading import load_agent
+from agents.evaluation.rollout import rollout
+from agents.pretrained import PRETRAINED
+from agents.control.sdre.policy import SDREPolicy
+from agents.evaluation.seeds import TEST
+from agents.evaluation.stats import stratified_bootstrap
 
 DEFAULT_TASKS = ("Libration-A-v0", "ClimberTransfer-A-v0")
 #: Parameter -> factors of the true value over the nominal one (1 = no mismatch).

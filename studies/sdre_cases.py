@@ -35,8 +35,8 @@ from pathlib import Path
 
 import numpy as np
 
-from agents.riccati import solve_care
-from agents.sdre import SDREController
+from agents.control.sdre.riccati import solve_care
+from agents.control.sdre.controller import SDREController
 from tss_gym.dynamics import reduced_terms, rk4_step
 from tss_gym.envs.libration import LibrationEnv
 from tss_gym.params import TSSParams

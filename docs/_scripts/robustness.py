@@ -10,7 +10,7 @@ import json
 import sys
 from pathlib import Path
 
-from agents.seeds import TEST
+from agents.evaluation.seeds import TEST
 
 from blocks import ROOT, update_doc
 

@@ -12,7 +12,7 @@ import sys
 from pathlib import Path
 
 import tss_gym
-from agents.seeds import VALIDATION
+from agents.evaluation.seeds import VALIDATION
 
 from blocks import ROOT, relative_link, update_doc
 

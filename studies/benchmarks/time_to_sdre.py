@@ -36,8 +36,10 @@ import time
 from pathlib import Path
 
 import tss_gym
-from agents.evaluate import evaluate_policy_on, reference_policies
-from agents.seeds import VALIDATION
+from agents.evaluation.references import reference_policies
+from agents.evaluation.rollout import evaluate_policy_on
+from agents.evaluation.seeds import VALIDATION
+from agents.rl.hyperparams import sdre_alpha_for
 
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parents[1]
@@ -70,9 +72,9 @@ def write_json(data: dict, path=JSON):
 
 
 def sdre_cost(env_id: str, n_episodes: int) -> dict:
-    """SDRE's mean cost on the held-out states (the alpha agents/hyperparams.yaml sets)."""
+    """SDRE's mean cost on the held-out states (the alpha agents/rl/hyperparams.yaml sets)."""
     t = time.time()
-    label, policy = reference_policies(env_id, {}, zero=False)[0]
+    label, policy = reference_policies(env_id, {}, zero=False, alpha=sdre_alpha_for(env_id))[0]
     res = evaluate_policy_on(policy, env_id, n_episodes, VALIDATION.start)
     return {"policy": label, "cost": res["cost"]["mean"], "n_episodes": n_episodes,
             "seed": VALIDATION.start, "wall_s": round(time.time() - t, 1)}
