@@ -7,6 +7,7 @@ import shutil
 from pathlib import Path
 
 from ..evaluation.envs import task_name
+from ..pretrained.manifest import write_manifest
 from ..rl.ship import ship as ship_run
 
 def finished_runs(sweep_dir) -> list[dict]:
@@ -81,3 +82,4 @@ def copy_seeds(runs: list[dict], out_dir) -> None:
     for r in runs:
         shutil.copyfile(Path(r["run_dir"]) / r["model"],
                         seeds_dir / f"{r['algo']}_{task_name(r['env_id'])}_seed{r['seed']}.zip")
+    write_manifest(out_dir)

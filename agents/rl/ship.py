@@ -7,8 +7,10 @@ import shutil
 from pathlib import Path
 
 from ..pretrained import PRETRAINED
+from ..pretrained.manifest import write_manifest
 from .checkpoints import read_checkpoint
 from .provenance import _commit_before, _iso_minus
+
 
 def ship(out_dir, dest_dir=None, from_checkpoint: bool = False):
     """Copy a run's agent into ``agents/pretrained/<algo>_<task>.zip`` with ``<algo>_<task>.json``.
@@ -45,4 +47,5 @@ def ship(out_dir, dest_dir=None, from_checkpoint: bool = False):
     info["model"] = f"{name}.zip"
     shutil.copy2(src, dest / f"{name}.zip")
     (dest / f"{name}.json").write_text(json.dumps(info, indent=1))
+    write_manifest(dest)  # the shipped bytes are what load_agent will accept
     return dest / f"{name}.zip"

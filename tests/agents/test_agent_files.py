@@ -195,3 +195,19 @@ def test_a_residual_run_loads_as_its_policy(tmp_path):
     assert isinstance(policy, ResidualPolicy)
     obs, _ = env.reset(seed=1_000_000_001)
     np.testing.assert_array_equal(policy.predict(obs)[0], SDREPolicy(env).predict(obs)[0])
+
+
+def test_shipping_writes_the_manifest(tmp_path):
+    """A shipped run's zip is listed with its bytes in the destination's manifest at once."""
+    from agents.rl.ship import ship
+
+    run = tmp_path / "run"
+    run.mkdir()
+    shutil.copy(ROOT / "ppo_Libration-A-v0.zip", run / "model.zip")
+    record = json.loads((ROOT / "ppo_Libration-A-v0.json").read_text())
+    record.update(model="model.zip")
+    (run / "run.json").write_text(json.dumps(record))
+    dest = tmp_path / "pretrained"
+    shipped = ship(run, dest)
+    assert read_manifest(dest) == {shipped.name: sha256(shipped)}
+    verify(shipped, dest)
