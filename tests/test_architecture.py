@@ -106,15 +106,14 @@ AGENTS_LAYERS = ("agents.pretrained", "agents.control", "agents.evaluation", "ag
 ENTRY_POINTS = ("agents.evaluate", "agents.sweep")
 #: modules on their way out of the packages (to studies/ and docs/_scripts/), still splicing
 #: doc blocks; the list may only shrink
-MOVING_OUT = ("tss_gym.scenarios", "tss_gym.envs._measure", "agents.sdre_cases",
-              "agents.suppression_cases", "agents.robustness", "agents.curves")
+MOVING_OUT = ()
 MAX_LINES = 600
 #: hand-written modules still over MAX_LINES, each with what it holds; the list may only shrink
 OVER_LIMIT = {
     "agents/control/sdre/riccati.py": "the CARE solver routes and their compiled kernels",
     "tss_gym/envs/rules.py": "the step rules, numpy and compiled side by side",
     "tss_gym/envs/task.py": "the task contract",
-    "tss_gym/scenarios.py": "the paper's simulations",
+    "studies/paper.py": "the paper's section-4 simulations, their tables and figures",
 }
 
 
@@ -172,7 +171,7 @@ def test_the_layer_check_sees_an_upward_import():
 
 
 def test_no_hand_written_module_over_the_line_limit():
-    files = [p for pkg in PACKAGES for p in (ROOT / pkg).rglob("*.py")
+    files = [p for pkg in PACKAGES + ("studies",) for p in (ROOT / pkg).rglob("*.py")
              if not p.name.startswith("_generated")]
     lines = {p.relative_to(ROOT).as_posix(): len(p.read_text().splitlines()) for p in files}
     over = sorted(f"{f}: {n} lines" for f, n in lines.items()
