@@ -237,10 +237,15 @@ class SDREController:
         """Add the decisions of one batch: ``route`` (N,) solver route codes (-1: none) and
         ``fallback`` (N,) '' | 'previous' | 'reference' | 'zero' where the route is -1."""
         counts = self.fallback_counts
-        codes, n = np.unique(np.asarray(route), return_counts=True)
-        for c, k in zip(codes, n):
+        route = np.asarray(route)
+        if route.size == 1:  # one decision (the policy's predict): one integer increment
+            c = int(route.reshape(-1)[0])
             if c >= 0:
-                counts[ROUTES[c]] += int(k)
+                counts[ROUTES[c]] += 1
+        else:
+            n = np.bincount(route[route >= 0], minlength=len(ROUTES))
+            for c in np.flatnonzero(n):
+                counts[ROUTES[c]] += int(n[c])
         if fallback is not None:
             for name in ("previous", "reference", "zero"):
                 counts[name] += int(np.count_nonzero(fallback == name))

@@ -74,7 +74,7 @@ def test_tension_closed_form_with_j2(fused):
     """Libration-A, theta = 0 at rest, zero torque: the radial line stays an equilibrium (the J2
     force is radial in the orbit plane) and each mass's gravity gains its J2 term:
     outer = m_D (omega0^2 r_D - mu/r_D^2 (1 + 3/2 J2 Re^2/r_D^2)), inner = outer + the same of B."""
-    env = gym.make(LIB, j2=EARTH_J2)
+    env = gym.make(LIB, j2=EARTH_J2, info_tension=True)
     u = env.unwrapped
     u.fused_step = fused
     p = u.params
@@ -93,7 +93,7 @@ def test_tension_closed_form_with_j2(fused):
     _, _, _, _, info = env.step(np.zeros(2))
     np.testing.assert_allclose(info["tension"], [inner, outer], rtol=1e-9)
     # the nominal model's tensions are the J2-free ones
-    plain = gym.make(LIB)
+    plain = gym.make(LIB, info_tension=True)
     _, info0 = plain.reset(seed=0, options={"state": np.zeros(4)})
     np.testing.assert_allclose(info0["tension"][1], central, rtol=1e-12)
 
@@ -104,7 +104,7 @@ def test_newton_on_the_free_full_model_with_j2(formulation):
     force on A (m_A a_A - F_A) is along A->B with the inner tension, on D along D->B with the
     outer one, and the frictionless climber gives both segments the same tension; without the J2
     term in F the balance fails by far more than the tolerance."""
-    env = gym.make(f"tss_gym/FullOrbit-{formulation}-v0", j2=EARTH_J2)
+    env = gym.make(f"tss_gym/FullOrbit-{formulation}-v0", j2=EARTH_J2, info_tension=True)
     u = env.unwrapped
     p = u.params
     env.reset(seed=3)
@@ -130,7 +130,7 @@ def test_newton_on_the_free_full_model_with_j2(formulation):
 @pytest.mark.parametrize("env_id", ["tss_gym/Libration-C-v0", "tss_gym/ClimberTransit-A-v0",
                                     "tss_gym/ClimberTransfer-C-v0", FULL])
 def test_compiled_tensions_equal_the_complex_step_with_j2(env_id):
-    env = gym.make(env_id, angle_bound=None, j2=EARTH_J2)
+    env = gym.make(env_id, angle_bound=None, j2=EARTH_J2, info_tension=True)
     u = env.unwrapped
     ts = TensionStep(u.model)
     assert ts.compiled and u.model.params.j2 == EARTH_J2

@@ -42,7 +42,7 @@ def test_start_states_do_not_change():
 def test_the_dynamics_use_the_truth():
     """At formulation A's radial equilibrium the outer tension is m_D (omega0^2 r_D - mu / r_D^2)
     with the drawn m_D and L (the climber at the true L/2)."""
-    env = gym.make(LIB, randomize={"m_D": 0.4, "tether_length": 0.3})
+    env = gym.make(LIB, randomize={"m_D": 0.4, "tether_length": 0.3}, info_tension=True)
     _, info = env.reset(seed=3, options={"state": np.zeros(4)})
     p = info["params"]
     assert p.m_D != env.unwrapped.nominal_params.m_D

@@ -17,7 +17,7 @@ from tss_gym.envs.tension import TensionStep, inertial_accelerations, tether_ten
 def test_closed_form_at_the_radial_equilibrium(fused):
     """Libration-A, theta = 0 at rest in the rotating frame, zero torque: outer = m_D (omega0^2
     r_D - mu / r_D^2), inner = that + m_B (omega0^2 r_B - mu / r_B^2)."""
-    env = gym.make("tss_gym/Libration-A-v0")
+    env = gym.make("tss_gym/Libration-A-v0", info_tension=True)
     env.unwrapped.fused_step = fused
     u = env.unwrapped
     p = u.params
@@ -38,7 +38,7 @@ def test_newton_on_the_free_full_model(formulation):
     """FullOrbit with zero forces: no constraint, no actuator. The tether's force on A is
     m_A a_A - F_A, along A->B with the inner tension; on D along D->B with the outer one; the free
     climber slides without friction, so both segments carry the same tension."""
-    env = gym.make(f"tss_gym/FullOrbit-{formulation}-v0")
+    env = gym.make(f"tss_gym/FullOrbit-{formulation}-v0", info_tension=True)
     u = env.unwrapped
     p = u.params
     env.reset(seed=3)
@@ -61,7 +61,7 @@ def test_newton_on_the_free_full_model(formulation):
 @pytest.mark.skipif(not _jit.ENABLED, reason="the compiled route needs numba")
 @pytest.mark.parametrize("env_id", sorted(tss_gym.ENV_IDS))
 def test_compiled_link_formula_equals_the_complex_step(env_id):
-    env = gym.make(env_id, angle_bound=None)
+    env = gym.make(env_id, angle_bound=None, info_tension=True)
     u = env.unwrapped
     rng = np.random.default_rng(0)
     ts = TensionStep(u.model)
@@ -97,7 +97,7 @@ def _slack_start(env):
 @pytest.mark.parametrize("fused", [True, False])
 @pytest.mark.parametrize("env_id", ["tss_gym/Libration-A-v0", "tss_gym/FullOrbit-C-v0"])
 def test_slack_is_counted_by_default(env_id, fused):
-    env = gym.make(env_id, angle_bound=None, init_angle=0.0)
+    env = gym.make(env_id, angle_bound=None, init_angle=0.0, info_tension=True)
     env.unwrapped.fused_step = fused
     _, info = env.reset(seed=0, options={"state": _slack_start(env)})
     assert (info["tension"] < 0).all() and info["slack_steps"] == 0
@@ -155,8 +155,8 @@ def test_termination_codes_keep_their_order():
 def test_vector_tension_matches_single_envs():
     from tss_gym.envs.vector import make_vector
     env_id = "tss_gym/ClimberTransit-C-v0"
-    vec = make_vector(env_id, 3)
-    singles = [gym.make(env_id) for _ in range(3)]
+    vec = make_vector(env_id, 3, info_tension=True)
+    singles = [gym.make(env_id, info_tension=True) for _ in range(3)]
     _, iv = vec.reset(seed=5)
     for i, e in enumerate(singles):
         si = e.reset(seed=5 + i)[1]

@@ -45,11 +45,13 @@ class TSSEnv(gym.Env):
     weight at each end of the step), the early-end penalty the same trapezoid of ``c_bound`` over
     the steps left (:mod:`tss_gym.envs.rules`); the info's cost terms are the weighted ones.
 
-    Tether tension (every task): ``info['tension']`` (2,), N, of the inner (A-B) and outer (B-D)
-    segments at the state after the step under its forces (:mod:`tss_gym.envs.tension`), and
-    ``info['slack_steps']``, the steps of the episode so far after which a segment was slack
-    (tension below zero). ``slack_terminates=True`` (default False) ends the episode there
-    instead, as ``'tether_slack'``, with the early-end costs.
+    Tether tension (every task; computed only when something reads it): with
+    ``info_tension=True`` (default False) or ``slack_terminates=True`` (whose rule needs them),
+    ``info['tension']`` (2,), N, of the inner (A-B) and outer (B-D) segments at the state after
+    the step under its forces (:mod:`tss_gym.envs.tension`), and ``info['slack_steps']``, the
+    steps of the episode so far after which a segment was slack (tension below zero); otherwise
+    neither key is in the info and no tension is computed. ``slack_terminates=True`` (default
+    False) ends the episode there instead, as ``'tether_slack'``, with the early-end costs.
 
     Sensing and actuation (every task, all off by default; :class:`~tss_gym.envs.task.Sensing`):
     ``obs_noise`` (std per observation entry), ``action_delay`` (steps), ``actuator_lag`` (s),
@@ -108,7 +110,11 @@ class TSSEnv(gym.Env):
         return cls.contract_function(**kwargs)
 
     def __init__(self, render_mode: str | None = None, randomize=None, j2: float = 0.0,
-                 **kwargs):
+                 info_tension: bool = False, **kwargs):
+        if not isinstance(info_tension, (bool, np.bool_)):
+            raise ValueError(f"info_tension = {info_tension!r} must be True or False")
+        #: the caller asks for the tensions in every info (else only slack_terminates needs them)
+        self.info_tension = bool(info_tension)
         contract = self.make_contract(**kwargs)
         self.nominal_contract = contract
         self.nominal_task, self.nominal_params = contract.task, contract.task.params
@@ -156,6 +162,8 @@ class TSSEnv(gym.Env):
         self.params = self.task.params
         self._compiled = None  # the compiled step (built at the first step), or False
         self._tension = None  # the tension route (built at the first use)
+        #: tensions computed at each step: asked for, or read by the slack rule
+        self._want_tension = self.info_tension or self.rules.slack_terminates
 
     def _draw_truth(self):
         """The episode's true parameters (from a generator spawned from the reset seed) and the
@@ -247,8 +255,9 @@ class TSSEnv(gym.Env):
         self._slack_steps = 0
         forces = np.zeros(self.task.force_dim)
         self._last_info = self._info(forces)
-        self._last_info["tension"] = self._tensions(forces)
-        self._last_info["slack_steps"] = 0
+        if self._want_tension:
+            self._last_info["tension"] = self._tensions(forces)
+            self._last_info["slack_steps"] = 0
         self._trace = [self._mass_centre(self._last_info)] if self.render_mode is not None else []
         if self.render_mode == "human":
             self.render()
@@ -394,8 +403,8 @@ class TSSEnv(gym.Env):
         """The step's return (both routes), with the env already at its new state:
         ``obs`` (None: encode it) and ``kinematics`` (None: compute them) of that state;
         ``start``: (t0, e'Qe at t0, the action) of the step, for the slack rule."""
-        tension = self._tensions(forces)
-        if tension[0] < 0.0 or tension[1] < 0.0:
+        tension = self._tensions(forces) if self._want_tension else None
+        if tension is not None and (tension[0] < 0.0 or tension[1] < 0.0):
             self._slack_steps += 1
             if self.rules.slack_terminates and termination is None:
                 t0, cs0, a = start
@@ -408,8 +417,9 @@ class TSSEnv(gym.Env):
             self._last_orbit_angle = float(last_orbit_angle(self.rules, self._steps, self._x,
                                                             self._angle_window))
         info = self._info(forces, cost_state, cost_action, termination, penalty, kinematics)
-        info["tension"] = tension
-        info["slack_steps"] = self._slack_steps
+        if tension is not None:
+            info["tension"] = tension
+            info["slack_steps"] = self._slack_steps
         truncated = termination is None and self._steps >= self.episode_steps
         if self._tracks_success:
             info["success"] = bool(episode_success(self.rules, self._last_orbit_angle,

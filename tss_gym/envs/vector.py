@@ -21,10 +21,11 @@ for every registered ID (``tss_gym.ENV_IDS``); ``env_kwargs`` are the single env
   first observation with reward 0 and ``terminated = truncated = False`` (its action is
   ignored). ``metadata["autoreset_mode"]`` states the mode.
 - ``info_kinematics``: ``True`` (default, the single env's info keys) includes
-  ``positions``/``velocities`` (N, 3, 2) of A, B, D (inertial, m, m/s) and the tether's
-  ``tension`` (N, 2) and ``slack_steps`` (N,); ``False`` leaves out these costly parts (the
-  trainer's adapter does) -- except the tensions when ``slack_terminates=True``, whose rule needs
-  them.
+  ``positions``/``velocities`` (N, 3, 2) of A, B, D (inertial, m, m/s); ``False`` leaves out
+  (and does not compute) this costly part (the trainer's adapter does).
+- ``info_tension``: ``True`` (default False, as the single env) includes the tether's
+  ``tension`` (N, 2) and ``slack_steps`` (N,). The tensions are computed only then or with
+  ``slack_terminates=True``, whose rule needs them.
 - ``compiled``: ``False`` forces the numpy route (default: the compiled step where it applies).
 - ``max_episode_steps`` (what ``gym.make_vec`` passes from the registration): the horizon when
   ``episode_steps`` is not given; an explicit ``episode_steps`` wins.
@@ -72,7 +73,8 @@ class TSSVectorEnv(VectorEnv):
 
     def __init__(self, env_cls, num_envs: int = 1, *,
                  autoreset_mode: str | AutoresetMode = AutoresetMode.SAME_STEP,
-                 info_kinematics: bool = True, compiled: bool | None = None,
+                 info_kinematics: bool = True, info_tension: bool = False,
+                 compiled: bool | None = None,
                  render_mode: str | None = None, max_episode_steps: int | None = None,
                  **env_kwargs):
         self.num_envs = check_int("num_envs", num_envs, 1)
@@ -104,7 +106,11 @@ class TSSVectorEnv(VectorEnv):
         self.autoreset_mode = mode
         self.metadata = {**type(self).metadata, "autoreset_mode": mode}
         self.render_mode = render_mode
+        for name, flag in (("info_kinematics", info_kinematics), ("info_tension", info_tension)):
+            if not isinstance(flag, (bool, np.bool_)):
+                raise ValueError(f"{name} = {flag!r} must be True or False")
         self.info_kinematics = bool(info_kinematics) or render_mode is not None
+        self.info_tension = bool(info_tension)
         self.compiled = compiled
         task = self.task
         self.params, self.dt, self.model = task.params, task.dt, task.model
@@ -127,7 +133,8 @@ class TSSVectorEnv(VectorEnv):
         self._target = np.zeros(N) if self._has_target else None
         self._autoreset = np.zeros(N, dtype=bool)
         self._last_orbit_angle = np.zeros(N)
-        self._want_tension = self.info_kinematics or self.rules.slack_terminates
+        # the tensions are computed only when read: the info asks for them, or the slack rule
+        self._want_tension = self.info_tension or self.rules.slack_terminates
         self._tension_step = TensionStep(self.model) if self._want_tension else None
         self._slack_steps = np.zeros(N, dtype=np.int64)
         self._angle_window = (np.zeros((N, self.rules.success_steps))
