@@ -303,34 +303,44 @@ def factorize_compiled(problem: SDCProblem, clim, x, xr):
     return A, B, E, DF, FR
 
 
+def _decision_outputs(problem: SDCProblem, N: int):
+    """The output arrays of :func:`_decide_kernel` for N decisions, and a zero reference rate."""
+    m, na = problem.m, problem.n_act
+    return _outputs(problem, N) + (
+        np.empty((N, m)), np.empty((N, m, m)), np.empty(N), np.empty(N), np.empty(N, np.bool_),
+        np.empty(N, np.int64), np.empty(N, np.int64), np.empty((N, na, m)), np.empty((N, na)),
+        np.zeros((N, m)))
+
+
 def decide_fused(problem: SDCProblem, clim, x, xr, rdot, P0, tol=1e-10, newton_tol=1e-13,
-                 max_iter=12, return_method=False):
+                 max_iter=12, return_method=False, buffers=None):
     """One compiled call for factorization + Riccati (sign function from scratch + Newton polish,
     then the warm start ``P0`` and Bass restarts where that is not certified) + gain + drift
     feedforward + saturation: the same arithmetic as the separate paths, to rounding. ``clim``
     as in :func:`factorize_compiled`; ``rdot`` the reference rate on the regulated states (N, m)
     or 0. Returns (A, B, e, df, f(x_ref)[S], d, P, Q-relative residual, ok, K, a), and with
     ``return_method`` the Riccati kernel's per-row attempt code last (see
-    ``agents.riccati.care_compiled``)."""
+    ``agents.riccati.care_compiled``). ``buffers``: a dict the caller keeps, to reuse the output
+    arrays between calls (two sets in turn, so that a call's ``P`` can be the next call's ``P0``;
+    the arrays returned are overwritten two calls later)."""
     p = problem
     N = x.shape[0]
-    m, na = p.m, p.n_act
-    A, B, E, DF, FR = _outputs(p, N)
-    RD = np.zeros((N, m)) if np.ndim(rdot) == 0 else np.ascontiguousarray(rdot, dtype=float)
+    if buffers is None:
+        out = _decision_outputs(p, N)
+    else:
+        sets = buffers.get(N)
+        if sets is None:
+            sets = buffers[N] = [_decision_outputs(p, N), _decision_outputs(p, N), 0]
+        sets[2] ^= 1
+        out = sets[sets[2]]
+    A, B, E, DF, FR, D, P, res, resq, cert, iters, method, K, act, RD = out
+    if np.ndim(rdot) != 0:
+        RD = np.ascontiguousarray(rdot, dtype=float)
     warm = P0 is not None
     if warm and not P0.flags.c_contiguous:
         P0 = np.ascontiguousarray(P0)
     elif not warm:
         P0 = np.empty((N, 0, 0))
-    D = np.empty((N, m))
-    P = np.empty((N, m, m))
-    res = np.empty(N)
-    resq = np.empty(N)
-    cert = np.empty(N, np.bool_)
-    iters = np.empty(N, np.int64)
-    method = np.empty(N, np.int64)
-    K = np.empty((N, na, m))
-    act = np.empty((N, na))
     _decide_kernel(p.terms, p.free, p.pars, x, xr, RD, clim, p.force_index, p.force_limits, p.S,
                    p.scale, p.fd_step, p.gauss_nodes, p.gauss_weights, p.omega0, p.Q, p.R,
                    p.R_inv, p.alpha_s, P0, warm, p.feedforward, newton_tol, max_iter,
@@ -339,3 +349,31 @@ def decide_fused(problem: SDCProblem, clim, x, xr, rdot, P0, tol=1e-10, newton_t
     if return_method:
         return A, B, E, DF, FR, D, P, resq, ok, K, act, method
     return A, B, E, DF, FR, D, P, resq, ok, K, act
+
+
+class OneDecision:
+    """:func:`decide_fused` for one state, with the kernel's constant arguments packed once and two
+    sets of output arrays used in turn (a call's ``P`` is the next call's warm start): the same
+    kernel on the same arguments, without the per-call allocations. ``clim`` (1, 3): the climber
+    columns, the same at every call (a fixed or free climber)."""
+
+    def __init__(self, problem: SDCProblem, clim, tol=1e-10, newton_tol=1e-13, max_iter=12):
+        p = problem
+        self.tol = tol
+        self._head = (p.terms, p.free, p.pars)
+        self._middle = (np.ascontiguousarray(clim, dtype=float), p.force_index, p.force_limits,
+                        p.S, p.scale, p.fd_step, p.gauss_nodes, p.gauss_weights, p.omega0, p.Q,
+                        p.R, p.R_inv, p.alpha_s)
+        self._tail = (True, p.feedforward, newton_tol, max_iter)
+        self._sets = (_decision_outputs(p, 1), _decision_outputs(p, 1))
+        self._turn = 0
+
+    def __call__(self, x, xr, P0):
+        """The outputs ``(A, B, e, df, f(x_ref)[S], d, P, residual, Q-relative residual,
+        certificate, iterations, method, K, action, zero rate)`` for state ``x`` (1, n) about
+        ``xr`` (1, n), warm start ``P0`` (1, m, m) C-contiguous; certified where
+        ``certificate[0] and residual[0] < tol``."""
+        self._turn ^= 1
+        out = self._sets[self._turn]
+        _decide_kernel(*self._head, x, xr, out[14], *self._middle, P0, *self._tail, *out[:14])
+        return out

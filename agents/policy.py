@@ -53,6 +53,13 @@ class SDREPolicy:
         self.controller = SDREController(self.task, alpha=alpha, Q=Q, R=R, **kwargs)
         self.observation_dim = self.task.obs_dim
         self.last_info = None
+        # one observation of a time-invariant task without a target: decoded here (the
+        # arithmetic of TaskSpec.decode, t = 0) for the controller's one-state path
+        task = self.task
+        self._decode_one = ((task.obs_index, len(task.obs_index), task.obs_scale,
+                             task.obs_offset, task.state_dim)
+                            if task.time_horizon is None and getattr(task, "target_index", None)
+                            is None else None)
 
     @property
     def alpha(self) -> float:
@@ -74,6 +81,12 @@ class SDREPolicy:
         """Action(s) for observation(s) ``(obs_dim,)`` or ``(n, obs_dim)``; returns
         ``(action, state)`` with ``state`` passed through (the policy is feedback only)."""
         obs = np.asarray(observation, dtype=float)
+        if obs.shape == (self.observation_dim,) and self._decode_one is not None \
+                and episode_start is None and not return_info:
+            index, k, scale, offset, n = self._decode_one
+            x = np.zeros(n)
+            x[index] = obs[:k] * scale + offset
+            return self.controller.decide_one(x).astype(np.float32), state
         if obs.shape[-1:] != (self.observation_dim,) or obs.ndim > 2:
             raise ValueError(f"observation has shape {obs.shape}; expected ({self.observation_dim},) "
                              f"or (n, {self.observation_dim})")

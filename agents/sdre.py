@@ -202,6 +202,10 @@ class SDREController:
         self.check = check
         self.compiled = compiled
         from . import _sdc_fast
+        self._sdc_fast = _sdc_fast  # (imported here: numba's kernels load with the controller)
+        self._buffers = {}  # the one-call path's output arrays, reused (decide_fused)
+        self._clim_cache = {}  # N -> the climber columns of a fixed or free climber
+        self._one = None  # the one-state path (decide_one), built at its first use
         can = _sdc_fast.supports(self.model)
         self.compiled_sdc = can if compiled_sdc is None else (bool(compiled_sdc) and can)
         self._P_prev = None
@@ -291,15 +295,19 @@ class SDREController:
         """(N, 3) climber (l1, l1_dot, l1_ddot) at times ``t`` (N,) for the compiled kernels, m,
         m/s, m/s^2 (zeros when the climber is a state)."""
         model = self.model
+        if model.climber != "prescribed":  # the same columns at every time: built once per N
+            clim = self._clim_cache.get(N)
+            if clim is None:
+                clim = self._clim_cache[N] = np.zeros((N, 3))
+                if model.climber == "fixed":
+                    clim[:, 0] = model.l1_fixed
+            return clim  # (the kernels only read it)
         clim = np.zeros((N, 3))
-        if model.climber == "prescribed":
-            if N == 1 or (t == t[0]).all():  # one time: the profile's memoized scalar path
-                clim[:] = model.profile(float(t[0]))
-            else:
-                pos, vel, acc = model.profile(t)
-                clim[:, 0], clim[:, 1], clim[:, 2] = pos, vel, acc
-        elif model.climber == "fixed":
-            clim[:, 0] = model.l1_fixed
+        if N == 1 or (t == t[0]).all():  # one time: the profile's memoized scalar path
+            clim[:] = model.profile(float(t[0]))
+        else:
+            pos, vel, acc = model.profile(t)
+            clim[:, 0], clim[:, 1], clim[:, 2] = pos, vel, acc
         return clim
 
     def _prepare(self, t, x, target):
@@ -395,7 +403,6 @@ class SDREController:
 
     def _decide_fused(self, t, x, target, return_info):
         """The compiled one-call path (circular models); None where a row needs the full path."""
-        from ._sdc_fast import decide_fused
         t, x, xr, rdot = self._prepare(t, x, target)
         N = x.shape[0]
         if self._P_prev is None or self._P_prev.shape[0] != N:
@@ -403,17 +410,49 @@ class SDREController:
             P0 = np.broadcast_to(self.P_ref, (N, self.m, self.m))
         else:
             P0 = self._P_prev
-        A, B, e, df, fr, d, P, resq, ok, Kg, a, method = decide_fused(
-            self.sdc_problem, self._climber_columns(t, N), x, xr, rdot, P0, return_method=True)
-        if not ok.all():
-            return None
-        self._count(route_of_method(method, ok))
+        A, B, e, df, fr, d, P, resq, ok, Kg, a, method = self._sdc_fast.decide_fused(
+            self.sdc_problem, self._climber_columns(t, N), x, xr, rdot, P0, return_method=True,
+            buffers=None if return_info else self._buffers)
+        if N == 1:  # one decision: scalar checks, one integer increment
+            if not ok[0]:
+                return None
+            self.fallback_counts[ROUTES[min(int(method[0]), 2)]] += 1
+        else:
+            if not ok.all():
+                return None
+            self._count(route_of_method(method, ok))
         self._P_prev, self._K_prev = P, Kg
+        if not return_info:
+            return a.copy()  # the buffer is reused two calls later
         if return_info:
             fac = Factorization(A=A, B=B, d=d, e=e, df=df)
             return a, DecisionInfo(gains=Kg, P=P, solved=ok, fallback=np.full(N, "", dtype=object),
                                    residual=resq, n_scipy=0, stabilizable=None), fac
         return a
+
+    def decide_one(self, x) -> np.ndarray:
+        """The action (n_act,) at one physical state ``x`` (n,) at ``t = 0`` without a target
+        (the policy's predict on a time-invariant task): :meth:`decide`'s one-call path without
+        its batch plumbing where that path applies (a constant reference, a fixed or free
+        climber), the same kernel on the same arguments; else :meth:`decide`."""
+        if self._fused and self.check == "certificate" and self._static_ref \
+                and self.model.climber != "prescribed":
+            one = self._one
+            if one is None:
+                one = self._one = self._sdc_fast.OneDecision(
+                    self.sdc_problem, self._climber_columns(None, 1))
+                self._P_ref1 = np.ascontiguousarray(self.P_ref[None])
+            xr = x.copy()
+            xr[self.S] = self._xr0_S
+            P0 = self._P_prev
+            if P0 is None or P0.shape[0] != 1 or not P0.flags.c_contiguous:
+                P0 = self._P_ref1
+            out = one(x[None], xr[None], P0)
+            if out[9][0] and out[7][0] < one.tol:  # certified: decide's route, one increment
+                self.fallback_counts[ROUTES[min(int(out[11][0]), 2)]] += 1
+                self._P_prev, self._K_prev = out[6], out[12]
+                return out[13][0].copy()
+        return self.decide(np.zeros(1), x[None])[0]
 
     def _apply_feedforward(self, fac, Kg):
         e = fac.e
