@@ -27,8 +27,9 @@ paper: $(STAMP)
 test: $(STAMP)
 	$(PY) -m pytest -q -n 2
 
-bench: $(STAMP)   ## speed benchmark (~5 min): benchmarks/results.md/.json and the README speed table
-	$(PY) benchmarks/run.py --readme
+bench: $(STAMP)   ## speed benchmark against the previous revisions (~15 min): studies/benchmarks/results.json, then docs/speed.md
+	$(PY) -m studies.benchmarks.run
+	$(PY) docs/_scripts/speed.py
 
 clean:
 	rm -rf $(VENV) results .pytest_cache

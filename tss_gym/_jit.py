@@ -23,9 +23,14 @@ call runs the callee's own copy, whereas a kernel loaded from the disk cache run
 copy. With ``contract`` (fused multiply-add) the two copies fuse different products, so two
 kernels of the same RK4 (the env's fused step and ``simulate(..., "rk4")``), or the same kernel in
 two processes, differed by 1e-12 of a near-zero state component, depending on which process had
-compiled what first; on a tumbling trajectory that grows to any size. With exact IEEE arithmetic
-every route gives the same bytes for the same seed, within ~10% of the speed (``benchmarks/run.py``
-states the switch beside its numbers). ``TSS_GYM_FASTMATH=1`` opts in to :data:`FASTMATH_FLAGS`:
+compiled what first; on a tumbling trajectory that grows to any size. The same holds for
+``reassoc`` together with ``nsz`` (with or without ``arcp``/``afn``/``nnan``/``ninf``): the
+compiling and the cache-loading process of ``tests/dynamics/test_numba_cache.py`` differ. The sets
+that keep the bits there (``nsz``, ``arcp`` and ``afn``, with or without ``nnan``/``ninf``;
+``reassoc`` alone) did not make the RK4 kernels measurably faster: LLVM reassociates only with
+``reassoc`` and ``nsz`` together. With exact IEEE arithmetic every route gives the same bytes for
+the same seed (``studies/benchmarks/run.py`` states the switch beside its numbers).
+``TSS_GYM_FASTMATH=1`` opts in to :data:`FASTMATH_FLAGS`:
 ``contract``, ``afn`` (approximate-function identities), ``arcp`` (reciprocals) and ``nsz``
 (the sign of zero), never ``reassoc`` (summation order) nor ``nnan``/``ninf`` (the NaN and inf
 checks stay valid); the results then agree with the numpy routes at rounding level only.
@@ -53,7 +58,7 @@ FASTMATH_FLAGS: frozenset = frozenset({"nsz", "arcp", "contract", "afn"})
 #: With ``TSS_GYM_NUMBA_PARALLEL=1``, batches of at least this many rows run on numba's threads
 #: (each row's arithmetic is the same either way). Off by default: on a machine whose cores are
 #: busy with other work, a threaded call waits for its slowest, descheduled thread and runs
-#: several times slower than the serial kernel (``benchmarks/run.py`` measures both).
+#: several times slower than the serial kernel.
 PARALLEL_MIN_ROWS: int | None = (256 if os.environ.get("TSS_GYM_NUMBA_PARALLEL", "0") == "1"
                                  else None)
 

@@ -1,6 +1,7 @@
 """Decisions per second of the SDRE baseline against scipy's from-scratch Riccati solve.
 
-    python benchmarks/sdre_speed.py [--steps 60] [--batch 256] [--tasks Libration-A-v0 ...] [--docs]
+    python -m studies.benchmarks.sdre_speed [--steps 60] [--batch 256] [--repeat 2]
+                                            [--tasks Libration-A-v0 ...]
 
 For each task: a closed-loop trajectory batch (``--batch`` random start states of the env, the
 SDRE acting, ``--steps`` decisions) is recorded first; then, on exactly those states and in this
@@ -20,14 +21,18 @@ gives the largest and the median of ``max|P - P_scipy| / max|P_scipy|`` over the
 states where scipy itself failed (those are left out of the comparison, and said so).
 
 Times are wall-clock; both sides run interleaved in the same process, so the ratios are the
-meaningful numbers. The output states the CPU count and the load average beside them. ``--docs``
-(alias ``--readme``) writes the table into ``docs/sdre.md``.
+meaningful numbers. The output states the CPU count and the load average beside them. Then
+:func:`goal_figures`: ``SDREPolicy.predict`` against its decision kernel, and ``solve_care``
+against scipy, one state at a time. Writes ``studies/benchmarks/sdre_speed.json``;
+``python docs/_scripts/speed.py`` renders the ``sdre-speed`` block of ``docs/sdre.md`` from it.
 """
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import time
+from pathlib import Path
 
 os.environ.setdefault("OMP_NUM_THREADS", "1")
 
@@ -162,6 +167,83 @@ def bench(env_id, steps, batch, n_single, stats=None, check=True):
     return rows, accuracy, n_scipy
 
 
+def goal_figures(env_id="Libration-A-v0", repeat=5, n_obs=50, seed=0) -> dict:
+    """The SDRE goals' figures on ``env_id`` (a closed loop of ``n_obs`` decisions from the
+    env's start), interleaved, best of ``repeat`` (CPU time, ``time.process_time``):
+
+    - ``predict``: ``SDREPolicy.predict(obs)`` against the compiled decision kernel alone
+      (``agents._sdc_fast._decide_kernel``, called with the very arguments ``predict`` passed
+      it), per decision, us;
+    - ``care``: ``solve_care`` on one state (warm start: the previous solution) against scipy's
+      ``solve_continuous_are`` from scratch, on the same Riccati problems, per solve, us."""
+    from agents import SDREPolicy, _sdc_fast
+    env = gym.make("tss_gym/" + env_id)
+    obs, _ = env.reset(seed=seed)
+    policy = SDREPolicy(env, alpha=0.05 * env.unwrapped.task.omega0)
+    observations = []
+    for _ in range(n_obs):
+        observations.append(obs)
+        action, _ = policy.predict(obs)
+        obs, _, term, trunc, _ = env.step(action)
+        if term or trunc:
+            obs, _ = env.reset()
+    kernel, calls = _sdc_fast._decide_kernel, []
+
+    def recorder(*args):  # the kernel's arguments, copied (the outputs are rewritten anyway)
+        calls.append(tuple(a.copy() if isinstance(a, np.ndarray) else a for a in args))
+        return kernel(*args)
+    _sdc_fast._decide_kernel = recorder
+    try:
+        policy.controller.reset()
+        for o in observations:
+            policy.predict(o)
+    finally:
+        _sdc_fast._decide_kernel = kernel
+    if len(calls) != len(observations):
+        raise RuntimeError(f"{len(observations) - len(calls)} decisions did not take the compiled "
+                           "kernel (a fallback): the comparison needs the one-call path")
+
+    def run_predict():
+        for o in observations:
+            policy.predict(o)
+
+    def run_kernel():
+        for args in calls:
+            kernel(*args)
+    # the Riccati problems of the same decisions (Libration: 4 regulated states)
+    ctrl = policy.controller
+    xs = np.array([policy.task.decode(o[None])[1][0] for o in observations])
+    fac = ctrl.factorize(np.zeros(len(xs)), xs)
+    A = fac.A + ctrl.alpha_s * np.eye(ctrl.m)
+    B = fac.B
+
+    def run_ours():
+        P = ctrl.P_ref[None]
+        for k in range(len(A)):
+            P, _ = solve_care(A[k:k + 1], B[k:k + 1], ctrl.Q, ctrl.R, P)
+
+    def run_scipy():
+        for k in range(len(A)):
+            scipy.linalg.solve_continuous_are(A[k], B[k], ctrl.Q, ctrl.R)
+    best = dict.fromkeys(("predict", "kernel", "ours", "scipy"), np.inf)
+    fns = {"predict": run_predict, "kernel": run_kernel, "ours": run_ours, "scipy": run_scipy}
+    for fn in fns.values():
+        fn()  # warm-up
+    for _ in range(repeat):  # interleaved
+        for name, fn in fns.items():
+            t0 = time.process_time()
+            fn()
+            best[name] = min(best[name], time.process_time() - t0)
+    n = len(observations)
+    us = {k: v / n * 1e6 for k, v in best.items()}
+    return {"env": env_id, "decisions": n, "repeat": repeat, "clock": "process_time",
+            "state_dim": int(ctrl.m),
+            "predict": {"predict_us": us["predict"], "kernel_us": us["kernel"],
+                        "ratio": us["predict"] / us["kernel"]},
+            "care": {"ours_us": us["ours"], "scipy_us": us["scipy"],
+                     "speedup": us["scipy"] / us["ours"]}}
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--steps", type=int, default=60, help="decisions per trajectory")
@@ -170,18 +252,15 @@ def main(argv=None):
     ap.add_argument("--tasks", nargs="*", default=list(DEFAULT_TASKS))
     ap.add_argument("--repeat", type=int, default=1,
                     help="run the whole benchmark this many times and keep each number's best")
-    ap.add_argument("--docs", "--readme", dest="docs", action="store_true",
-                    help="write the table into docs/sdre.md (--readme: the same)")
+    ap.add_argument("--out", default=str(Path(__file__).resolve().parent / "sdre_speed.json"),
+                    help="JSON output (default: %(default)s)")
     args = ap.parse_args(argv)
     for name, v in (("steps", args.steps), ("batch", args.batch), ("single", args.single)):
         if v < 1:
             ap.error(f"--{name} must be >= 1")
-    lines = ["| task | states | what | scipy from scratch, 1/s | ours single, 1/s "
-             "| ours batched, 1/s | speed-up single | speed-up batched |",
-             "| --- | --- | --- | --- | --- | --- | --- | --- |"]
-    print("\n".join(lines))
     load_before = os.getloadavg()[0]
-    notes = []
+    date = time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime())
+    rows_out, notes = [], []
     for env_id in args.tasks:
         best, stats, acc = None, {}, None
         for rep in range(args.repeat):  # best of repeated runs, each number separately
@@ -194,47 +273,23 @@ def main(argv=None):
                 for b, r in zip(best, rows):
                     b[3:] = [max(u, v) for u, v in zip(b[3:], r[3:])]
         for tid, m, what, sc, os_, ob in best:
-            lines.append(f"| {tid} | {m} | {what} | {sc:,.0f} | {os_:,.0f} | {ob:,.0f} "
-                         f"| {os_ / sc:.1f}x | {ob / sc:.1f}x |")
-            print(lines[-1], flush=True)
-        failed = (f" (scipy failed on {acc['n_scipy_failed']:,}, left out)"
-                  if acc["n_scipy_failed"] else "")
-        notes.append(f"{env_id}: of {stats['n_solves']:,} batched Riccati solves, "
-                     f"{stats['n_sign']:,} by the sign function, {stats['n_scipy']} by scipy; "
-                     f"max|P - P_scipy| / max|P_scipy| over all {acc['n_compared']:,} solves "
-                     f"compared{failed}: max {acc['max']:.1e}, median {acc['median']:.1e}")
-    print()
-    for n in notes:
-        print("- " + n)
-    if args.docs:
-        write_docs(lines, notes, args, load_before, os.getloadavg()[0])
-
-
-def write_docs(lines, notes, args, load_before, load_after):
-    from tss_gym.readme_blocks import update_doc
-    cmd = "python benchmarks/sdre_speed.py --docs"
+            rows_out.append([tid, int(m), what, float(sc), float(os_), float(ob)])
+            print(f"{tid} {what}: scipy {sc:,.0f}/s, ours single {os_:,.0f}/s "
+                  f"({os_ / sc:.1f}x), batched {ob:,.0f}/s ({ob / sc:.1f}x)", flush=True)
+        notes.append({"env": env_id, **{k: int(v) for k, v in stats.items()}, **acc})
+    goal = goal_figures(repeat=5)
+    cmd = "python -m studies.benchmarks.sdre_speed"
     for name, default in (("steps", 60), ("batch", 256), ("single", 60), ("repeat", 1)):
         if getattr(args, name) != default:
             cmd += f" --{name} {getattr(args, name)}"
     if list(args.tasks) != list(DEFAULT_TASKS):
         cmd += " --tasks " + " ".join(args.tasks)
-    body = ("\n" + "\n".join(lines) + "\n\n"
-            + f"`{cmd}`: decisions per second, best of repeated runs ({args.repeat} x the benchmark, "
-            f"3 timings each), {args.batch} trajectories x {args.steps} decisions of the closed loop "
-            f"from the env's random start states, alpha = 0.05 omega0, 1 thread, on "
-            f"{usable_cpus()} usable CPUs with a 1-minute load average of "
-            f"{load_before:.1f} before and {load_after:.1f} after (ratios matter, not absolute "
-            f"rates: both sides run in the same process). "
-            f"*Riccati only*: scipy's `solve_continuous_are` from scratch vs `agents.riccati.solve_care` "
-            f"(compiled: sign function of the Hamiltonian with determinant scaling + one or two "
-            f"Newton-Kleinman polish steps, certified; warm start, Bass and scipy only as fallbacks). "
-            f"*Whole decision*: SDC factorization + Riccati + gain (+ the drift feedforward on the "
-            f"climber tasks), `SDREController.decide` vs the same factorization + scipy + gain. "
-            f"Single = one state per call along a trajectory ({args.single} decisions); batched = "
-            f"{args.batch} states per call.\n\n"
-            + "\n".join("- " + n for n in notes) + "\n")
-    path = update_doc("sdre.md", "sdre-speed", body)
-    print(f"{path}: sdre-speed block updated")
+    data = {"command": cmd, "date": date, "usable_cpus": usable_cpus(),
+            "load_before": load_before, "load_after": os.getloadavg()[0],
+            "args": {k: getattr(args, k) for k in ("steps", "batch", "single", "repeat")},
+            "rows": rows_out, "notes": notes, "goal_figures": goal}
+    Path(args.out).write_text(json.dumps(data, indent=1) + "\n")
+    print(f"wrote {args.out}; render: python docs/_scripts/speed.py")
 
 
 if __name__ == "__main__":
