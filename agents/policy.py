@@ -56,8 +56,9 @@ class SDREPolicy:
         # one observation of a time-invariant task without a target: decoded here (the
         # arithmetic of TaskSpec.decode, t = 0) for the controller's one-state path
         task = self.task
-        self._decode_one = ((task.obs_index, len(task.obs_index), task.obs_scale,
-                             task.obs_offset, task.state_dim)
+        index = np.asarray(task.obs_index)
+        self._decode_one = ((index, len(index), task.obs_scale, task.obs_offset, task.state_dim,
+                             (task.obs_dim,), list(index) == list(range(task.state_dim)))
                             if task.time_horizon is None and getattr(task, "target_index", None)
                             is None else None)
 
@@ -80,13 +81,18 @@ class SDREPolicy:
                 return_info: bool = False):
         """Action(s) for observation(s) ``(obs_dim,)`` or ``(n, obs_dim)``; returns
         ``(action, state)`` with ``state`` passed through (the policy is feedback only)."""
-        obs = np.asarray(observation, dtype=float)
-        if obs.shape == (self.observation_dim,) and self._decode_one is not None \
-                and episode_start is None and not return_info:
-            index, k, scale, offset, n = self._decode_one
-            x = np.zeros(n)
-            x[index] = obs[:k] * scale + offset
+        one = self._decode_one
+        if one is not None and episode_start is None and not return_info \
+                and type(observation) is np.ndarray and observation.shape == one[5] \
+                and observation.dtype.kind == "f":  # (float32 * float64 computes in float64)
+            index, k, scale, offset, n, _, every_state = one
+            if every_state:
+                x = observation * scale + offset
+            else:
+                x = np.zeros(n)
+                x[index] = observation[:k] * scale + offset
             return self.controller.decide_one(x).astype(np.float32), state
+        obs = np.asarray(observation, dtype=float)
         if obs.shape[-1:] != (self.observation_dim,) or obs.ndim > 2:
             raise ValueError(f"observation has shape {obs.shape}; expected ({self.observation_dim},) "
                              f"or (n, {self.observation_dim})")

@@ -435,19 +435,25 @@ class SDREController:
         (the policy's predict on a time-invariant task): :meth:`decide`'s one-call path without
         its batch plumbing where that path applies (a constant reference, a fixed or free
         climber), the same kernel on the same arguments; else :meth:`decide`."""
-        if self._fused and self.check == "certificate" and self._static_ref \
-                and self.model.climber != "prescribed":
-            one = self._one
-            if one is None:
-                one = self._one = self._sdc_fast.OneDecision(
-                    self.sdc_problem, self._climber_columns(None, 1))
-                self._P_ref1 = np.ascontiguousarray(self.P_ref[None])
-            xr = x.copy()
-            xr[self.S] = self._xr0_S
+        one = self._one
+        if one is None:  # built once: whether the path applies, its packed arguments
+            one = self._one = (self._fused and self.check == "certificate" and self._static_ref
+                               and self.model.climber != "prescribed") and \
+                self._sdc_fast.OneDecision(self.sdc_problem, self._climber_columns(None, 1))
+            self._P_ref1 = np.ascontiguousarray(self.P_ref[None])
+            # every state regulated: the factorization point is the constant reference itself
+            self._xr_one = (self._xr0_S[None].copy() if len(self.O) == 0
+                            and list(self.S) == list(range(len(x))) else None)
+        if one:
+            XR = self._xr_one
+            if XR is None:
+                xr = x.copy()
+                xr[self.S] = self._xr0_S
+                XR = xr[None]
             P0 = self._P_prev
             if P0 is None or P0.shape[0] != 1 or not P0.flags.c_contiguous:
                 P0 = self._P_ref1
-            out = one(x[None], xr[None], P0)
+            out = one(x[None], XR, P0)
             if out[9][0] and out[7][0] < one.tol:  # certified: decide's route, one increment
                 self.fallback_counts[ROUTES[min(int(out[11][0]), 2)]] += 1
                 self._P_prev, self._K_prev = out[6], out[12]
