@@ -58,7 +58,8 @@ class SDREPolicy:
         task = self.task
         index = np.asarray(task.obs_index)
         self._decode_one = ((index, len(index), task.obs_scale, task.obs_offset, task.state_dim,
-                             (task.obs_dim,), list(index) == list(range(task.state_dim)))
+                             (task.obs_dim,), list(index) == list(range(task.state_dim))
+                             and task.obs_dim == len(index))
                             if task.time_horizon is None and getattr(task, "target_index", None)
                             is None else None)
 
@@ -84,7 +85,8 @@ class SDREPolicy:
         one = self._decode_one
         if one is not None and episode_start is None and not return_info \
                 and type(observation) is np.ndarray and observation.shape == one[5] \
-                and observation.dtype.kind == "f":  # (float32 * float64 computes in float64)
+                and observation.dtype.kind == "f" \
+                and np.isfinite(observation).all():  # (float32 * float64 computes in float64)
             index, k, scale, offset, n, _, every_state = one
             if every_state:
                 x = observation * scale + offset
