@@ -1,5 +1,5 @@
 #!/usr/bin/env python
-"""Train a PPO or SAC agent on a tss-gym task, then compare it with SDRE and zero torque.
+"""Train a PPO or SAC agent (or one guided by SDRE) on a tss-gym task, then compare it with SDRE and zero torque.
 
 rl-baselines3-zoo style::
 
@@ -7,6 +7,12 @@ rl-baselines3-zoo style::
         --n-envs 4 --out runs/sac_LA [--env-kwargs key=value ...] [--hyperparams key=value ...] \
         [--checkpoint-freq 10000] [--resume] [--vec dummy|subproc|native] [--eval-episodes 20] \
         [--eval-freq 65536] [--no-compare]
+
+``--algo``: ``ppo``, ``sac``, or a learner guided by SDRE-alpha at the task's ``sdre_alpha``:
+``ppo_residual`` / ``sac_residual`` (action = SDRE + a bounded residual; step 0 is SDRE exactly),
+``ppo_bc`` / ``sac_bc`` (behaviour cloning of SDRE's rollouts, then RL). A residual run's
+``run.json`` holds its ``residual`` spec; ``load_agent`` of the shipped agent gives the combined
+policy.
 
 Hyperparameters: ``agents/rl/hyperparams.yaml`` (defaults per algorithm, then per task), overridden
 by ``--hyperparams`` (``learning_rate=1e-3 policy_kwargs.net_arch=[64,64]``). Writes into DIR:
@@ -34,8 +40,8 @@ from agents.evaluation.compare import compare
 from agents.evaluation.references import reference_policies
 from agents.evaluation.rollout import EVAL_SEED
 from agents.rl.config import TrainConfig
-from agents.rl.hyperparams import load_hyperparams_file, parse_kv, sdre_alpha_for
-from agents.rl.training import Interrupted, train
+from agents.rl.hyperparams import ALGOS, load_hyperparams_file, parse_kv, sdre_alpha_for
+from agents.rl.training import Interrupted, acting_policy, train
 
 
 def build_parser():
@@ -43,15 +49,16 @@ def build_parser():
                                  formatter_class=argparse.RawDescriptionHelpFormatter,
                                  epilog=__doc__.split("\n", 2)[2])
     ap.add_argument("--env", default=None, help="Gymnasium ID (default tss_gym/Libration-A-v0)")
-    ap.add_argument("--algo", choices=("ppo", "sac"), default=None, help="default ppo")
+    ap.add_argument("--algo", choices=ALGOS, default=None,
+                    help="default ppo; ppo_residual / sac_residual: a bounded residual on "
+                         "SDRE-alpha; ppo_bc / sac_bc: a warm start from SDRE-alpha's rollouts")
     ap.add_argument("--timesteps", type=int, default=None,
                     help="total env steps (default: hyperparams.yaml n_timesteps, or the "
                          "default run's length when no argument is given)")
-    ap.add_argument("--seed", type=int, default=0, help="training seed; the run's reset seeds "
-                    "(seed + env copy + resumed steps) must lie in the training range "
-                    "[0, 1,000,000,000) (agents.evaluation.seeds.TRAINING); validation and test "
-                    "seeds "
-                    "lie above it")
+    ap.add_argument("--seed", type=int, default=0, help="training seed in [0, 999]; the run "
+                    "resets from its own block of the training range: copy i of invocation k "
+                    "from seed x 10^6 + k x n_envs + i (agents.evaluation.seeds); validation and "
+                    "test seeds lie above it")
     ap.add_argument("--n-envs", type=int, default=None, help="parallel env copies (yaml n_envs)")
     ap.add_argument("--out", default=None, help="output directory (default runs/<algo>_<task>)")
     ap.add_argument("--env-kwargs", nargs="*", default=[], metavar="KEY=VALUE",
@@ -122,7 +129,8 @@ def main(argv=None):
           flush=True)
     if args.no_compare:
         return info
-    policies = [(algo.upper(), model)]
+    # a residual run acts with its base plus the residual
+    policies = [(algo.upper(), acting_policy(model, info))]
     # evaluated on the task as the command line defines it (not the yaml's training-only
     # env_kwargs such as shorter training episodes)
     eval_kwargs = info["task_env_kwargs"]

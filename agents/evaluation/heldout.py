@@ -9,11 +9,12 @@ from gymnasium.vector import AutoresetMode
 import tss_gym  # noqa: F401  (registers the IDs)
 from tss_gym.envs.vector import make_vector, supports
 
+from ..control.residual import ResidualPolicy
 from .seeds import VALIDATION
 
 
 def heldout_costs(model, env_id: str, n_episodes: int = 20, seed: int | None = None,
-                  env_kwargs: dict | None = None) -> np.ndarray:
+                  env_kwargs: dict | None = None, residual=None) -> np.ndarray:
     """Per-episode cost (minus the return) of ``model``'s deterministic policy on the held-out
     initial states ``reset(seed=seed + i)``, i = 0 .. n_episodes-1 (``seed`` default: the first
     validation seed, ``agents.evaluation.seeds.VALIDATION.start``: what training monitors is a choice, never
@@ -24,13 +25,20 @@ def heldout_costs(model, env_id: str, n_episodes: int = 20, seed: int | None = N
     ``episodes[i]["cost"]``, in one batched forward pass per control step instead of one per
     episode and step. ``model``: anything with an SB3-style batched ``predict``. IDs or kwargs
     the batched env does not take (the robust variants: per-episode truth, sensing) run as
-    Gymnasium's ``SyncVectorEnv`` of single envs, the same episodes."""
+    Gymnasium's ``SyncVectorEnv`` of single envs, the same episodes.
+
+    ``residual``: a :class:`~agents.control.residual.ResidualSpec` when ``model`` is the residual
+    of a residual agent; the policy scored is then the combined one
+    (:class:`~agents.control.residual.ResidualPolicy`, its base believing a single env's nominal
+    task), what the agent acts with."""
     if seed is None:
         seed = VALIDATION.start
     n = int(n_episodes)
     if n < 1:
         raise ValueError(f"n_episodes = {n_episodes!r} is outside the allowed range [1, inf)")
     kw = dict(env_kwargs or {})
+    if residual is not None:
+        model = ResidualPolicy(model, residual, gym.make(env_id, **kw))
     if supports(env_id, **kw):
         venv = make_vector(env_id, n, autoreset_mode=AutoresetMode.NEXT_STEP, **kw)
     else:

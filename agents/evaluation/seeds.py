@@ -5,9 +5,9 @@ Every reset seed belongs to exactly one purpose:
 ==============  ===============================  ============================================
 range           seeds                            used for
 ==============  ===============================  ============================================
-``TRAINING``    [0, 1,000,000,000)               training envs: a run's ``--seed``, plus the
-                                                 vector-env copy offset (``+ i``) and the resume
-                                                 offset (``+ steps done``)
+``TRAINING``    [0, 1,000,000,000)               training envs: run ``s`` resets from its own
+                                                 block ``[s * RUN_BLOCK, (s + 1) * RUN_BLOCK)``
+                                                 (:func:`training_reset_seeds`)
 ``VALIDATION``  [1,000,000,000, 1,100,000,000)   every choice: alpha, checkpoints, the seed
                                                  picked to ship, hyperparameters
 ``TEST``        [1,100,000,000, 1,200,000,000)   reported numbers only
@@ -15,6 +15,16 @@ range           seeds                            used for
 
 The ranges stay below ``2**32`` (numpy's legacy seeding, which SB3's ``set_random_seed`` uses).
 A run whose reset seeds would leave its range raises :class:`SeedRangeError` before it starts.
+
+Two schemes made training runs (``run.json``'s ``seed_scheme``):
+
+- ``"block"`` (runs made since the scheme was introduced): copy ``i`` of run ``s`` in its
+  ``k``-th invocation (0 for the first, 1 for the first resume, ...) resets from
+  ``s * RUN_BLOCK + k * n_envs + i``, so two runs never share a start stream
+  (:func:`check_training_block`);
+- ``"offset"`` (earlier runs, the committed agents): copy ``i`` of run ``s`` reset from
+  ``s + i``, so runs 0..4 with 128 copies shared most of their streams
+  (:func:`check_training_run`).
 """
 from __future__ import annotations
 
@@ -68,8 +78,41 @@ def purpose_of(seed: int) -> str:
     raise SeedRangeError(f"seed {seed} lies in no protocol range (largest {TEST.stop - 1:,})")
 
 
+#: reset seeds of one training run under the ``"block"`` scheme
+RUN_BLOCK = 1_000_000
+#: the largest run seed whose block lies in the training range
+MAX_RUN_SEED = TRAINING.stop // RUN_BLOCK - 1
+SEED_SCHEMES = ("block", "offset")
+
+
+def training_reset_seeds(seed: int, n_envs: int, invocation: int = 0) -> list[int]:
+    """The ``"block"`` scheme: the reset seeds of the ``n_envs`` copies of run ``seed`` in its
+    ``invocation``-th start (0: the first, 1: the first resume, ...), ``seed * RUN_BLOCK +
+    invocation * n_envs + i``; :class:`SeedRangeError` unless they lie in the run's own block."""
+    check_training_block(seed, n_envs, invocation)
+    first = int(seed) * RUN_BLOCK + int(invocation) * int(n_envs)
+    return [first + i for i in range(int(n_envs))]
+
+
+def check_training_block(seed: int, n_envs: int, invocation: int = 0) -> None:
+    """Raise :class:`SeedRangeError` unless run ``seed``'s copies in its ``invocation``-th start
+    reset inside the run's block ``[seed * RUN_BLOCK, (seed + 1) * RUN_BLOCK)`` (so inside
+    ``TRAINING``, and disjoint from every other run's)."""
+    seed, n_envs, invocation = int(seed), int(n_envs), int(invocation)
+    what = f"training run seed {seed} with {n_envs} envs, invocation {invocation}"
+    if not 0 <= seed <= MAX_RUN_SEED:
+        raise SeedRangeError(f"{what}: seed = {seed} must be an integer in [0, {MAX_RUN_SEED}] "
+                             f"(one block of {RUN_BLOCK:,} reset seeds per run in the training "
+                             f"range [{TRAINING.start:,}, {TRAINING.stop:,}))")
+    if n_envs < 1 or invocation < 0:
+        raise SeedRangeError(f"{what}: n_envs must be an integer in [1, inf) and invocation in "
+                             "[0, inf)")
+    block = SeedRange(f"run {seed}'s block", seed * RUN_BLOCK, (seed + 1) * RUN_BLOCK)
+    block.check(seed * RUN_BLOCK + invocation * n_envs, n_envs, what=what)
+
+
 def check_training_run(seed: int, n_envs: int, start_steps: int = 0) -> None:
-    """A training run (or a resumed one) resets its ``n_envs`` copies from
-    ``seed + start_steps + i``: all of them must be training seeds."""
+    """The ``"offset"`` scheme of the earlier runs: a training run (or a resumed one) resets its
+    ``n_envs`` copies from ``seed + start_steps + i``: all of them must be training seeds."""
     TRAINING.check(int(seed) + int(start_steps), int(n_envs),
                    what=f"training run seed {seed} with {n_envs} envs resumed at step {start_steps}")

@@ -15,10 +15,14 @@ class TrainConfig:
 
     Attributes:
         env_id: the Gymnasium ID trained on, e.g. ``"tss_gym/Libration-A-v0"``.
-        algo: ``"ppo"`` or ``"sac"`` (the entry's ``algo_class`` may name an sb3-contrib successor).
+        algo: ``"ppo"`` or ``"sac"`` (the entry's ``algo_class`` may name an sb3-contrib successor),
+            or a learner guided by SDRE-alpha (:mod:`agents.rl.guided`): ``"ppo_residual"``,
+            ``"sac_residual"`` (a bounded residual on SDRE-alpha), ``"ppo_bc"``, ``"sac_bc"`` (a
+            warm start from SDRE-alpha's rollouts).
         timesteps: total env steps (over every invocation); None: the entry's ``n_timesteps``.
-        seed: the training seed; the run's reset seeds ``seed + copy + resumed steps`` must lie in
-            the training range (``agents.evaluation.seeds.TRAINING``).
+        seed: the training seed, in [0, 999]: copy ``i`` in the ``k``-th invocation resets from
+            ``seed * 10**6 + k * n_envs + i``, inside the run's own block of the training range
+            (``agents.evaluation.seeds.training_reset_seeds``).
         out_dir: the run directory (agent, ``run.json``, ``checkpoints/``, ``tb/``).
         n_envs: parallel env copies; None: the entry's ``n_envs`` (else 1).
         env_kwargs: ``gym.make`` keyword arguments that define the task (used for evaluation too;

@@ -12,12 +12,34 @@ import yaml
 HYPERPARAMS = Path(__file__).with_name("hyperparams.yaml")
 
 
-ALGOS = ("ppo", "sac")
+#: the learners a run can train: plain PPO / SAC, residuals on SDRE-alpha (``*_residual``) and
+#: warm starts from SDRE-alpha's rollouts (``*_bc``)
+ALGOS = ("ppo", "sac", "ppo_residual", "sac_residual", "ppo_bc", "sac_bc")
+#: the guidance of each guided learner (:func:`guidance_of`)
+GUIDANCE = {"residual": "residual", "bc": "bc"}
 
 
-#: keys of a hyperparams.yaml entry that are not SB3 constructor arguments
+def base_algo(algo: str) -> str:
+    """The SB3 algorithm under a learner: ``'ppo'`` for ``ppo``, ``ppo_residual``, ``ppo_bc``."""
+    if algo not in ALGOS:
+        raise ValueError(f"algo = {algo!r} is not one of {ALGOS}")
+    return algo.split("_", 1)[0]
+
+
+def guidance_of(algo: str) -> str | None:
+    """None (plain RL), ``'residual'`` (a bounded correction to SDRE-alpha) or ``'bc'`` (behaviour
+    cloning of SDRE-alpha before RL continues)."""
+    if algo not in ALGOS:
+        raise ValueError(f"algo = {algo!r} is not one of {ALGOS}")
+    return GUIDANCE.get(algo.partition("_")[2]) if "_" in algo else None
+
+
+#: keys of a hyperparams.yaml entry that are not SB3 constructor arguments (the guided learners':
+#: residual_scale, warmup_steps, bc_steps, bc_epochs, bc_batch_size, bc_learning_rate)
+GUIDED_KEYS = ("residual_scale", "warmup_steps", "bc_steps", "bc_epochs", "bc_batch_size",
+               "bc_learning_rate")
 META_KEYS = ("n_envs", "n_timesteps", "normalize", "policy", "sdre_alpha", "env_kwargs",
-             "checkpoint_freq", "vec", "eval_freq", "eval_episodes", "algo_class")
+             "checkpoint_freq", "vec", "eval_freq", "eval_episodes", "algo_class") + GUIDED_KEYS
 
 
 
@@ -74,12 +96,19 @@ def task_entry(table: dict, env_id: str) -> dict:
 
 def get_hyperparams(env_id: str, algo: str, overrides: dict | None = None,
                     table: dict | None = None) -> dict:
-    """defaults[algo] <- tasks[env][algo] <- overrides (``--hyperparams``)."""
-    if algo not in ALGOS:
-        raise ValueError(f"algo = {algo!r} is not one of {ALGOS}")
+    """defaults[algo] <- tasks[env][algo] <- overrides (``--hyperparams``). A guided learner
+    (``ppo_residual``, ``sac_bc``, ...) starts from its base algorithm's:
+    defaults[base] <- defaults[algo] <- tasks[env][base] <- tasks[env][algo] <- overrides, so a
+    task's setting of its base (``vec: dummy``, ``algo_class: TQC``) applies to it too."""
+    base = base_algo(algo)
     table = load_hyperparams_file() if table is None else table
-    hp = _merge(table.get("defaults", {}).get(algo, {}), task_entry(table, env_id).get(algo, {}))
-    return _merge(hp, overrides or {})
+    defaults, entry = table.get("defaults", {}), task_entry(table, env_id)
+    layers = [defaults.get(algo, {})] if base == algo else [
+        defaults.get(base, {}), defaults.get(algo, {}), entry.get(base, {})]
+    hp: dict = {}
+    for layer in layers + [entry.get(algo, {}), overrides or {}]:
+        hp = _merge(hp, layer or {})
+    return hp
 
 
 def _schedule(v):

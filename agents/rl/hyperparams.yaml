@@ -110,6 +110,38 @@ defaults:
       net_arch: [64, 64]
     checkpoint_freq: 50000    # the replay buffer is pickled with each checkpoint
     eval_freq: 20000
+  # The learners guided by SDRE-alpha (agents/rl/guided.py), at the task's sdre_alpha below. Each
+  # starts from its base algorithm's settings: defaults[ppo] <- defaults[ppo_residual] <-
+  # tasks[T][ppo] <- tasks[T][ppo_residual] <- --hyperparams (so a task's vec or algo_class
+  # applies to its guided learners too). Their own keys: residual_scale (the residual's bound in
+  # action units; the action box is [-1, 1]), warmup_steps (env steps with the actor frozen
+  # while the critic learns), bc_steps (teacher steps per env copy), bc_epochs, bc_batch_size,
+  # bc_learning_rate (the clone's fit). The values below are starting points, not yet searched:
+  # the residual's 0.3 and its small exploration keep the first policies near SDRE.
+  # rl-zoo3 cannot express a base controller: these learners have no hyperparams/*.yml entry.
+  ppo_residual:               # action = clip(SDRE-alpha(obs) + 0.3 x clip(PPO(obs)), -1, 1)
+    residual_scale: 0.3
+    warmup_steps: 65536       # 8 updates of 128 x 64 steps with the actor frozen
+    policy_kwargs:
+      log_std_init: -1.5      # exploration std 0.22 of the residual bound = 0.067 of the torque
+  sac_residual:
+    residual_scale: 0.3
+    warmup_steps: 10000       # the actor moves 5,000 steps after the critic starts learning
+  ppo_bc:                     # SDRE-alpha's rollouts cloned, then PPO
+    bc_steps: 360             # per copy: 2 training episodes of 180 steps (128 x 360 = 46,080)
+    bc_epochs: 20
+    bc_batch_size: 2048
+    bc_learning_rate: 1.0e-3
+    warmup_steps: 0
+    policy_kwargs:
+      log_std_init: -1.5      # the clone's mean explored with a small std (0.22 of the limit)
+  sac_bc:                     # SDRE-alpha's rollouts cloned and in the replay buffer, then SAC
+    bc_steps: 360             # 8 copies x 360 = 2,880 teacher transitions
+    bc_epochs: 20
+    bc_batch_size: 256
+    bc_learning_rate: 1.0e-3
+    learning_starts: 0        # the buffer holds the teacher's transitions: learn from the start
+    warmup_steps: 0
 
 tasks:
   Libration-A-v0:

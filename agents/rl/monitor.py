@@ -55,12 +55,13 @@ class LearningClock:
 
 def make_eval_callback(env_id: str, freq: int, n_episodes: int, timesteps: int, clock,
                        env_kwargs: dict | None = None, reference: tuple | None = None,
-                       curve: list | None = None, printer=print):
+                       curve: list | None = None, printer=print, residual=None):
     """Every ``freq`` env steps (at the start of a rollout collection) and at the end: the
     held-out cost of the current deterministic policy (:func:`heldout_costs`), appended to
     ``curve`` as ``{"steps", "learn_s", "cost"}`` and printed with the steps/s, the ETA and, if
     ``reference = (label, cost)`` is given, the ratio to that cost. TensorBoard:
-    ``eval/heldout_cost``."""
+    ``eval/heldout_cost``. ``residual``: the :class:`~agents.control.residual.ResidualSpec` of a
+    residual run, whose acting policy (base + residual) is scored, not the bare residual."""
     from stable_baselines3.common.callbacks import BaseCallback
     curve = [] if curve is None else curve
 
@@ -92,7 +93,7 @@ def make_eval_callback(env_id: str, freq: int, n_episodes: int, timesteps: int, 
             n_steps, learn_s = int(self.model.num_timesteps), clock.learning_s()
             cpu_s = clock.learning_cpu_s()
             cost = float(np.mean(clock.timed_eval(lambda: heldout_costs(
-                self.model, env_id, n_episodes, env_kwargs=env_kwargs))))
+                self.model, env_id, n_episodes, env_kwargs=env_kwargs, residual=residual))))
             self.last = n_steps
             self.curve.append({"steps": n_steps, "learn_s": round(learn_s, 2),
                                "learn_cpu_s": round(cpu_s, 2), "cost": cost})

@@ -30,8 +30,10 @@ def _vec_env_wrapper():
     return VecEnvWrapper
 
 
-def make_residual_vec_env(venv, spec: ResidualSpec):
-    """``venv`` (an SB3 VecEnv of a tss-gym task) as the residual agent sees it."""
+def make_residual_vec_env(venv, spec: ResidualSpec, base_env=None):
+    """``venv`` (an SB3 VecEnv of a tss-gym task) as the residual agent sees it. ``base_env``: the
+    env whose nominal task the base believes (default ``venv`` itself; a single env of the task
+    for vector envs the base cannot read its task from, e.g. SB3's ``DummyVecEnv``)."""
 
     class ResidualVecEnv(_vec_env_wrapper()):
         """SB3 VecEnv whose actions are residuals on ``spec``'s base (see the module doc).
@@ -40,7 +42,7 @@ def make_residual_vec_env(venv, spec: ResidualSpec):
         def __init__(self):
             super().__init__(venv)
             self.spec = spec
-            self.base = spec.base_policy(venv)
+            self.base = spec.base_policy(venv if base_env is None else base_env)
             self._obs = None
 
         def reset(self):

@@ -14,6 +14,8 @@ from .provenance import _commit_before, _iso_minus
 
 def ship(out_dir, dest_dir=None, from_checkpoint: bool = False):
     """Copy a run's agent into ``agents/pretrained/<algo>_<task>.zip`` with ``<algo>_<task>.json``.
+    The JSON carries the run's record, with a residual run's ``residual`` spec, so
+    ``load_agent(zip, env)`` gives back the policy the run acts with.
 
     ``from_checkpoint``: ship the last checkpoint of a run that did not finish (the JSON then
     says ``complete: false`` and gives the steps reached and the steps asked for)."""
@@ -36,7 +38,9 @@ def ship(out_dir, dest_dir=None, from_checkpoint: bool = False):
         start = _iso_minus(st["saved_at"], st.get("wall_s", 0))
         info = {k: st.get(k) for k in ("env_id", "algo", "seed", "timesteps", "n_envs",
                                         "env_kwargs", "task_env_kwargs", "vec", "hyperparams",
-                                        "command", "command_history")}
+                                        "command", "command_history", "seed_scheme",
+                                        "reset_seeds", "residual", "warmup_steps",
+                                        "warm_start") if k in st or k in ("env_id", "algo")}
         info.update(num_timesteps=int(st["num_timesteps"]), wall_s=round(st.get("wall_s", 0), 1),
                     git_commit=_commit_before(start), git_commit_note="HEAD when the run started",
                     finished_at=st["saved_at"], complete=False,

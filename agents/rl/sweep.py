@@ -45,7 +45,8 @@ from ..evaluation.seeds import DEFAULT_VALIDATION_EPISODES
 from ..evaluation.heldout import heldout_costs
 from ..evaluation.loading import algo_class
 from .config import TrainConfig
-from .hyperparams import get_hyperparams, parse_kv
+from ..control.residual import ResidualSpec
+from .hyperparams import ALGOS, base_algo, get_hyperparams, parse_kv
 from .training import train
 
 #: Tune search spaces per algorithm (names are agents/rl/hyperparams.yaml keys); the values are
@@ -95,7 +96,7 @@ def run_trial(config: dict) -> dict:
         run = run.with_name(run.name + "_" + tag)
     hp = get_hyperparams(env_id, algo, overrides)
     timesteps = config.get("timesteps") or hp.get("n_timesteps")
-    seed_ranges.check_training_run(seed, int(hp.get("n_envs", 1)))
+    seed_ranges.check_training_block(seed, int(hp.get("n_envs", 1)))
     info = _finished(run, timesteps)
     reused = info is not None
     if info is None:
@@ -103,10 +104,12 @@ def run_trial(config: dict) -> dict:
                                     env_kwargs=config.get("env_kwargs") or {}, resume=True,
                                     command=f"python -m agents.sweep (trial {run.name})"),
                         printer=lambda *a, **k: None)
-    model = algo_class(algo, hp.get("algo_class")).load(run / info["model"], device="cpu")
+    model = algo_class(base_algo(algo), hp.get("algo_class")).load(run / info["model"],
+                                                                   device="cpu")
     n_val = int(config.get("validation_episodes") or DEFAULT_VALIDATION_EPISODES)
+    residual = ResidualSpec.from_dict(info["residual"]) if info.get("residual") else None
     costs = heldout_costs(model, env_id, n_val, seed_ranges.VALIDATION.start,
-                          config.get("env_kwargs"))
+                          config.get("env_kwargs"), residual=residual)
     metrics = {"validation_cost": float(costs.mean()), "validation_episodes": n_val,
                "num_timesteps": int(info["num_timesteps"]), "wall_s": float(info.get("wall_s", 0)),
                "run_dir": str(run), "reused": reused, "nice": nice}
@@ -148,7 +151,7 @@ def _tune_trainable(config):
 def _search_space(algo: str):
     from ray import tune
     space = {}
-    for key, (kind, *args) in SEARCH_SPACES[algo].items():
+    for key, (kind, *args) in SEARCH_SPACES[base_algo(algo)].items():
         if kind == "log":
             space[key] = tune.loguniform(*args)
         elif kind == "uniform":
@@ -235,7 +238,7 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0],
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--env", nargs="+", default=None, help="IDs (default: every registered ID)")
-    ap.add_argument("--algo", nargs="+", default=["ppo", "sac"], choices=("ppo", "sac"))
+    ap.add_argument("--algo", nargs="+", default=["ppo", "sac"], choices=ALGOS)
     ap.add_argument("--seeds", nargs="+", type=int, default=[0, 1, 2, 3, 4],
                     help="training seeds (the training range of agents.evaluation.seeds)")
     ap.add_argument("--timesteps", type=int, default=None, help="steps per run (default: yaml)")

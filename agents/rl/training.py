@@ -9,13 +9,17 @@ import signal
 import time
 from pathlib import Path
 
+from ..control.residual import ResidualSpec
+from ..evaluation.envs import make_env
 from ..evaluation.loading import algo_class
-from ..evaluation.seeds import check_training_run
+from ..evaluation.seeds import check_training_run, training_reset_seeds
 from .checkpoints import make_checkpoint_callback, read_checkpoint, write_checkpoint
 from .config import TrainConfig
-from .hyperparams import ALGOS, _merge, get_hyperparams, sb3_kwargs
+from .guided import residual_spec, warm_start, warmup_steps_of
+from .hyperparams import ALGOS, _merge, base_algo, get_hyperparams, guidance_of, sb3_kwargs
 from .monitor import LearningClock, make_eval_callback
 from .provenance import git_commit_or_reason
+from .residual import make_critic_warmup, make_residual_vec_env, zero_residual_head
 from .vec import make_vec
 
 class Interrupted(Exception):
@@ -37,7 +41,13 @@ def train(config: TrainConfig, callbacks=None, printer=print):
     measured at the start, every ``eval_freq`` env steps and at the end
     (:func:`make_eval_callback`; ``reference = (label, cost)`` is printed beside it), and
     ``run_info["curve"]`` holds the points. ``run_info["wall_s"]`` is the learning wall time over
-    all invocations without those evaluations (``eval_wall_s``)."""
+    all invocations without those evaluations (``eval_wall_s``).
+
+    The guided learners (:mod:`.guided`): a residual run's record holds its ``residual`` spec and
+    the held-out evaluations score the combined policy (:func:`acting_policy`); a warm-started
+    run's record holds the ``warm_start`` report (its teacher env steps are not counted in
+    ``num_timesteps``; their time is in ``wall_s``). Reset seeds: the ``seed_scheme`` and the
+    ``reset_seeds`` ``[first, last]`` of each invocation (:mod:`agents.evaluation.seeds`)."""
     from stable_baselines3.common.utils import set_random_seed
     from stable_baselines3.common.vec_env import VecNormalize
 
@@ -65,15 +75,34 @@ def train(config: TrainConfig, callbacks=None, printer=print):
     if normalize not in (None, False, "none", "reward"):
         raise ValueError(f"normalize = {normalize!r} is not one of (none, reward): shipped "
                          "agents act on raw observations")
-    cls = algo_class(algo, hp.get("algo_class"))
+    cls = algo_class(base_algo(algo), hp.get("algo_class"))
+    guidance = guidance_of(algo)
+    spec = residual_spec(env_id, algo, hp)
+    warmup_steps = warmup_steps_of(hp) if guidance else 0
     state = read_checkpoint(out_dir) if resume else None
     if resume and state is None:
         print(f"--resume: no checkpoint in {out_dir / 'checkpoints'}; starting from scratch")
     start_steps = int(state["num_timesteps"]) if state else 0
-    # the protocol: every reset seed of a training run (or a resumed one) is a training seed
-    check_training_run(seed, n_envs, start_steps)
+    if state and state.get("algo", algo) != algo:
+        raise ValueError(f"--resume: the checkpoint in {out_dir} is a {state['algo']!r} run, "
+                         f"not {algo!r}")
+    # a checkpoint of a run made before the block scheme resumes as it was made
+    seed_scheme = state.get("seed_scheme", "offset") if state else "block"
+    history = (list(state.get("command_history") or ([state["command"]] if state.get("command")
+                                                      else [])) if state else [])
+    invocation = len(history)  # 0: the first start, 1: the first resume, ...
+    # the protocol: every reset seed of a training run (or a resumed one) is a training seed, and
+    # under the block scheme one of the run's own block (disjoint from every other run's)
+    if seed_scheme == "block":
+        reset_seeds = training_reset_seeds(seed, n_envs, invocation)
+    else:
+        check_training_run(seed, n_envs, start_steps)
+        reset_seeds = [seed + start_steps + i for i in range(n_envs)]
     set_random_seed(seed + start_steps)
-    venv = make_vec(env_id, n_envs, seed + start_steps, env_kwargs, vec)
+    venv = make_vec(env_id, n_envs, reset_seeds[0], env_kwargs, vec)
+    base_env = make_env(env_id, env_kwargs) if guidance else None  # the base's / teacher's task
+    if spec is not None:
+        venv = make_residual_vec_env(venv, spec, base_env)
     if normalize == "reward":
         if state and state.get("vecnormalize"):
             venv = VecNormalize.load(state["vecnormalize"], venv)
@@ -93,26 +122,46 @@ def train(config: TrainConfig, callbacks=None, printer=print):
     else:
         model = cls(hp.get("policy", "MlpPolicy"), venv, seed=seed, device="cpu",
                     tensorboard_log=tb, verbose=c.verbose, **sb3_kwargs(hp))
+    if seed_scheme == "block":
+        # SB3's constructor and load re-seed the env copies from ``seed + i``: the run's own
+        # block replaces that at the reset learn() starts with
+        venv.seed(reset_seeds[0])
     clock.start()
+    warm = (state or {}).get("warm_start")
+    if spec is not None and state is None:
+        zero_residual_head(model)  # the untrained agent acts as its base exactly
+    if guidance == "bc" and state is None:
+        warm = warm_start(model, venv, base_env, env_id, hp, seed)  # learning time: on the clock
+        venv.seed(reset_seeds[0])  # RL starts from the run's first reset seeds, as without it
     commit_at_start, commit_note = (((state or {}).get("git_commit_at_start"), None)
                                     if (state or {}).get("git_commit_at_start")
                                     else git_commit_or_reason())
-    history = (list(state.get("command_history") or ([state["command"]] if state.get("command")
-                                                      else [])) if state else [])
     history.append(command or f"train({env_id!r}, {algo!r}, {timesteps}, seed={seed})")
+    seed_ranges_used = list((state or {}).get("reset_seeds") or [])
+    seed_ranges_used.append([reset_seeds[0], reset_seeds[-1]])
     settings = {"env_id": env_id, "algo": algo, "seed": int(seed), "timesteps": timesteps,
                 "n_envs": n_envs, "env_kwargs": env_kwargs, "task_env_kwargs": task_env_kwargs,
                 "vec": vec, "eval_freq": eval_freq, "eval_episodes": eval_episodes,
                 "hyperparams": _jsonable(hp), "command": command, "command_history": history,
-                "git_commit_at_start": commit_at_start}
+                "git_commit_at_start": commit_at_start, "seed_scheme": seed_scheme,
+                "reset_seeds": seed_ranges_used}
+    if spec is not None:
+        settings["residual"] = spec.as_dict()
+    if guidance:
+        settings["warmup_steps"] = warmup_steps
+    if warm is not None:
+        settings["warm_start"] = _jsonable(warm)
     extra = lambda: {**clock.state(), "curve": curve, **settings}  # noqa: E731
     remaining = timesteps - model.num_timesteps
     if remaining > 0:
         ckpt = make_checkpoint_callback(out_dir, checkpoint_freq, extra)
         cb = [ckpt] + list(callbacks or [])
+        if warmup_steps > 0:  # knows the steps done: a resumed run stays frozen only until then
+            cb.insert(0, make_critic_warmup(warmup_steps))
         if eval_freq > 0:  # before the checkpoint: it then holds the point at its own instant
             cb.insert(0, make_eval_callback(env_id, eval_freq, eval_episodes, timesteps, clock,
-                                            task_env_kwargs, c.reference, curve, printer))
+                                            task_env_kwargs, c.reference, curve, printer,
+                                            residual=spec))
         # Ctrl-C / SIGTERM: checkpoint at the next consistent instant, then stop (resumable)
         def _request_stop(signum, frame):
             if ckpt.stop_requested:  # second signal: give up at once
@@ -148,6 +197,17 @@ def train(config: TrainConfig, callbacks=None, printer=print):
             "model": final.name, "finished_at": time.strftime("%Y-%m-%dT%H:%M:%S")}
     (out_dir / "run.json").write_text(json.dumps(info, indent=1))
     return model, info
+
+
+def acting_policy(model, info: dict, env=None):
+    """The policy a run acts with: ``model`` itself, or for a residual run (``info["residual"]``)
+    :class:`~agents.control.residual.ResidualPolicy` on its base (``env``: an env of the task;
+    default ``make_env(info["env_id"], info["task_env_kwargs"])``)."""
+    from ..control.residual import ResidualPolicy
+    if not info.get("residual"):
+        return model
+    env = make_env(info["env_id"], info.get("task_env_kwargs") or {}) if env is None else env
+    return ResidualPolicy(model, ResidualSpec.from_dict(info["residual"]), env)
 
 
 def _jsonable(o):

@@ -14,7 +14,8 @@ VEC_KINDS = ("dummy", "subproc", "native")
 
 def make_vec(env_id: str, n_envs: int, seed: int, env_kwargs: dict | None = None,
              vec: str = "dummy", monitor_dir: str | None = None):
-    """A VecEnv of ``n_envs`` copies seeded ``seed .. seed + n_envs - 1``."""
+    """A VecEnv of ``n_envs`` copies seeded ``seed .. seed + n_envs - 1`` (a training run passes
+    the first seed of its block, :func:`agents.evaluation.seeds.training_reset_seeds`)."""
     if vec not in VEC_KINDS:
         raise ValueError(f"vec = {vec!r} is not one of {VEC_KINDS}")
     if int(n_envs) < 1:
