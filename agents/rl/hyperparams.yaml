@@ -86,7 +86,15 @@ defaults:
                               # ~100k steps (565.7; 564.4 at 120k); 300k steps of the SB3 default
                               # entropy target plateaued at 590-620
     n_steps: 3                # 3-step returns: 498 (1.034 x SDRE) at 80k env steps = 20k gradient
-                              # steps, where 1-step SAC (16 copies, UTD 0.25) had 509 at 150k
+                              # steps, where 1-step SAC (16 copies, UTD 0.25) had 509 at 150k.
+                              # In effect (tests/agents/test_guided.py): the SAC (and TQC) that
+                              # training builds holds SB3's NStepReplayBuffer (n_steps 3, gamma
+                              # 0.995); its samples are r_t + g r_t+1 + g^2 r_t+2, bootstrapped
+                              # with g^3 and cut at an episode's end. SB3 2.9's warning
+                              # "n_steps=3 is ignored because a custom replay_buffer_class
+                              # (NStepReplayBuffer) was passed" comes from loading a saved model
+                              # (its saved class is that buffer; its saved buffer kwargs keep the
+                              # 3 steps and gamma), not from training
     learning_rate: 1.0e-3
     buffer_size: 300000       # every transition of the run
     learning_starts: 5000

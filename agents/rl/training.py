@@ -97,9 +97,12 @@ def train(config: TrainConfig, callbacks=None, printer=print):
         reset_seeds = training_reset_seeds(seed, n_envs, invocation)
     else:
         check_training_run(seed, n_envs, start_steps)
-        reset_seeds = [seed + start_steps + i for i in range(n_envs)]
+        # what those runs really reset from: SB3's load re-seeds the copies from ``seed + i``
+        # after make_vec's ``seed + start_steps + i``
+        reset_seeds = [seed + i for i in range(n_envs)]
     set_random_seed(seed + start_steps)
-    venv = make_vec(env_id, n_envs, reset_seeds[0], env_kwargs, vec)
+    venv = make_vec(env_id, n_envs, reset_seeds[0] if seed_scheme == "block" else
+                    seed + start_steps, env_kwargs, vec)
     base_env = make_env(env_id, env_kwargs) if guidance else None  # the base's / teacher's task
     if spec is not None:
         venv = make_residual_vec_env(venv, spec, base_env)

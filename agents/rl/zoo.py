@@ -1,5 +1,9 @@
 """rl-baselines3-zoo's hyperparameter files (``hyperparams/<algo>.yml``), generated from
-``agents/rl/hyperparams.yaml`` (``python -m agents.rl write-zoo``; a test fails when they differ)."""
+``agents/rl/hyperparams.yaml`` (``python -m agents.rl write-zoo``; a test fails when they differ).
+
+Only the plain learners (PPO, SAC and SAC's sb3-contrib successors) have zoo entries: the zoo
+cannot express a base controller or a warm start, so the guided learners (``ppo_residual``,
+``sac_residual``, ``ppo_bc``, ``sac_bc``) train through ``train.py`` only."""
 from __future__ import annotations
 
 from pathlib import Path
