@@ -7,7 +7,10 @@
 - ``ppo_bc`` / ``sac_bc``: before reinforcement learning, SDRE-alpha plays ``bc_steps`` steps of
   every copy of the run's own training env (its own reset seeds) and :func:`.warm_start.clone`
   fits the actor to its actions and the critic to its returns (SAC: the transitions also fill
-  the replay buffer); ``warmup_steps`` may freeze the actor afterwards as for a residual.
+  the replay buffer); ``warmup_steps`` may freeze the actor afterwards as for a residual. The
+  teacher plays through the run's reward normalization (PPO's ``normalize: reward``), so the
+  critic is fitted to the returns PPO goes on to learn, and those statistics start from the
+  teacher's episodes. The held-out cost at step 0 is the clone's.
 """
 from __future__ import annotations
 

@@ -15,8 +15,6 @@ HYPERPARAMS = Path(__file__).with_name("hyperparams.yaml")
 #: the learners a run can train: plain PPO / SAC, residuals on SDRE-alpha (``*_residual``) and
 #: warm starts from SDRE-alpha's rollouts (``*_bc``)
 ALGOS = ("ppo", "sac", "ppo_residual", "sac_residual", "ppo_bc", "sac_bc")
-#: the guidance of each guided learner (:func:`guidance_of`)
-GUIDANCE = {"residual": "residual", "bc": "bc"}
 
 
 def base_algo(algo: str) -> str:
@@ -31,7 +29,7 @@ def guidance_of(algo: str) -> str | None:
     cloning of SDRE-alpha before RL continues)."""
     if algo not in ALGOS:
         raise ValueError(f"algo = {algo!r} is not one of {ALGOS}")
-    return GUIDANCE.get(algo.partition("_")[2]) if "_" in algo else None
+    return algo.partition("_")[2] or None
 
 
 #: keys of a hyperparams.yaml entry that are not SB3 constructor arguments (the guided learners':

@@ -38,9 +38,10 @@ def ship(out_dir, dest_dir=None, from_checkpoint: bool = False):
         start = _iso_minus(st["saved_at"], st.get("wall_s", 0))
         info = {k: st.get(k) for k in ("env_id", "algo", "seed", "timesteps", "n_envs",
                                         "env_kwargs", "task_env_kwargs", "vec", "hyperparams",
-                                        "command", "command_history", "seed_scheme",
-                                        "reset_seeds", "residual", "warmup_steps",
-                                        "warm_start") if k in st or k in ("env_id", "algo")}
+                                        "command", "command_history")}
+        # the guided learners' record and the seeding (absent from older checkpoints)
+        info.update({k: st[k] for k in ("seed_scheme", "reset_seeds", "residual",
+                                        "warmup_steps", "warm_start") if k in st})
         info.update(num_timesteps=int(st["num_timesteps"]), wall_s=round(st.get("wall_s", 0), 1),
                     git_commit=_commit_before(start), git_commit_note="HEAD when the run started",
                     finished_at=st["saved_at"], complete=False,

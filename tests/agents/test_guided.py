@@ -148,6 +148,11 @@ def test_residual_resume_continues_and_the_warmup_knows_the_steps_done(tmp_path)
     head = actor_head(frozen)
     assert not head.weight.detach().any() and not head.bias.detach().any()  # still frozen
     critic_at_checkpoint = frozen.policy.value_net.weight.detach().clone()
+    # an unfinished residual run ships from its checkpoint as its acting policy too
+    partial = ship(tmp_path, dest_dir=tmp_path / "partial", from_checkpoint=True)
+    record = json.loads(partial.with_suffix(".json").read_text())
+    assert record["residual"] == st["residual"] and record["complete"] is False
+    assert isinstance(load_agent(partial, gym.make(ENV, **SHORT)), ResidualPolicy)
     starts = FirstObservations()
     model, info = train(ENV, "ppo_residual", 1280, seed=5, out_dir=tmp_path, env_kwargs=SHORT,
                         hyperparams=hp, checkpoint_freq=256, resume=True, callbacks=[starts])
@@ -279,3 +284,19 @@ def test_training_sac_uses_three_step_returns(tmp_path):
             k += 1
         ref.append(acc)
     np.testing.assert_allclose(s.rewards.numpy()[:, 0], ref, rtol=1e-5)
+
+
+def test_a_checkpoint_of_the_old_scheme_resumes_with_it(tmp_path):
+    """A checkpoint without ``seed_scheme`` (made before the block scheme) resumes as it was made:
+    the range check of ``seed + steps done``, and the record says ``offset``."""
+    with pytest.raises(Interrupt):
+        train(ENV, "ppo", 1024, seed=6, out_dir=tmp_path, env_kwargs=SHORT,
+              hyperparams=SMALL["ppo"], checkpoint_freq=256, callbacks=[InterruptAt(600)])
+    state_file = tmp_path / "checkpoints" / "state.json"
+    state = json.loads(state_file.read_text())
+    for key in ("seed_scheme", "reset_seeds"):
+        state.pop(key)
+    state_file.write_text(json.dumps(state))
+    _, info = train(ENV, "ppo", 1024, seed=6, out_dir=tmp_path, env_kwargs=SHORT,
+                    hyperparams=SMALL["ppo"], checkpoint_freq=256, resume=True)
+    assert info["seed_scheme"] == "offset" and info["reset_seeds"] == [[6, 7]]
