@@ -1,10 +1,12 @@
 """The benchmark report's data, from the CSV alone: per task the mean and the interquartile mean
 over training seeds (a run's score: its mean test cost) with 95% stratified-bootstrap intervals,
-the success rate, the probability of improvement over tuned SDRE (on the policy's own episodes),
-the optimum's mean cost and the optimality gap (:func:`optimality_gaps`); across tasks the
-SDRE-normalised score (0 = zero torque, 1 = tuned SDRE, per task from the baselines' mean test
-costs on the policy's episodes) with its interval and its performance profile; the SDRE gain
-routes and the solver baselines' outcomes; and the README's headline (:func:`headline`).
+the success rate, the paired win rate over tuned SDRE (per (run, episode) on the same starts,
+:func:`paired_with_reference`), the optimum's mean cost and the optimality gap
+(:func:`optimality_gaps`); every policy on exactly the optimum's and MPC's episodes
+(:func:`same_episodes`); across tasks the IQM of log(cost / tuned SDRE) per (run, task) on the
+shared episodes with its interval and its ratio profile (:func:`log_ratio_scores`), beside the
+SDRE-normalised score (0 = zero torque, 1 = tuned SDRE) and its profile; the SDRE gain routes and
+the solver baselines' outcomes; and the README's headline (:func:`headline`).
 
 Numbers, lists and dicts only: ``python docs/_scripts/benchmark.py`` writes them as the tables
 and the figure of docs/benchmark.md and the README.
@@ -24,6 +26,12 @@ from .store import ROUTE_NAMES, read_rows
 #: the performance profile's thresholds of the normalised score
 TAUS = np.linspace(-0.5, 1.5, 81)
 
+#: the ratio profile's thresholds: cost <= tau x tuned SDRE's, tau from 1/4 to 10^4 (log-spaced)
+RATIO_TAUS = np.logspace(np.log10(0.25), 4.0, 121)
+
+#: the reference of the paired statistics and of the log-ratio aggregate
+REFERENCE = "sdre_tuned"
+
 
 def run_scores(rows) -> dict:
     """{(task, algo): {seed: mean test cost}} and success rates, from CSV rows."""
@@ -34,6 +42,14 @@ def run_scores(rows) -> dict:
         succ.setdefault(key, []).append(int(r["success"]))
     return ({k: {s: float(np.mean(v)) for s, v in d.items()} for k, d in costs.items()},
             {k: float(np.mean(v)) for k, v in succ.items()})
+
+
+def _iqm_pooled(scores: dict) -> float:
+    """``stats.iqm_over_runs`` written on a sort (the same middle half: ``trim_mean``'s cut at
+    ``int(n / 4)`` from each end), for the bootstrap's thousands of replicates."""
+    x = np.sort(np.concatenate([np.asarray(v, dtype=float).ravel() for v in scores.values()]))
+    cut = int(0.25 * x.size)
+    return float(x[cut:x.size - cut].mean())
 
 
 def _interval(x, statistic, n_boot, seed=0):
@@ -86,6 +102,114 @@ def _mean_on(by_episode: dict, keys) -> float | None:
     return float(np.mean([c for k in keys for c in by_episode[k]]))
 
 
+def _costs_by_run(rows) -> dict:
+    """{(task, algo): {seed: {episode key: cost}}}."""
+    out = {}
+    for r in rows:
+        out.setdefault((r["task"], r["algo"]), {}).setdefault(int(r["seed"]), {})[
+            _episode_key(r)] = float(r["cost"])
+    return out
+
+
+def paired_with_reference(rows, reference: str = REFERENCE) -> dict:
+    """{(task, algo): (x, y)}: every (run, episode) cost ``x`` of a policy on an episode the
+    reference also played, beside the reference's cost ``y`` on that very start (the
+    reference is deterministic: one run). The reference itself is absent."""
+    by_run = _costs_by_run(rows)
+    out = {}
+    for (t, a), runs in by_run.items():
+        ref = by_run.get((t, reference))
+        if a == reference or ref is None:
+            continue
+        (ref,) = ref.values()
+        pairs = [(c, ref[k]) for seed in sorted(runs) for k, c in runs[seed].items() if k in ref]
+        if pairs:
+            out[(t, a)] = (np.array([x for x, _ in pairs]), np.array([y for _, y in pairs]))
+    return out
+
+
+def same_episodes(rows, on: str = OPTIMAL) -> list[dict]:
+    """Per task, every policy on exactly the test episodes of ``on`` (the optimum's, or MPC's):
+    [{"task", "on", "episodes": [episode key], "policies": {algo: {"runs", "mean", "gap",
+    "incomplete"}}}], tasks sorted, policies in the report's order.
+
+    ``mean``: the mean over the policy's runs of each run's mean cost over those episodes;
+    ``gap``: the mean over its (run, episode) pairs of ``(cost - optimal) / optimal`` on them
+    (None where the optimum lacks one of them); ``incomplete``: runs lacking one of the
+    episodes, left out (counted, not hidden)."""
+    by_run = _costs_by_run(rows)
+    out = []
+    for t in sorted({t for t, a in by_run if a == on}):
+        (ref,) = by_run[(t, on)].values()
+        keys = sorted(ref, key=_sort_key)
+        opt = by_run.get((t, OPTIMAL))
+        opt = next(iter(opt.values())) if opt else {}
+        has_opt = all(k in opt and opt[k] > 0 for k in keys)
+        algos = [a for a in REPORT_ORDER if (t, a) in by_run]
+        algos += sorted({a for tt, a in by_run if tt == t} - set(algos))
+        pols = {}
+        for a in algos:
+            runs = by_run[(t, a)]
+            full = {s: c for s, c in runs.items() if all(k in c for k in keys)}
+            if not full:
+                continue
+            means = [float(np.mean([c[k] for k in keys])) for c in full.values()]
+            gap = (float(np.mean([stats.mean_relative_gap([c[k] for k in keys],
+                                                          [opt[k] for k in keys])
+                                  for c in full.values()])) if has_opt else None)
+            pols[a] = {"runs": len(full), "mean": float(np.mean(means)), "gap": gap,
+                       "incomplete": len(runs) - len(full)}
+        out.append({"task": t, "on": on, "episodes": keys, "policies": pols})
+    return out
+
+
+def _sort_key(key: str):
+    """Episode keys in the order of their reset seeds (a number) or their index."""
+    return (0, int(key)) if key.isdigit() else (1, key)
+
+
+def log_ratio_scores(rows, reference: str = REFERENCE) -> dict:
+    """{algo: {task: array (runs,)}}: per (run, task) ``log(run's mean cost / the reference's
+    mean cost)`` over the episodes the run shares with the reference (mpc and optimal: their
+    first M / N test episodes); 0 = the reference's cost, a diverging run a large positive
+    score."""
+    by_run = _costs_by_run(rows)
+    out = {}
+    for (t, a), runs in sorted(by_run.items()):
+        ref = by_run.get((t, reference))
+        if a == reference or ref is None:
+            continue
+        (ref,) = ref.values()
+        scores = []
+        for seed in sorted(runs):
+            keys = [k for k in runs[seed] if k in ref]
+            if keys:
+                scores.append(float(stats.log_cost_ratio(np.mean([runs[seed][k] for k in keys]),
+                                                         np.mean([ref[k] for k in keys]))))
+        if scores:
+            out.setdefault(a, {})[t] = np.array(scores)
+    return out
+
+
+def log_ratio_aggregate(scores: dict, n_boot: int = 2000) -> dict:
+    """The IQM over every (run, task) of one policy's log ratios (pooled over tasks) with a 95%
+    bootstrap interval: stratified over tasks where every task has two runs or more, else (one
+    deterministic run a task) over the tasks; and the worst ratio, the runs above twice the
+    reference's cost. {"tasks", "runs", "iqm" (point, low, high), "resampled", "worst",
+    "above_2x"}."""
+    pooled = np.concatenate(list(scores.values()))
+    if all(len(v) >= 2 for v in scores.values()):
+        q, resampled = stats.stratified_bootstrap(scores, _iqm_pooled, n_boot), "runs"
+    elif len(pooled) >= 2:
+        q = stats.stratified_bootstrap({"tasks": pooled}, _iqm_pooled, n_boot)
+        resampled = "tasks"
+    else:
+        q, resampled = (stats.iqm(pooled), math.nan, math.nan), ""
+    return {"tasks": len(scores), "runs": int(pooled.size), "iqm": tuple(q),
+            "resampled": resampled, "worst": float(np.exp(pooled.max())),
+            "above_2x": int((pooled > math.log(2.0)).sum())}
+
+
 def policy_labels(rows) -> dict:
     """{(task, algo): label}: the algo, with the class in parentheses where its runs trained
     another one than the algo's own (``sac (TQC)``)."""
@@ -118,6 +242,7 @@ def report(csv_path, n_boot: int = 2000) -> dict:
     scores, success = run_scores(rows)
     by_ep = _costs_by_episode(rows)
     gaps = optimality_gaps(rows)
+    paired = paired_with_reference(rows)
     labels = policy_labels(rows)
     tasks = sorted({t for t, _ in scores})
     algos = [a for a in REPORT_ORDER if any((t, a) in scores for t in tasks)]
@@ -130,24 +255,20 @@ def report(csv_path, n_boot: int = 2000) -> dict:
         per_run[key][int(r["seed"])] += 1
     per_task = []
     for t in tasks:
-        ref = by_ep.get((t, "sdre_tuned"))
         for a in algos:
             if (t, a) not in scores:
                 continue
             x = np.array(list(scores[(t, a)].values()))
             poi = None
-            if ref is not None and a != "sdre_tuned":
-                # episode-level, pooled over the runs, against tuned SDRE on the same episodes
-                mine = by_ep[(t, a)]
-                xe = [c for v in mine.values() for c in v]
-                ye = [c for k in mine if k in ref for c in ref[k]]
-                poi = float(stats.probability_of_improvement(xe, ye)) if ye else None
+            if (t, a) in paired:
+                # per (run, episode) against tuned SDRE on the very same start, pairs resampled
+                poi = stats.paired_interval(*paired[(t, a)], stats.paired_win_rate, n_boot)
             g = gaps.get((t, a))
             per_task.append({
                 "task": t, "algo": a, "policy": labels.get((t, a), a), "runs": len(x),
                 "episodes": list(per_run[(t, a)].values()),
                 "mean": _interval(x, stats.mean_over_tasks, n_boot),
-                "iqm": _interval(x, stats.iqm_over_runs, n_boot),
+                "iqm": _interval(x, _iqm_pooled, n_boot),
                 "success": success[(t, a)], "p_better": poi,
                 "optimal": None if g is None else g["optimal"],
                 "gap": None if g is None else g["gap"],
@@ -175,13 +296,22 @@ def report(csv_path, n_boot: int = 2000) -> dict:
         boot = all(len(v) >= 2 for v in per.values())
         m = (stats.stratified_bootstrap(per, stats.mean_over_tasks, n_boot) if boot
              else (stats.mean_over_tasks(per), math.nan, math.nan))
-        q = (stats.stratified_bootstrap(per, stats.iqm_over_runs, n_boot) if boot
-             else (stats.iqm_over_runs(per), math.nan, math.nan))
+        q = (stats.stratified_bootstrap(per, _iqm_pooled, n_boot) if boot
+             else (_iqm_pooled(per), math.nan, math.nan))
         aggregate.append({"policy": a, "tasks": len(per), "mean": tuple(m), "iqm": tuple(q)})
     profile = {a: stats.performance_profile(per, TAUS).tolist() for a, per in norm.items()}
+    ratios = log_ratio_scores(rows)
+    ratios = {a: ratios[a] for a in algos if a in ratios}
+    log_ratio = [{"policy": a, **log_ratio_aggregate(per, n_boot)} for a, per in ratios.items()]
+    ratio_profile = {a: stats.ratio_profile(per, np.log(RATIO_TAUS)).tolist()
+                     for a, per in ratios.items()}
     return {"per_task": per_task, "aggregate": aggregate, "routes": route_counts(rows),
             "solvers": solver_outcomes(rows), "gaps": gaps, "profile": profile,
-            "taus": TAUS.tolist(), "n_runs_episodes": len(n_eps)}
+            "taus": TAUS.tolist(), "n_runs_episodes": len(n_eps),
+            "log_ratio": log_ratio, "ratio_profile": ratio_profile,
+            "ratio_taus": RATIO_TAUS.tolist(),
+            "same_episodes": {OPTIMAL: same_episodes(rows, OPTIMAL), MPC: same_episodes(rows, MPC)},
+            "mpc_horizons": mpc_horizons(rows)}
 
 
 def route_counts(rows) -> list[dict]:
@@ -235,24 +365,34 @@ def solver_outcomes(rows) -> list[dict]:
     return out
 
 
+def mpc_horizons(rows) -> dict:
+    """{task: [MPC's horizon of its test rows]} (one value per task under the CSV's rules)."""
+    out = {}
+    for r in rows:
+        if r["algo"] == MPC:
+            out.setdefault(r["task"], set()).add(int(r.get("mpc_horizon") or 0))
+    return {t: sorted(h) for t, h in sorted(out.items())}
+
+
 def headline(csv_path, n_boot: int = 2000) -> dict:
-    """The README's headline from the CSV: per task the learned agents' mean test cost over their
-    training runs with its 95% bootstrap interval, tuned SDRE's, MPC's and the optimum's, and the
-    gaps to the optimum on the episodes that have one.
+    """The README's headline from the CSV: per task the mean test cost over all test episodes
+    of the learned agents (over their training runs, with a 95% bootstrap interval), of the PD
+    law and of tuned SDRE; and, apart, every policy on the optimum's and on MPC's episodes
+    (:func:`same_episodes`), never beside the means over all test episodes.
 
     Returns {"learned": [algo], "tasks": [{"task", "policies": {algo: {"runs", "mean" (point,
-    low, high), "class" (another class than the algo's own, or ""), "episodes"}}, "gaps": {algo:
-    gap or None}}], "test_episodes", "first_test_seed"}."""
+    low, high), "class" (another class than the algo's own, or ""), "episodes"}}}],
+    "same_episodes": {"optimal": [...], "mpc": [...]}, "mpc_horizons", "test_episodes",
+    "first_test_seed"}."""
     rows = read_rows(csv_path)
     scores, _ = run_scores(rows)
-    gaps = optimality_gaps(rows)
     labels = policy_labels(rows)
     tasks = sorted({t for t, _ in scores})
     learned = [a for a in LEARNED if any((t, a) in scores for t in tasks)]
     out = []
     for t in tasks:
         pols = {}
-        for a in list(learned) + ["sdre_tuned", MPC, OPTIMAL]:
+        for a in list(learned) + ["pd", REFERENCE]:
             if (t, a) not in scores:
                 continue
             x = np.array(list(scores[(t, a)].values()))
@@ -261,9 +401,8 @@ def headline(csv_path, n_boot: int = 2000) -> dict:
                                 else (float(x[0]), math.nan, math.nan)),
                        "class": labels.get((t, a), a)[len(a):].strip(),  # "(TQC)"
                        "episodes": sum(1 for r in rows if r["task"] == t and r["algo"] == a)}
-        out.append({"task": t, "policies": pols,
-                    "gaps": {a: (gaps[(t, a)]["gap"] if (t, a) in gaps else None)
-                             for a in list(learned) + ["sdre_tuned"]}})
+        out.append({"task": t, "policies": pols})
     n_test = max((int(r["episode"]) for r in rows), default=-1) + 1
     return {"learned": learned, "tasks": out, "test_episodes": n_test,
-            "first_test_seed": seed_ranges.TEST.start}
+            "same_episodes": {OPTIMAL: same_episodes(rows, OPTIMAL), MPC: same_episodes(rows, MPC)},
+            "mpc_horizons": mpc_horizons(rows), "first_test_seed": seed_ranges.TEST.start}

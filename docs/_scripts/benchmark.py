@@ -23,7 +23,7 @@ else:
     from . import blocks
 
 from agents.benchmark import report as bench_report  # noqa: E402
-from agents.benchmark.config import MPC, OPTIMAL  # noqa: E402
+from agents.benchmark.config import MPC, OPTIMAL, REPORT_ORDER  # noqa: E402
 from agents.benchmark.store import ROUTE_NAMES  # noqa: E402
 from agents.evaluation import seeds as seed_ranges  # noqa: E402
 
@@ -44,12 +44,18 @@ def _episodes_text(counts) -> str:
     return str(lo) if lo == hi else f"{lo}-{hi}"
 
 
+def _win_text(p) -> str:
+    """A paired win rate and its interval: ``0.52 [0.48, 0.57]``."""
+    point, lo, hi = p
+    return f"{point:.2f}" if math.isnan(lo) else f"{point:.2f} [{lo:.2f}, {hi:.2f}]"
+
+
 def per_task_table(rows) -> str:
     lines = ["| task | policy | runs | episodes | mean cost [95% CI] | IQM cost [95% CI] | success | "
              "P(better than tuned SDRE) | optimal cost | gap to optimal (episodes) |",
              "|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
-        poi = "-" if r["p_better"] is None else f"{r['p_better']:.2f}"
+        poi = "-" if r["p_better"] is None else _win_text(r["p_better"])
         opt_txt = "-" if r["optimal"] is None else f"{r['optimal']:.4g}"
         gap_txt = "-" if r["gap"] is None else f"{100 * r['gap']:.1f}% ({r['gap_episodes']})"
         lines.append(f"| {r['task']} | {r['policy']} | {r['runs']} | "
@@ -62,7 +68,8 @@ def per_task_table(rows) -> str:
         "on the same episodes. optimal: the open-loop optimum of each start "
         "(`agents.control.mpc.optimal.solve_optimal`, perfect knowledge of the start and the "
         "model; a local "
-        "optimum of a nonconvex problem, never worse than its warm start). optimal cost: its "
+        "optimum of a nonconvex problem, never worse than its warm start: a reference, not a "
+        "bound). optimal cost: its "
         "mean over the episodes of the row's gap; gap to optimal: the mean over the row's "
         "(run, episode) pairs that have an optimum of (cost - optimal) / optimal, in "
         "parentheses the number of those episodes (per run); a negative gap would be a policy "
@@ -79,7 +86,78 @@ def aggregate_table(rows) -> str:
     return "\n".join(lines) + ("\n\nNormalised score: 0 = zero torque, 1 = SDRE with alpha "
                                "tuned on validation episodes (per task, mean test costs on "
                                "the policy's own episodes: mpc and optimal on their first "
-                               "M / N); higher is better.")
+                               "M / N); higher is better. Where zero torque diverges "
+                               "(Suppression, FullOrbit) a run at many times tuned SDRE's cost "
+                               "still scores near 1: the log ratio above shows it.")
+
+
+def _gap_text(g) -> str:
+    if g is None:
+        return "-"
+    pct = 100 * g
+    return f"{pct:+.0f}%" if abs(pct) < 1e4 else f"{pct:+.2g}%"
+
+
+def same_episodes_table(tasks, policies, on: str, horizons=None, compact=False) -> str:
+    """Every policy on exactly the test episodes of ``on`` (``report.same_episodes``): per task
+    its mean there and, where the optimum has every one of them, its gap to the optimum."""
+    head = ["task", "episodes"] + ([f"horizon"] if on == MPC else []) + [
+        _NAMES.get(a, a) for a in policies]
+    lines = ["| " + " | ".join(head) + " |", "|---|---:|" + ("---:|" if on == MPC else "")
+             + "---:|" * len(policies)]
+    for t in tasks:
+        cells = [t["task"], str(len(t["episodes"]))]
+        if on == MPC:
+            cells.append(", ".join(str(h) for h in (horizons or {}).get(t["task"], [])) or "?")
+        for a in policies:
+            p = t["policies"].get(a)
+            if p is None:
+                cells.append("-")
+                continue
+            text = f"{p['mean']:.4g}"
+            if a != OPTIMAL and p["gap"] is not None:
+                text += f" ({_gap_text(p['gap'])})"
+            if p["incomplete"]:
+                text += f" [{p['incomplete']} runs lack an episode]"
+            cells.append(text)
+        lines.append("| " + " | ".join(cells) + " |")
+    first = ("the first test episodes of each task that MPC played (its validated horizon)"
+             if on == MPC else "the test episodes of each task that have an optimum")
+    return "\n".join(lines) + (
+        f"\n\nMean episode cost on {first}: the same starts for every column (episodes: their "
+        "number); learned agents: the mean over their training runs of each run's mean over "
+        "those episodes; in parentheses the mean gap to the optimum on them, (cost - optimal) "
+        "/ optimal over every (run, episode) pair. The optimum: open loop, perfect knowledge "
+        "of the start and the model, a local optimum of a nonconvex problem (IPOPT, never worse "
+        "than its warm start): a reference, not a bound; a policy may cost less.")
+
+
+_NAMES = {"zero": "zero torque", "pd": "PD", "sdre": "SDRE (alpha 0)", "sdre_tuned": "tuned SDRE",
+          "mpc": "MPC", "ppo": "PPO", "sac": "SAC", "optimal": "optimum"}
+
+
+def log_ratio_table(rows) -> str:
+    """The IQM of log(cost / tuned SDRE) per (run, task), its interval, the worst ratio."""
+    lines = ["| policy | tasks | (run, task) scores | IQM of log(cost / tuned SDRE) [95% CI] | "
+             "as a cost ratio | worst ratio | scores above 2x |", "|---|---:|---:|---|---:|---:|---:|"]
+    for r in rows:
+        p, lo, hi = r["iqm"]
+        ci = f"{p:+.3f}" if math.isnan(lo) else f"{p:+.3f} [{lo:+.3f}, {hi:+.3f}]"
+        ratio = (f"{math.exp(p):.3g}" if math.isnan(lo)
+                 else f"{math.exp(p):.3g} [{math.exp(lo):.3g}, {math.exp(hi):.3g}]")
+        ci += " (tasks resampled)" if r["resampled"] == "tasks" else ""
+        lines.append(f"| {r['policy']} | {r['tasks']} | {r['runs']} | {ci} | {ratio} | "
+                     f"{r['worst']:.3g} | {r['above_2x']} |")
+    return "\n".join(lines) + (
+        "\n\nA (run, task) score: log(the run's mean cost / tuned SDRE's mean cost on the same "
+        "episodes) (every test episode for the runs and the deterministic baselines; mpc and "
+        "optimal: their first M / N test episodes); 0 = tuned SDRE's cost, below 0 cheaper; a "
+        "diverging run counts with its full ratio, so it raises the IQM and the worst ratio "
+        "instead of saturating. IQM over every (run, task) pooled; interval: 95% stratified "
+        "bootstrap (the runs of each task resampled; a policy with one run per task: the tasks "
+        "resampled). Lower is better. The profile below: the fraction of (run, task) scores "
+        "with cost <= tau x tuned SDRE's (tasks weighted equally); a line that stays below 1 at "
+        "large tau shows runs that fail.")
 
 
 def route_table(rows) -> str:
@@ -117,17 +195,20 @@ def solver_table(rows) -> str:
 
 
 def profile_figure(rep: dict, figure) -> None:
-    """The performance profile of the normalised score (one line per policy)."""
+    """The performance profile of the cost ratio to tuned SDRE (one line per policy, tau on a
+    log axis)."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    fig, ax = plt.subplots(figsize=(6, 4))
-    for a, y in rep["profile"].items():
-        ax.plot(rep["taus"], y, label=a)
+    fig, ax = plt.subplots(figsize=(6.5, 4))
+    for a, y in rep["ratio_profile"].items():
+        ax.step(rep["ratio_taus"], y, where="post", label=_NAMES.get(a, a))
     ax.axvline(1.0, color="k", lw=0.8, ls=":")
-    ax.set_xlabel("SDRE-normalised score tau (0 = zero torque, 1 = tuned SDRE)")
-    ax.set_ylabel("fraction of runs with score > tau")
-    ax.legend()
+    ax.set_xscale("log")
+    ax.set_xlabel("tau (cost ratio to tuned SDRE on the same episodes)")
+    ax.set_ylabel("fraction of (run, task) with cost <= tau x tuned SDRE")
+    ax.set_ylim(-0.02, 1.02)
+    ax.legend(fontsize=8)
     ax.grid(alpha=0.3)
     fig.tight_layout()
     Path(figure).parent.mkdir(parents=True, exist_ok=True)
@@ -140,11 +221,22 @@ def report(csv_path, n_boot: int = 2000, figure=None) -> dict:
     "aggregate", "routes", "solvers"} as Markdown (the data under the other keys); the profile
     figure written to ``figure`` when given."""
     data = bench_report.report(csv_path, n_boot)
-    if figure is not None and data["profile"]:
+    if figure is not None and data["ratio_profile"]:
         profile_figure(data, figure)
+    same = data["same_episodes"]
     return {**data, "per_task": per_task_table(data["per_task"]),
             "aggregate": aggregate_table(data["aggregate"]), "routes": route_table(data["routes"]),
-            "solvers": solver_table(data["solvers"])}
+            "solvers": solver_table(data["solvers"]), "log_ratio": log_ratio_table(data["log_ratio"]),
+            "same_episodes": {on: same_episodes_table(same[on], _policies_of(same[on]), on,
+                                                      horizons=data["mpc_horizons"])
+                              for on in (OPTIMAL, MPC)}}
+
+
+def _policies_of(tasks) -> list:
+    """The policies of a same-episodes table, in the report's order."""
+    seen = {a for t in tasks for a in t["policies"]}
+    order = list(REPORT_ORDER) + sorted(seen - set(REPORT_ORDER))
+    return [a for a in order if a in seen]
 
 
 def tuning_table(tuning: dict) -> str:
@@ -177,42 +269,47 @@ def mpc_tuning_table(mpc_tuning: dict) -> str:
 
 
 def headline(csv_path, n_boot: int = 2000) -> str:
-    """The README's headline table (``agents.benchmark.report.headline``'s numbers)."""
+    """The README's headline (``agents.benchmark.report.headline``'s numbers): every policy's
+    mean over all test episodes, then, apart, every policy on the optimum's and on MPC's
+    episodes."""
     h = bench_report.headline(csv_path, n_boot)
     learned = h["learned"]
-    head = (["task"] + [f"{a.upper()} (runs)" for a in learned]
-            + ["tuned SDRE", "MPC (episodes)", "optimum (episodes)"]
-            + [f"gap to optimum: {a.upper()}" for a in learned] + ["gap: tuned SDRE"])
+    cols = list(learned) + ["pd", "sdre_tuned"]
+    head = ["task"] + [f"{a.upper()} (runs)" for a in learned] + ["PD", "tuned SDRE"]
     lines = ["| " + " | ".join(head) + " |", "|---|" + "---:|" * (len(head) - 1)]
 
     def one(pols, a):
         if a not in pols:
-            return ""
+            return "-"
         p = pols[a]
         if p["runs"] == 1:
             return f"{p['mean'][0]:.4g}"
         return f"{_fmt_ci(*p['mean'])} ({p['runs']})" + (f" {p['class']}" if p["class"] else "")
 
     for row in h["tasks"]:
-        pols = row["policies"]
-        cells = [row["task"]] + [one(pols, a) for a in learned] + [one(pols, "sdre_tuned")]
-        for a in (MPC, OPTIMAL):
-            cells.append(f"{one(pols, a)} ({pols[a]['episodes']})" if a in pols else "-")
-        for a in list(learned) + ["sdre_tuned"]:
-            g = row["gaps"][a]
-            pct = None if g is None else 100 * g
-            cells.append("-" if pct is None else
-                         f"{pct:+.0f}%" if abs(pct) < 1e4 else f"{pct:+.2g}%")
-        lines.append("| " + " | ".join(cells) + " |")
-    return "\n".join(lines) + (
-        f"\n\nMean episode cost on {h['test_episodes']} test episodes (reset seeds from "
-        f"{h['first_test_seed']:,}), lower is better; learned agents: the mean over their training "
-        "runs (one run's score: its mean test cost) with a 95% bootstrap interval; tuned SDRE: alpha "
-        "chosen on validation episodes; MPC and the optimum (open loop, full knowledge, a local "
-        "optimum) on the first test episodes only, their count in parentheses; gap to optimum: "
-        "mean (cost - optimal) / optimal on those episodes; a class in parentheses after a cell: "
-        "that task's runs trained this sb3-contrib successor of SAC. Full tables: "
-        "[docs/benchmark.md](docs/benchmark.md).")
+        lines.append("| " + " | ".join([row["task"]] + [one(row["policies"], a) for a in cols])
+                     + " |")
+    text = "\n".join(lines) + (
+        f"\n\nMean episode cost on all {h['test_episodes']} test episodes (reset seeds from "
+        f"{h['first_test_seed']:,}), the same starts for every column, lower is better; learned "
+        "agents: the mean over their training runs (one run's score: its mean test cost) with a "
+        "95% bootstrap interval, a class in parentheses after a cell: that task's runs trained "
+        "this sb3-contrib successor of SAC; PD: the proportional-derivative law; tuned SDRE: "
+        "alpha chosen on validation episodes. MPC and the optimum play only the first test "
+        "episodes: they are compared below on those episodes alone.")
+    same = h["same_episodes"]
+    for on, title in ((OPTIMAL, "On the optimum's episodes"), (MPC, "On MPC's episodes")):
+        if not same[on]:
+            continue
+        pols = [a for a in _policies_of(same[on]) if a not in ("zero", "sdre")]
+        table = same_episodes_table(same[on], pols, on, horizons=h["mpc_horizons"])
+        text += f"\n\n{title}:\n\n" + table.split("\n\n")[0]
+    return text + (
+        "\n\nMean cost on exactly those starts (episodes: their number); in parentheses the "
+        "mean gap to the optimum there, (cost - optimal) / optimal. The optimum: open loop with "
+        "perfect knowledge of the start and the model, a local optimum (IPOPT) and so a "
+        "reference, not a bound. MPC: at the horizon chosen per task on validation episodes. "
+        "Full tables: [docs/benchmark.md](docs/benchmark.md).")
 
 
 def write_docs(rep: dict, tuning: dict | None, command: str, root=None,
@@ -225,9 +322,16 @@ def write_docs(rep: dict, tuning: dict | None, command: str, root=None,
         blocks.update_doc("README.md", "benchmark-headline", f"{note}\n\n{headline(csv_path)}",
                           root=root)
     blocks.update_doc(PAGE, "benchmark-tasks", f"{note}\n\n{rep['per_task']}", root=root)
+    same = rep["same_episodes"]
+    blocks.update_doc(PAGE, "benchmark-same-episodes",
+                      f"{note}\n\nOn the optimum's episodes:\n\n{same[OPTIMAL]}\n\n"
+                      f"On MPC's episodes:\n\n{same[MPC]}", root=root)
     fig = blocks.relative_link(PROFILE_PNG, PAGE, root=root)
     blocks.update_doc(PAGE, "benchmark-aggregate",
-                      f"{note}\n\n{rep['aggregate']}\n\n![performance profile]({fig})", root=root)
+                      f"{note}\n\n{rep['log_ratio']}\n\n![performance profile]({fig})\n\n"
+                      "The SDRE-normalised score beside it (it saturates where zero torque "
+                      f"diverges too: read it with the table above):\n\n{rep['aggregate']}",
+                      root=root)
     tune = tuning_table(tuning) if tuning else "(no tuning file)"
     blocks.update_doc(PAGE, "benchmark-sdre",
                       f"{note}\n\n{tune}\n\nGain routes of the SDRE test episodes (decisions):\n\n"

@@ -35,6 +35,7 @@ BLOCKS = {
     "optimal-solves": ("optimal.md", "python docs/_scripts/optimal.py"),
     "mpc-speed": ("optimal.md", "python docs/_scripts/mpc_speed.py"),
     "benchmark-tasks": ("benchmark.md", "python docs/_scripts/benchmark.py"),
+    "benchmark-same-episodes": ("benchmark.md", "python docs/_scripts/benchmark.py"),
     "benchmark-aggregate": ("benchmark.md", "python docs/_scripts/benchmark.py"),
     "benchmark-sdre": ("benchmark.md", "python docs/_scripts/benchmark.py"),
     "benchmark-solvers": ("benchmark.md", "python docs/_scripts/benchmark.py"),
