@@ -48,7 +48,7 @@ def markdown_table(results: list[tuple[str, dict]]) -> str:
         o = opt["optimal"]
         lines.append(f"Optimal: the open-loop optimum of each episode with perfect knowledge "
                      f"(`agents.control.mpc.optimal.solve_optimal`: multiple shooting, IPOPT), a "
-                     f"bound for every feedback policy up to local optimality; computed on the first "
+                     f"local optimum and so a reference, not a bound; computed on the first "
                      f"{o['episodes']} "
                      f"episode(s); gap = (cost - optimal) / optimal, mean over those episodes; "
                      f"IPOPT not better than its warm start (best rollout kept): {o['fallbacks']}; "
