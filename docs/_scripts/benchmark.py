@@ -226,7 +226,8 @@ def report(csv_path, n_boot: int = 2000, figure=None) -> dict:
     same = data["same_episodes"]
     return {**data, "per_task": per_task_table(data["per_task"]),
             "aggregate": aggregate_table(data["aggregate"]), "routes": route_table(data["routes"]),
-            "solvers": solver_table(data["solvers"]), "log_ratio": log_ratio_table(data["log_ratio"]),
+            "solvers": solver_table(data["solvers"]), "solver_rows": data["solvers"],
+            "log_ratio": log_ratio_table(data["log_ratio"]),
             "same_episodes": {on: same_episodes_table(same[on], _policies_of(same[on]), on,
                                                       horizons=data["mpc_horizons"])
                               for on in (OPTIMAL, MPC)}}
@@ -250,6 +251,24 @@ def tuning_table(tuning: dict) -> str:
     return "\n".join(lines)
 
 
+def solver_compute(solvers, mpc_tuning: dict | None) -> str:
+    """The solver baselines' IPOPT time, summed from the CSV's rows and the MPC tuning file."""
+    def total(policy):
+        rows = [r for r in solvers if r["policy"] == policy and not math.isnan(r["solve_s_mean"])]
+        return sum(r["episodes"] * r["solve_s_mean"] for r in rows), sum(r["episodes"] for r in rows)
+    parts = []
+    for policy, name in ((OPTIMAL, "the optimum"), (MPC, "MPC")):
+        sec, n = total(policy)
+        if n:
+            parts.append(f"{name} {sec / 3600:.2f} h over {n} test episodes")
+    if mpc_tuning:
+        pts = [p for mt in mpc_tuning.values() for p in mt["points"]]
+        parts.append(f"MPC's horizon tuning {sum(p['solve_s'] for p in pts) / 3600:.2f} h over "
+                     f"{sum(p['validation_episodes'] for p in pts)} validation episodes")
+    return ("IPOPT time of the solver baselines (machine-dependent, one core each): "
+            + "; ".join(parts) + ".") if parts else ""
+
+
 def mpc_tuning_table(mpc_tuning: dict) -> str:
     """MPC's horizons, each one's validation cost (and SDRE's on the same episodes), decisions
     solved / failed and IPOPT time, and the choice, per task."""
@@ -266,6 +285,16 @@ def mpc_tuning_table(mpc_tuning: dict) -> str:
                          f"{p['solved']}, {p['acceptable']}, "
                          f"{p['failed']} ({p['retry_cold']}) | {p['solve_s']:.0f} | {chosen} |")
     return "\n".join(lines)
+
+
+def _below_reference(tasks, policies, reference: str = "sdre_tuned") -> str:
+    """``Mean below tuned SDRE's: PD on 6 of 10 tasks, ...``, counted from the rows."""
+    parts = []
+    for a in policies:
+        both = [t["policies"] for t in tasks if a in t["policies"] and reference in t["policies"]]
+        below = sum(p[a]["mean"][0] < p[reference]["mean"][0] for p in both)
+        parts.append(f"{_NAMES.get(a, a)} on {below} of {len(both)} tasks")
+    return "Mean below tuned SDRE's: " + ", ".join(parts) + "."
 
 
 def headline(csv_path, n_boot: int = 2000) -> str:
@@ -295,8 +324,9 @@ def headline(csv_path, n_boot: int = 2000) -> str:
         "agents: the mean over their training runs (one run's score: its mean test cost) with a "
         "95% bootstrap interval, a class in parentheses after a cell: that task's runs trained "
         "this sb3-contrib successor of SAC; PD: the proportional-derivative law; tuned SDRE: "
-        "alpha chosen on validation episodes. MPC and the optimum play only the first test "
-        "episodes: they are compared below on those episodes alone.")
+        "alpha chosen on validation episodes. " + _below_reference(h["tasks"], learned + ["pd"])
+        + " MPC and the optimum play only the first test episodes: they are compared below on "
+        "those episodes alone.")
     same = h["same_episodes"]
     for on, title in ((OPTIMAL, "On the optimum's episodes"), (MPC, "On MPC's episodes")):
         if not same[on]:
@@ -339,7 +369,10 @@ def write_docs(rep: dict, tuning: dict | None, command: str, root=None,
     mpc_tune = ("\n\nMPC's horizon, chosen per task on validation episodes (reset seeds from "
                 f"{seed_ranges.VALIDATION.start:,}; `mpc_tuning.json`):\n\n"
                 + mpc_tuning_table(mpc_tuning)) if mpc_tuning else ""
-    blocks.update_doc(PAGE, "benchmark-solvers", f"{note}\n\n{rep['solvers']}{mpc_tune}", root=root)
+    compute = solver_compute(rep["solver_rows"], mpc_tuning)
+    blocks.update_doc(PAGE, "benchmark-solvers",
+                      f"{note}\n\n{rep['solvers']}{mpc_tune}" + (f"\n\n{compute}" if compute else ""),
+                      root=root)
     return root / "docs" / PAGE
 
 
