@@ -30,7 +30,8 @@ def rendered(tmp_path_factory):
     for page in PAGES:  # the blocks emptied first: only the scripts can fill them again
         path = copy / page
         path.write_text(_emptied(path.read_text()))
-    for script, extra in (("benchmark", ["--no-figure"]), ("agents", []), ("optimal", [])):
+    for script in SCRIPTS:
+        extra = ["--no-figure"] if script == "benchmark" else []
         out = subprocess.run([sys.executable, str(ROOT / "docs" / "_scripts" / f"{script}.py"),
                               "--root", str(copy), *extra], capture_output=True, text=True,
                              timeout=900)
@@ -40,8 +41,12 @@ def rendered(tmp_path_factory):
 
 #: blocks the three scripts write, emptied in the copy; the others (the learning curves' and
 #: other pages' blocks) are left as committed
-WRITTEN = ("benchmark-headline", "results", "benchmark-tasks", "benchmark-aggregate",
-           "benchmark-sdre", "benchmark-solvers", "optimal-solves")
+WRITTEN = ("benchmark-headline", "results", "benchmark-tasks", "benchmark-same-episodes",
+           "benchmark-aggregate", "benchmark-sdre", "benchmark-solvers", "optimal-solves",
+           "optimal-mpc-free-orbit")
+#: the scripts this test runs; the other data scripts' blocks: tests/test_docs.py (``RENDERED``,
+#: the curves' script while its data is exported)
+SCRIPTS = ("benchmark", "agents", "optimal")
 
 
 def _emptied(text: str) -> str:
@@ -59,3 +64,44 @@ def test_the_scripts_reproduce_the_committed_page(rendered, page):
     assert _emptied(committed) != committed  # the page has blocks this test emptied
     assert (rendered / page).read_text() == committed, (
         f"{page} differs from what docs/_scripts/*.py write from the committed data: rerun them")
+
+
+def test_every_block_of_these_scripts_is_emptied_and_rewritten():
+    """Every block the three scripts own is in ``WRITTEN`` (emptied, so only a script can fill it
+    again), and every block written from committed data by a docs script is reproduced here or
+    by tests/test_docs.py."""
+    from tests.test_docs import RENDERED, rb
+    owned = {name for name, (_, cmd) in rb.BLOCKS.items()
+             if cmd in {f"python docs/_scripts/{s}.py" for s in SCRIPTS}}
+    assert owned - {"agents"} == set(WRITTEN)  # the agents block: its tables are emptied
+    for name, (_, cmd) in rb.BLOCKS.items():
+        if cmd.startswith("python docs/_scripts/"):
+            script = cmd.split("/")[-1].removesuffix(".py")
+            assert script in SCRIPTS + RENDERED + ("curves",), (name, cmd)
+
+
+def test_the_same_episode_tables_are_over_the_optimums_episodes():
+    """The committed same-episode table's cells are the means over exactly the optimum's test
+    episodes of each task, recomputed here from the CSV."""
+    import csv
+    import re
+
+    import numpy as np
+    rows = list(csv.DictReader((ROOT / "agents/pretrained/benchmark.csv").open()))
+    text = (ROOT / "docs/benchmark.md").read_text()
+    block = text.split("<!-- BEGIN benchmark-same-episodes -->")[1].split("On MPC's episodes")[0]
+    table = [ln for ln in block.splitlines() if ln.startswith("|")]
+    head = [c.strip() for c in table[0].split("|")[1:-1]]
+    col = head.index("tuned SDRE")
+    checked = 0
+    for line in table[2:]:
+        cells = [c.strip() for c in line.split("|")[1:-1]]
+        task = cells[0]
+        eps = {r["episode_seed"] for r in rows if r["task"] == task and r["algo"] == "optimal"}
+        sdre = [float(r["cost"]) for r in rows if r["task"] == task
+                and r["algo"] == "sdre_tuned" and r["episode_seed"] in eps]
+        assert int(cells[1]) == len(eps) == len(sdre) > 0
+        shown = float(re.match(r"[-+0-9.e]+", cells[col]).group(0))
+        assert shown == float(f"{np.mean(sdre):.4g}"), task
+        checked += 1
+    assert checked == len({r["task"] for r in rows})

@@ -223,7 +223,8 @@ def test_report_on_small_csv(tmp_path):
     (root / "docs").mkdir(parents=True)
     page = root / "docs" / "benchmark.md"
     page.write_text("intro\n" + "".join(f"<!-- BEGIN {b} -->\n<!-- END {b} -->\n" for b in
-                                        ("benchmark-tasks", "benchmark-aggregate", "benchmark-sdre",
+                                        ("benchmark-tasks", "benchmark-same-episodes",
+                                         "benchmark-aggregate", "benchmark-sdre",
                                          "benchmark-solvers"))
                     + "outro\n")
     fig = tmp_path / "profile.png"
@@ -232,9 +233,9 @@ def test_report_on_small_csv(tmp_path):
     lines = [ln for ln in rep["per_task"].splitlines() if ln.startswith("|")]
     assert len(lines) == 2 + 2 * 5  # header + 5 policies x 2 tasks
     ppo = [ln for ln in lines if "| ppo |" in ln]
-    # 3 runs of 4 episodes, P(better) 1, no optimum in this CSV: no gap
-    assert all("| 3 | 4 |" in ln and "| 100% |" in ln and ln.endswith("| 1.00 | - | - |")
-               for ln in ppo)
+    # 3 runs of 4 episodes, P(better) 1 on every pair, no optimum in this CSV: no gap
+    assert all("| 3 | 4 |" in ln and "| 100% |" in ln
+               and ln.endswith("| 1.00 [1.00, 1.00] | - | - |") for ln in ppo)
     agg = {ln.split("|")[1].strip(): ln for ln in rep["aggregate"].splitlines()[2:] if "|" in ln}
     # pd costs what zero torque costs: normalised score 0; sdre: (100 - 30) / 80
     # (one deterministic run each: no interval); ppo: 3 seeds, an interval
@@ -287,7 +288,7 @@ def test_optimality_gap_on_synthetic_rows(tmp_path):
     assert by["ppo"][-1] == "25.0% (2)" and by["optimal"][-1] == "0.0% (2)"
     assert by["mpc"][-2:] == ["-", "-"] and by["mpc"][3] == "2"  # 2 episodes per run
     # P(better than tuned SDRE) on the policy's own episodes: mpc (30) vs SDRE's 1e3 there
-    assert by["mpc"][7] == "1.00"
+    assert by["mpc"][7] == "1.00 [1.00, 1.00]"
     # normalised score on the same episodes: mpc's (100 - 30) / (100 - 1e3) < 0 on episodes 2-3
     agg = {ln.split("|")[1].strip(): ln for ln in rep["aggregate"].splitlines()[2:] if "|" in ln}
     assert agg["mpc"].split("|")[3].strip() == f"{(100 - 30) / (100 - 1e3):.4g}"
@@ -347,24 +348,39 @@ def test_cli_solver_options(monkeypatch):
 
 
 def test_headline_on_synthetic_rows(tmp_path):
-    """The README's headline: the runs' mean with its interval, tuned SDRE's mean, the solver
-    baselines' episode counts and each policy's gap to the optimum on the same episodes."""
+    """The README's headline: the runs' mean with its interval, PD's and tuned SDRE's means over
+    every test episode; MPC and the optimum only in the tables on their own episodes, where
+    every policy's mean and gap are over exactly those episodes."""
     t = "T-v0"
     rows = [_row(t, "optimal", -1, e, 10.0) for e in (0, 1)]
-    rows += [_row(t, "sdre_tuned", -1, e, 20.0, sdre_alpha=0.0) for e in range(4)]
+    rows += [_row(t, "sdre_tuned", -1, e, c, sdre_alpha=0.0)
+             for e, c in enumerate((20.0, 20.0, 100.0, 100.0))]
+    rows += [_row(t, "pd", -1, e, 30.0) for e in range(4)]
     rows += [_row(t, "ppo", s, e, c) for s, c in ((0, 15.0), (1, 10.0), (2, 20.0))
              for e in range(4)]
-    rows += [_row(t, "mpc", -1, 0, 12.0)]
+    rows += [_row(t, "mpc", -1, 0, 12.0, mpc_horizon=60)]
     csv_path = tmp_path / "h.csv"
     store.append_rows(csv_path, rows)
     text = docs_bench.headline(csv_path, n_boot=200)
-    (line,) = [ln for ln in text.splitlines() if ln.startswith(f"| {t} |")]
+    tables = text.split("\n\n")
+    head = [c.strip() for c in tables[0].splitlines()[0].split("|")[1:-1]]
+    assert head == ["task", "PPO (runs)", "PD", "tuned SDRE"]  # no MPC, no optimum beside them
+    (line,) = [ln for ln in tables[0].splitlines() if ln.startswith(f"| {t} |")]
     cells = [c.strip() for c in line.split("|")[1:-1]]
     assert cells[1].startswith("15 [") and cells[1].endswith("(3)")  # mean of 15, 10, 20
-    assert cells[2] == "20"  # tuned SDRE: one deterministic run
-    assert cells[3] == "12 (1)" and cells[4] == "10 (2)"
-    assert cells[5] == "+50%" and cells[6] == "+100%"  # ppo: (15-10)/10 averaged; SDRE: 1.0
-    assert "4 test episodes" in text
+    assert cells[2] == "30" and cells[3] == "60"  # tuned SDRE over all 4 episodes
+    assert "all 4 test episodes" in text and "PD on 1 of 1 tasks" in text
+    on_opt = text.split("On the optimum's episodes:")[1].split("On MPC's episodes:")[0]
+    (line,) = [ln for ln in on_opt.splitlines() if ln.startswith(f"| {t} |")]
+    cells = [c.strip() for c in line.split("|")[1:-1]]
+    # episodes 0-1 only: tuned SDRE 20 there (not its 60 over all four), its gap +100%
+    assert cells[1] == "2" and cells[3] == "20 (+100%)" and cells[-1] == "10"
+    assert cells[4] == "15 (+50%)"  # ppo: (15-10)/10 averaged
+    on_mpc = text.split("On MPC's episodes:")[1]
+    (line,) = [ln for ln in on_mpc.splitlines() if ln.startswith(f"| {t} |")]
+    cells = [c.strip() for c in line.split("|")[1:-1]]
+    assert cells[1:3] == ["1", "60"]  # one episode, MPC's horizon
+    assert "12 (+20%)" in cells and "20 (+100%)" in cells
 
 
 def test_a_successor_class_is_named_beside_its_algo(tmp_path):
