@@ -321,9 +321,8 @@ def headline(csv_path, n_boot: int = 2000) -> str:
     text = "\n".join(lines) + (
         f"\n\nMean episode cost on all {h['test_episodes']} test episodes (reset seeds from "
         f"{h['first_test_seed']:,}), the same starts for every column, lower is better; learned "
-        "agents: the mean over their training runs (one run's score: its mean test cost) with a "
-        "95% bootstrap interval, a class in parentheses after a cell: that task's runs trained "
-        "this sb3-contrib successor of SAC; PD: the proportional-derivative law; tuned SDRE: "
+        "agents: the mean over their training runs (a run's score: its mean test cost), 95% "
+        "bootstrap interval, a class in parentheses: that task's runs trained it; tuned SDRE: "
         "alpha chosen on validation episodes. " + _below_reference(h["tasks"], learned + ["pd"])
         + " MPC and the optimum play only the first test episodes: they are compared below on "
         "those episodes alone.")
@@ -331,15 +330,15 @@ def headline(csv_path, n_boot: int = 2000) -> str:
     for on, title in ((OPTIMAL, "On the optimum's episodes"), (MPC, "On MPC's episodes")):
         if not same[on]:
             continue
-        pols = [a for a in _policies_of(same[on]) if a not in ("zero", "sdre")]
+        drop = ("zero", "sdre") if on == OPTIMAL else ("zero", "sdre", "pd", "sac")  # compact
+        pols = [a for a in _policies_of(same[on]) if a not in drop]
         table = same_episodes_table(same[on], pols, on, horizons=h["mpc_horizons"])
         text += f"\n\n{title}:\n\n" + table.split("\n\n")[0]
     return text + (
-        "\n\nMean cost on exactly those starts (episodes: their number); in parentheses the "
-        "mean gap to the optimum there, (cost - optimal) / optimal. The optimum: open loop with "
-        "perfect knowledge of the start and the model, a local optimum (IPOPT) and so a "
-        "reference, not a bound. MPC: at the horizon chosen per task on validation episodes. "
-        "Full tables: [docs/benchmark.md](docs/benchmark.md).")
+        "\n\nMean cost on exactly those starts; in parentheses the mean gap to the optimum "
+        "there, (cost - optimal) / optimal. The optimum: open loop, full knowledge, a local "
+        "optimum: a reference, not a bound. MPC: at the horizon validated per task. Every "
+        "policy on these episodes: [docs/benchmark.md](docs/benchmark.md).")
 
 
 def write_docs(rep: dict, tuning: dict | None, command: str, root=None,
