@@ -206,7 +206,7 @@ def profile_figure(rep: dict, figure) -> None:
     ax.axvline(1.0, color="k", lw=0.8, ls=":")
     ax.set_xscale("log")
     ax.set_xlabel("tau (cost ratio to tuned SDRE on the same episodes)")
-    ax.set_ylabel("fraction of (run, task) with cost <= tau x tuned SDRE")
+    ax.set_ylabel("fraction of (run, task): cost <= tau x SDRE")
     ax.set_ylim(-0.02, 1.02)
     ax.legend(fontsize=8)
     ax.grid(alpha=0.3)
