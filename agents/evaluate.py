@@ -9,7 +9,7 @@ Command line::
 
 writes ``OUT/<task>.md`` (the table), ``OUT/<task>.json`` (every result and the command) and
 ``OUT/<task>.png`` (libration angles and torques of every policy on held-out case 0).
-``python docs/_scripts/agents.py`` puts the tables of ``agents/pretrained/eval/*.json`` into
+``python docs/_scripts/agents_page.py`` puts the tables of ``agents/pretrained/eval/*.json`` into
 docs/agents.md and the README. The functions are in :mod:`agents.evaluation` (metrics:
 :mod:`agents.evaluation.rollout`).
 """

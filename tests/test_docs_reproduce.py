@@ -46,7 +46,7 @@ WRITTEN = ("benchmark-headline", "results", "benchmark-tasks", "benchmark-same-e
            "optimal-mpc-free-orbit")
 #: the scripts this test runs; the other data scripts' blocks: tests/test_docs.py (``RENDERED``,
 #: the curves' script while its data is exported)
-SCRIPTS = ("benchmark", "agents", "optimal")
+SCRIPTS = ("benchmark", "agents_page", "optimal")
 
 
 def _emptied(text: str) -> str:

@@ -14,18 +14,15 @@ import math
 import sys
 from pathlib import Path
 
-if __package__ in (None, ""):  # run as a script: this folder is sys.path[0], and it has a
-    # script named like the package `agents`; the repository goes first, this folder after it
-    _HERE = Path(__file__).resolve().parent
-    sys.path[0:1] = [str(_HERE.parents[1]), str(_HERE)]
+if __package__ in (None, ""):  # run as a script: its sibling `blocks` is on sys.path[0]
     import blocks
-else:
+else:  # imported as docs._scripts.<page> (the tests)
     from . import blocks
 
-from agents.benchmark import report as bench_report  # noqa: E402
-from agents.benchmark.config import MPC, OPTIMAL, REPORT_ORDER  # noqa: E402
-from agents.benchmark.store import ROUTE_NAMES  # noqa: E402
-from agents.evaluation import seeds as seed_ranges  # noqa: E402
+from agents.benchmark import report as bench_report
+from agents.benchmark.config import MPC, OPTIMAL, REPORT_ORDER
+from agents.benchmark.store import ROUTE_NAMES
+from agents.evaluation import seeds as seed_ranges
 
 PAGE = "benchmark.md"
 PROFILE_PNG = "docs/figures/benchmark_profile.png"

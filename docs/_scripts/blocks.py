@@ -20,7 +20,7 @@ DOCS = ROOT / "docs"
 #: ``docs/``; ``docs/CONTRIBUTING.md`` lists the same commands.
 BLOCKS = {
     "tasks": ("README.md", "python docs/_scripts/envs.py"),
-    "results": ("README.md", "python docs/_scripts/agents.py"),
+    "results": ("README.md", "python docs/_scripts/agents_page.py"),
     "benchmark-headline": ("README.md", "python docs/_scripts/benchmark.py"),
     "model-parameters": ("MODEL.md", "python docs/_scripts/paper.py"),
     "paper": ("paper.md", "python docs/_scripts/paper.py"),
@@ -28,7 +28,7 @@ BLOCKS = {
     "envs-measured": ("envs.md", "python docs/_scripts/envs.py"),
     "sdre": ("sdre.md", "python docs/_scripts/sdre.py"),
     "sdre-speed": ("sdre.md", "python docs/_scripts/speed.py"),
-    "agents": ("agents.md", "python docs/_scripts/agents.py"),
+    "agents": ("agents.md", "python docs/_scripts/agents_page.py"),
     "speed": ("speed.md", "python docs/_scripts/speed.py"),
     "suppression": ("envs.md", "python docs/_scripts/envs.py"),
     "time-to-sdre": ("agents.md", "python docs/_scripts/time_to_sdre.py"),

@@ -13,12 +13,9 @@ import json
 import sys
 from pathlib import Path
 
-if __package__ in (None, ""):  # run as a script: this folder is sys.path[0] (it has a script
-    # named like the package `agents`); the repository goes first, this folder after it
-    _HERE = Path(__file__).resolve().parent
-    sys.path[0:1] = [str(_HERE.parents[1]), str(_HERE)]
+if __package__ in (None, ""):  # run as a script: its sibling `blocks` is on sys.path[0]
     import blocks
-else:
+else:  # imported as docs._scripts.<page> (the tests)
     from . import blocks
 
 DATA = "docs/data/optimal_solves.json"

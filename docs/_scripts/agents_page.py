@@ -1,5 +1,5 @@
 """docs/agents.md's tables (the shipped agents, one evaluation per task) and the README's
-``results`` block, from the committed evaluations: ``python docs/_scripts/agents.py``.
+``results`` block, from the committed evaluations: ``python docs/_scripts/agents_page.py``.
 
 Reads ``agents/pretrained/<algo>_<Task>.json`` (the shipped agents' records) and
 ``agents/pretrained/eval/<Task>.json`` (written by the command each one records,
@@ -14,20 +14,17 @@ import os
 import sys
 from pathlib import Path
 
-if __package__ in (None, ""):  # run as a script: this folder is sys.path[0], and this script is
-    # named like the package `agents`; the repository goes first, this folder after it
-    _HERE = Path(__file__).resolve().parent
-    sys.path[0:1] = [str(_HERE.parents[1]), str(_HERE)]
+if __package__ in (None, ""):  # run as a script: its sibling `blocks` is on sys.path[0]
     import blocks
-else:
+else:  # imported as docs._scripts.<page> (the tests)
     from . import blocks
 
-import tss_gym  # noqa: E402
-from agents.evaluation.table import markdown_table  # noqa: E402
-from agents.pretrained import PRETRAINED  # noqa: E402
+import tss_gym
+from agents.evaluation.table import markdown_table
+from agents.pretrained import PRETRAINED
 
 EVAL_DIR = "agents/pretrained/eval"
-COMMAND = "python docs/_scripts/agents.py"
+COMMAND = "python docs/_scripts/agents_page.py"
 
 
 def _numbers(o):
