@@ -108,3 +108,10 @@ def relative_link(target, page: str, root=ROOT) -> str:
     if not target.is_absolute():
         target = root / target
     return pathlib.Path(os.path.relpath(target, doc_path(page, root).parent)).as_posix()
+
+
+def write_blocks(rendered: dict, root=ROOT) -> int:
+    """Write ``{(page, block name): content}`` into the pages under ``root``, saying each one."""
+    for (page, name), text in rendered.items():
+        print(f"wrote block {name} of {update_doc(page, name, text, root=root)}")
+    return 0

@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
-from blocks import ROOT, update_doc
+from blocks import ROOT, write_blocks
 
 DATA = Path("docs") / "data" / "curves"  # relative to the repository
 SEEDS = Path("agents") / "pretrained" / "seeds"
@@ -125,9 +125,7 @@ def main(root=ROOT) -> int:
               + (" and baselines.json" if "baselines.json" in gaps else "")
               + f" (first: {', '.join(gaps[:3])}); export them with `{STUDY}`")
         return 0
-    for (page, name), text in render(root).items():
-        print(f"wrote block {name} of {update_doc(page, name, text, root=root)}")
-    return 0
+    return write_blocks(render(root), root)
 
 
 if __name__ == "__main__":

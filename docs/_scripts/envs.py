@@ -20,7 +20,7 @@ import numpy as np
 
 import tss_gym
 
-from blocks import ROOT, update_doc
+from blocks import ROOT, write_blocks
 
 MEASURED = Path("docs") / "data" / "env_measurements.json"  # relative to the repository
 SUPPRESSION = Path("docs") / "data" / "suppression_cases.json"
@@ -243,9 +243,7 @@ def render(root=ROOT) -> dict:
 
 
 def main(root=ROOT) -> int:
-    for (page, name), text in render(root).items():
-        print(f"wrote block {name} of {update_doc(page, name, text, root=root)}")
-    return 0
+    return write_blocks(render(root), root)
 
 
 if __name__ == "__main__":

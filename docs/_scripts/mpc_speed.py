@@ -9,7 +9,7 @@ import json
 import sys
 from pathlib import Path
 
-from blocks import ROOT, doc_path, read_block, update_doc
+from blocks import ROOT, doc_path, read_block, write_blocks
 
 DATA = Path("docs") / "data" / "mpc_speed.json"  # relative to the repository
 PAGES = ("optimal.md", "speed.md")
@@ -54,9 +54,7 @@ def render(root=ROOT) -> dict:
 
 
 def main(root=ROOT) -> int:
-    for (page, name), text in render(root).items():
-        print(f"wrote block {name} of {update_doc(page, name, text, root=root)}")
-    return 0
+    return write_blocks(render(root), root)
 
 
 if __name__ == "__main__":

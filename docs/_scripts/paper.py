@@ -20,7 +20,7 @@ import tss_gym  # noqa: F401  (registers the IDs)
 from tss_gym.dynamics import ClimberProfile, FullModel
 from tss_gym.params import TSSParams
 
-from blocks import ROOT, relative_link, update_doc
+from blocks import ROOT, relative_link, write_blocks
 
 HOUR = 3600.0
 DATA = Path("docs") / "data" / "paper.json"  # relative to the repository
@@ -210,9 +210,7 @@ def render(root=ROOT) -> dict:
 
 
 def main(root=ROOT) -> int:
-    for (page, name), text in render(root).items():
-        print(f"wrote block {name} of {update_doc(page, name, text, root=root)}")
-    return 0
+    return write_blocks(render(root), root)
 
 
 if __name__ == "__main__":

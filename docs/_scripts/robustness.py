@@ -12,7 +12,7 @@ from pathlib import Path
 
 from agents.evaluation.seeds import TEST
 
-from blocks import ROOT, update_doc
+from blocks import ROOT, write_blocks
 
 DATA = Path("docs") / "data" / "robustness.json"  # relative to the repository
 COMMAND = "python docs/_scripts/robustness.py"
@@ -160,9 +160,7 @@ def main(root=ROOT) -> int:
         print(f"robustness block of docs/robustness.md LEFT AS COMMITTED: {DATA} is missing "
               f"(`{STUDY}` writes it, about 45 min)")
         return 0
-    for (page, name), text in render(root).items():
-        print(f"wrote block {name} of {update_doc(page, name, text, root=root)}")
-    return 0
+    return write_blocks(render(root), root)
 
 
 if __name__ == "__main__":

@@ -10,7 +10,7 @@ import math
 import sys
 from pathlib import Path
 
-from blocks import ROOT, relative_link, update_doc
+from blocks import ROOT, relative_link, write_blocks
 
 DATA = Path("docs") / "data" / "sdre_cases.json"  # relative to the repository
 COMMAND = "python -m studies.sdre_cases --out results/sdre --docs"
@@ -175,9 +175,7 @@ def render(root=ROOT) -> dict:
 
 
 def main(root=ROOT) -> int:
-    for (page, name), text in render(root).items():
-        print(f"wrote block {name} of {update_doc(page, name, text, root=root)}")
-    return 0
+    return write_blocks(render(root), root)
 
 
 if __name__ == "__main__":

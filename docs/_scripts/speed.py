@@ -13,8 +13,7 @@ import json
 import pathlib
 import sys
 
-sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
-from blocks import ROOT, update_doc  # noqa: E402
+from blocks import ROOT, write_blocks
 
 RESULTS = ROOT / "studies" / "benchmarks" / "results.json"
 SDRE_RESULTS = ROOT / "studies" / "benchmarks" / "sdre_speed.json"
@@ -171,19 +170,22 @@ def render_sdre_speed(data: dict) -> str:
             + "\n".join("- " + n for n in notes) + "\n")
 
 
-def main():
-    if RESULTS.is_file():
-        path = update_doc("speed.md", "speed", render_speed(json.loads(RESULTS.read_text())))
-        print(f"{path}: speed block written")
-    else:
-        print(f"{RESULTS} missing: the speed block is left as it is")
-    if SDRE_RESULTS.is_file():
-        path = update_doc("sdre.md", "sdre-speed",
-                          render_sdre_speed(json.loads(SDRE_RESULTS.read_text())))
-        print(f"{path}: sdre-speed block written")
-    else:
-        print(f"{SDRE_RESULTS} missing: the sdre-speed block is left as it is")
+def render(root=ROOT) -> dict:
+    """{(page, block): text} from the committed JSON; a missing file is said and skipped."""
+    out = {}
+    for data, page, name, fn in ((RESULTS, "speed.md", "speed", render_speed),
+                                 (SDRE_RESULTS, "sdre.md", "sdre-speed", render_sdre_speed)):
+        path = pathlib.Path(root) / data.relative_to(ROOT)
+        if path.is_file():
+            out[(page, name)] = fn(json.loads(path.read_text()))
+        else:
+            print(f"{path} missing: the {name} block of docs/{page} is left as it is")
+    return out
+
+
+def main(root=ROOT) -> int:
+    return write_blocks(render(root), root)
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(main())

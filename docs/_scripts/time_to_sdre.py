@@ -14,7 +14,7 @@ from pathlib import Path
 import tss_gym
 from agents.evaluation.seeds import VALIDATION
 
-from blocks import ROOT, relative_link, update_doc
+from blocks import ROOT, relative_link, write_blocks
 
 DATA = Path("studies") / "benchmarks" / "time_to_sdre.json"  # relative to the repository
 FIGURES = (Path("studies") / "benchmarks" / "time_to_sdre.png",
@@ -90,9 +90,7 @@ def render(root=ROOT) -> dict:
 
 
 def main(root=ROOT) -> int:
-    for (page, name), text in render(root).items():
-        print(f"wrote block {name} of {update_doc(page, name, text, root=root)}")
-    return 0
+    return write_blocks(render(root), root)
 
 
 if __name__ == "__main__":
