@@ -1,4 +1,6 @@
-"""Gymnasium's and stable-baselines3's env checkers pass for every registered ID.
+"""Gymnasium's and stable-baselines3's env checkers pass for every registered ID (the plain IDs
+and the robust variants, whose noise, delay, lag, disturbance and drawn truth are seeded by
+``reset(seed=...)`` as the checkers' determinism checks require).
 
 Every warning either checker emits is collected; the only one allowed is explained below, any
 other fails the test.
@@ -6,6 +8,7 @@ other fails the test.
 import warnings
 
 import gymnasium as gym
+import pytest
 from gymnasium.utils.env_checker import check_env as gym_check_env
 from stable_baselines3.common.env_checker import check_env as sb3_check_env
 
@@ -15,11 +18,16 @@ from stable_baselines3.common.env_checker import check_env as sb3_check_env
 # the documented behaviour of render_mode='human' on a headless machine, not a defect of the env.
 ALLOWED = ("render_mode='human' needs pygame or an interactive matplotlib backend",)
 
+import tss_gym  # noqa: E402  (registers the IDs)
+
+REGISTERED = sorted(tss_gym.ENV_IDS) + sorted(tss_gym.ROBUST_IDS)
+
 
 def _unexplained(records):
     return [str(w.message) for w in records if not any(a in str(w.message) for a in ALLOWED)]
 
 
+@pytest.mark.parametrize("env_id", REGISTERED)
 def test_gymnasium_check_env(env_id):
     env = gym.make(env_id)
     with warnings.catch_warnings(record=True) as records:
@@ -29,6 +37,7 @@ def test_gymnasium_check_env(env_id):
     env.close()
 
 
+@pytest.mark.parametrize("env_id", REGISTERED)
 def test_sb3_check_env(env_id):
     env = gym.make(env_id)
     with warnings.catch_warnings(record=True) as records:

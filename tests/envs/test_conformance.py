@@ -15,7 +15,7 @@ LIB = "tss_gym/Libration-C-v0"
 SHORT = {"episode_steps": 6, "max_episode_steps": 6}
 
 
-@pytest.mark.parametrize("env_id", sorted(tss_gym.ENV_IDS))
+@pytest.mark.parametrize("env_id", sorted(tss_gym.ENV_IDS) + sorted(tss_gym.ROBUST_IDS))
 def test_registered_time_limit_is_the_default_horizon(env_id):
     env = gym.make(env_id)
     assert env.spec.max_episode_steps == env.unwrapped.episode_steps > 0
