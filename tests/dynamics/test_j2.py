@@ -14,6 +14,11 @@ Checks that do not go through the generated gravity:
 - the reduced models' rows are the full model's rows (J2 on), the compiled kernels agree with
   numpy, and ``j2 = 0`` is the central field whatever ``earth_radius``.
 
+- the J2 acceleration of the mass centre (formulation C: ``r``, ``nu`` are its polar
+  coordinates) in any state is Newton's: the sum over the masses of the closed-form J2 force
+  ``-3/2 mu J2 Re^2 m_i R_i / |R_i|^5``, divided by the total mass;
+- ``EARTH_J2`` and ``EARTH_RADIUS`` are the Earth's (the geodetic literature, not the code).
+
 Two strengths: the Earth's (``EARTH_J2``, ``J2 (Re/r)^2 ~ 2e-5`` at these radii) and an
 exaggerated one (``j2 = 0.05``, ``earth_radius = r0/2``: ``J2 (Re/r0)^2 = 0.0125``).
 """
@@ -22,7 +27,8 @@ import pytest
 
 from tss_gym import _jit
 from tss_gym.dynamics import (CircularModel, ClimberProfile, FullModel, angular_momentum,
-                              convert_state, energy, full_terms, rk4_step, simulate, state_scale)
+                              convert_state, energy, full_terms, inertial_kinematics, rk4_step,
+                              simulate, state_scale)
 from tss_gym.params import EARTH_J2, EARTH_RADIUS, TSSParams
 
 from .test_reduced import _full_rows_accelerations, _random_reduced
@@ -39,6 +45,15 @@ def _j2_params(strength: str, formulation: str = "A", **kw) -> TSSParams:
 
 
 STRENGTHS = ["earth", "exaggerated"]
+
+#: The Earth's J2 from the geodetic literature: EGM2008's normalized C20 = -4.84165143790815e-4
+#: (tide-free) gives J2 = -sqrt(5) C20 = 1.0826267e-3; the IERS Conventions (2010), table 1.1,
+#: give 1.0826359e-3 (zero-tide). The two differ by 8.5e-6 relative; a constant within 1e-4 of
+#: them is the Earth's, a mis-scaled one (2x, 0.5x, 3/2 J2 typed for J2) is not.
+LITERATURE_J2 = 1.0826267e-3
+#: The Earth's equatorial radius that J2 refers to: WGS 84's semi-major axis (EGM2008's reference
+#: radius is 6,378,136.3 m: the 0.7 m between them is 1e-7 relative).
+LITERATURE_EARTH_RADIUS = 6_378_137.0
 
 
 def _gravity_ratio(p: TSSParams, r: float) -> float:
@@ -264,3 +279,61 @@ def test_zero_j2_is_the_central_field(formulation):
         d0 = m0.derivative(1_000.0, x)
         np.testing.assert_array_equal(d0, m1.derivative(1_000.0, x))
         assert not np.allclose(d0, m2.derivative(1_000.0, x), rtol=1e-9, atol=0)
+
+
+def test_earth_constants_are_the_earths():
+    assert EARTH_J2 == pytest.approx(LITERATURE_J2, rel=1e-4)
+    assert EARTH_RADIUS == pytest.approx(LITERATURE_EARTH_RADIUS, abs=1.0)
+
+
+def j2_mass_centre_acceleration(p: TSSParams, positions) -> np.ndarray:
+    """(2,) inertial acceleration, m/s^2, of the mass centre from the J2 force alone: Newton's
+    second law with the closed-form J2 part of each mass's gravity (the gradient of
+    ``-mu J2 Re^2 / (2 |R|^3)``: ``-3/2 mu J2 Re^2 R / |R|^5`` per unit mass). The tether, the
+    torques and the climber force are internal: they cancel in the sum."""
+    m = np.array([p.m_A, p.m_B, p.m_D])
+    dist = np.linalg.norm(positions, axis=-1)
+    force = -(1.5 * p.mu * p.j2 * p.earth_radius ** 2 * m / dist ** 5)[:, None] * positions
+    return force.sum(axis=0) / m.sum()
+
+
+@pytest.mark.parametrize("strength", STRENGTHS)
+def test_mass_centre_j2_acceleration_is_newtons(strength):
+    """Formulation C at random states (angles, rates, climber anywhere, under random forces):
+    the J2 model's (r_ddot, nu_ddot) minus the central field's at the same state is the J2
+    acceleration of the mass centre, in polar components: r_ddot - r nu_dot^2 = a.e_r and
+    r nu_ddot + 2 r_dot nu_dot = a.e_nu, so the differences are a.e_r and a.e_nu / r (the
+    velocity terms are the same state's). Exact up to rounding: the J2 part is ~4e-5 (Earth) of
+    a gravity of ~0.2 m/s^2, whose rounding through the mass-matrix solve stays below 1e-9 of
+    it (measured ~1e-12); 1e-6 of the J2 part is required, so 2x, 0.5x or a wrong power of
+    |R| fails by orders of magnitude."""
+    p = _j2_params(strength, "C")
+    model, central = FullModel(p, "C"), FullModel(p.replace(j2=0.0), "C")
+    rng = np.random.default_rng(21)
+    for _ in range(10):
+        x = model.initial_state(rng.uniform(0.1, 0.9) * p.tether_length)
+        x[0] *= rng.uniform(0.9, 1.1)
+        x[1] = rng.uniform(-np.pi, np.pi)
+        x[2:4] = rng.uniform(-1.2, 1.2, 2)
+        x[5] = rng.uniform(-0.02, 0.02) * x[0] * p.orbit_rate
+        x[6] *= rng.uniform(0.9, 1.1)
+        x[7:9] = rng.uniform(-1, 1, 2) * p.orbit_rate
+        x[9] = rng.uniform(-50, 50)
+        Q = np.concatenate([[0.0, 0.0], rng.uniform(-1e7, 1e7, 2), [rng.uniform(-50, 50)]])
+        d = model.derivative(0.0, x, Q) - central.derivative(0.0, x, Q)
+        R, _ = inertial_kinematics("C", x, p)
+        a = j2_mass_centre_acceleration(p, np.asarray(R))
+        e_r = np.array([np.cos(x[1]), np.sin(x[1])])
+        e_nu = np.array([-np.sin(x[1]), np.cos(x[1])])
+        want = np.array([a @ e_r, a @ e_nu / x[0]])
+        # of the size of the point-mass value 3/2 mu J2 Re^2 / r^4: the end masses sit L/2 =
+        # 5,000 km (~0.1 r) either side of the centre, where 1/|R|^4 averages to 1/r^4 times
+        # 1 + 10 (L/2r)^2 cos^2(theta) - 2 (L/2r)^2 sin^2(theta) ~ 1 - 0.02 .. 1 + 0.14
+        print(f"{strength}: radial J2 acceleration / point-mass value "
+              f"{abs(want[0]) / (1.5 * p.j2 * p.earth_radius ** 2 * p.mu / x[0] ** 4):.4f}")
+        assert abs(want[0]) == pytest.approx(
+            1.5 * p.j2 * p.earth_radius ** 2 * p.mu / x[0] ** 4, rel=0.2)
+        np.testing.assert_allclose(d[5], want[0], rtol=1e-6)
+        # the transverse part (nonzero when the tilted tether puts the masses at unequal |R_i|)
+        # to the same accuracy, at the radial part's scale
+        np.testing.assert_allclose(d[6] * x[0], want[1] * x[0], rtol=0, atol=1e-6 * abs(want[0]))

@@ -2,7 +2,9 @@
 controller models), reproducible from the seed, bit-identical to the plain env at j2 = 0; the
 tensions include the J2 force on each mass (closed form at the radial equilibrium, Newton on the
 free full model, the compiled link formula against the complex step); bad values and the vector
-env's refusal."""
+env's refusal. J2's size: the env's first step moves the mass centre by the closed-form J2
+acceleration (Newton, with the literature J2: a mis-scaled constant or term fails), in the plain
+IDs with ``j2`` and in the robust IDs, whose J2 is the Earth's."""
 from __future__ import annotations
 
 import gymnasium as gym
@@ -11,8 +13,14 @@ import pytest
 
 import tss_gym
 from tss_gym import _jit
+from tss_gym.dynamics import inertial_kinematics
 from tss_gym.envs.tension import TensionStep, gravity, inertial_accelerations, tether_tensions
 from tss_gym.params import EARTH_J2
+
+#: The Earth's J2 and radius from the geodetic literature (EGM2008: J2 = -sqrt(5) C20 =
+#: 1.0826267e-3; IERS 2010: 1.0826359e-3; WGS 84: Re = 6,378,137 m), not from the code.
+LITERATURE_J2 = 1.0826267e-3
+LITERATURE_EARTH_RADIUS = 6_378_137.0
 
 FULL = "tss_gym/FullOrbit-A-v0"
 LIB = "tss_gym/Libration-A-v0"
@@ -54,8 +62,82 @@ def test_j2_is_in_the_truth_only_and_changes_the_trajectory():
     print(f"after {STEPS} steps: max |dr| {dr:.4g} m, max |dtheta| {dtheta:.3g} rad, "
           f"max |dobs| {dobs:.3g}, return {rew_on.sum():.6g} vs {rew_off.sum():.6g}")
     # far above float32 rounding of the observation (~1e-7 relative) and the pinned tolerance
-    assert dobs > 1e-3 and dr > 1e3
+    assert dobs > 1e-3
     assert not np.array_equal(rew_on, rew_off)
+    # and of J2's size: the first step's drift of the mass centre (test_first_step_drift_...)
+    f = u.model.formulation
+    drift = (np.linalg.norm(_mass_centre(u.params, f, x_on[0]))
+             - np.linalg.norm(_mass_centre(u.params, f, x_off[0])))
+    start = _rollout_start_state(gym.make(FULL, j2=EARTH_J2))
+    assert drift == pytest.approx(_first_step_drift(u.params, f, start, u.dt), rel=1e-3)
+
+
+def _mass_centre(p, formulation, x) -> np.ndarray:
+    """(2,) inertial position, m, of the mass centre of the full-model state ``x``."""
+    R, _ = inertial_kinematics(formulation, np.asarray(x, dtype=float), p)
+    m = np.array([p.m_A, p.m_B, p.m_D])
+    return (m[:, None] * np.asarray(R)).sum(axis=0) / m.sum()
+
+
+def _first_step_drift(p, formulation, x0, dt) -> float:
+    """The radial drift, m, that J2 gives the mass centre over one step ``dt``, s, from ``x0``:
+    1/2 a_r dt^2, with a_r the radial J2 acceleration of the mass centre by Newton (the sum of
+    the closed-form J2 forces ``-3/2 mu J2 Re^2 m_i R_i / |R_i|^5`` over the masses, divided by
+    the total mass; tether, torques and climber force are internal) with the literature J2 and
+    Re. Neglected: the change of a_r over the step and the orbit's response to the drift itself,
+    relative (n dt)^2 ~ 3e-4 and e n dt ~ 5e-4 (n ~ 7e-5 rad/s, dt = 240 s, the start's
+    eccentricity e ~ 0.03): the drift must match to 1e-3 (measured ~7e-5)."""
+    R, _ = inertial_kinematics(formulation, np.asarray(x0, dtype=float), p)
+    R = np.asarray(R)
+    m = np.array([p.m_A, p.m_B, p.m_D])
+    dist = np.linalg.norm(R, axis=-1)
+    force = -(1.5 * p.mu * LITERATURE_J2 * LITERATURE_EARTH_RADIUS ** 2 * m / dist ** 5)[:, None] * R
+    centre = _mass_centre(p, formulation, x0)
+    a_r = force.sum(axis=0) / m.sum() @ (centre / np.linalg.norm(centre))
+    return 0.5 * a_r * dt ** 2
+
+
+def _rollout_start_state(env, seed=1):
+    env.reset(seed=seed)
+    return env.unwrapped.state.copy()
+
+
+def test_the_robust_variants_j2_is_the_earths():
+    """The robust IDs' J2 is the Earth's: the literature value, not a mis-scaled constant."""
+    assert tss_gym.ROBUST_OPTIONS["j2"] == pytest.approx(LITERATURE_J2, rel=1e-4)
+    assert EARTH_J2 == pytest.approx(LITERATURE_J2, rel=1e-4)
+    for env_id in tss_gym.ROBUST_IDS:
+        p = gym.make(env_id).reset(seed=0)[1]["params"]  # the truth, drawn at reset
+        assert p.j2 == pytest.approx(LITERATURE_J2, rel=1e-4), env_id
+        assert p.earth_radius == pytest.approx(LITERATURE_EARTH_RADIUS, abs=1.0), env_id
+
+
+@pytest.mark.parametrize("env_id, kwargs", [
+    (FULL, {"j2": EARTH_J2}), ("tss_gym/FullOrbit-C-v1", {"j2": EARTH_J2}),
+    ("tss_gym/RobustFullOrbit-A-v1", {}), ("tss_gym/RobustFullOrbit-C-v0", {})])
+def test_first_step_drift_of_the_mass_centre_is_j2s(env_id, kwargs):
+    """The env with J2 against its J2-free twin (``j2=0``: the same seed draws the same truth,
+    noise and disturbance; the disturbance torques are internal and move no mass centre): after
+    one zero-action step from the same start, the mass centre sits lower by the closed-form
+    drift (:func:`_first_step_drift`); 2x or 0.5x J2, anywhere from the constant to the model,
+    fails by 100% or 50%."""
+    on, off = gym.make(env_id, **kwargs), gym.make(env_id, j2=0.0)
+    u = on.unwrapped
+    f = u.model.formulation
+    x0 = _rollout_start_state(on)
+    np.testing.assert_array_equal(x0, _rollout_start_state(off))
+    assert off.unwrapped.params == u.params.replace(j2=0.0)
+    states = []
+    for env in (on, off):
+        _, _, term, trunc, info = env.step(np.zeros(env.action_space.shape, np.float32))
+        assert not term and not trunc
+        states.append(info["state"])
+    drift = (np.linalg.norm(_mass_centre(u.params, f, states[0]))
+             - np.linalg.norm(_mass_centre(u.params, f, states[1])))
+    want = _first_step_drift(u.params, f, x0, u.dt)
+    print(f"{env_id}: first-step drift {drift:.6g} m, closed form {want:.6g} m")
+    assert want < 0
+    assert drift == pytest.approx(want, rel=1e-3)
 
 
 @pytest.mark.parametrize("env_id", [FULL, LIB, "tss_gym/ClimberTransfer-C-v0"])
