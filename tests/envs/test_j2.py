@@ -91,7 +91,8 @@ def _first_step_drift(p, formulation, x0, dt) -> float:
     R = np.asarray(R)
     m = np.array([p.m_A, p.m_B, p.m_D])
     dist = np.linalg.norm(R, axis=-1)
-    force = -(1.5 * p.mu * LITERATURE_J2 * LITERATURE_EARTH_RADIUS ** 2 * m / dist ** 5)[:, None] * R
+    j2_term = 1.5 * p.mu * LITERATURE_J2 * LITERATURE_EARTH_RADIUS ** 2
+    force = -(j2_term * m / dist ** 5)[:, None] * R
     centre = _mass_centre(p, formulation, x0)
     a_r = force.sum(axis=0) / m.sum() @ (centre / np.linalg.norm(centre))
     return 0.5 * a_r * dt ** 2
