@@ -110,9 +110,7 @@ MOVING_OUT = ()
 MAX_LINES = 600
 #: hand-written modules still over MAX_LINES, each with what it holds; the list may only shrink
 OVER_LIMIT = {
-    "agents/control/sdre/riccati.py": "the CARE solver routes and their compiled kernels",
     "tss_gym/envs/rules.py": "the step rules, numpy and compiled side by side",
-    "tss_gym/envs/task.py": "the task contract",
     "studies/paper.py": "the paper's section-4 simulations, their tables and figures",
 }
 

@@ -44,6 +44,13 @@ def check_range(name: str, value, low=None, high=None, low_open=True, high_open=
     return v
 
 
+def check_int(name: str, value, low: int) -> int:
+    """An integer >= low, else ValueError naming ``name``."""
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < low:
+        raise ValueError(f"{name} = {value!r} must be an integer in [{low}, inf)")
+    return int(value)
+
+
 @dataclasses.dataclass(frozen=True)
 class TSSParams:
     """Physical parameters.

@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 import tss_gym
+from agents.control.sdre import _care_kernels as kernels
 from agents.control.sdre import riccati
 from agents.control.sdre.controller import SDREController
 
@@ -98,7 +99,7 @@ def test_reported_residual():
     for i in range(len(A)):
         S = B[i] @ np.linalg.solve(R[i], B[i].T)
         ws = [np.empty((n, n)) for _ in range(3)]
-        r, rq = riccati._care_residual(A[i], S, Q[i], P[i], *ws)
+        r, rq = kernels._care_residual(A[i], S, Q[i], P[i], *ws)
         assert r == pytest.approx(riccati.riccati_residual(A[i], B[i], Q[i], R[i], P[i], "terms"),
                                   rel=1e-8)
         assert rq == pytest.approx(riccati.riccati_residual(A[i], B[i], Q[i], R[i], P[i]), rel=1e-8)
@@ -146,26 +147,26 @@ def test_shared_kernels_pivot_and_householder_least_squares():
     M = np.zeros((4, 4))
     M[:, 0] = [1.0, -3.0, 3.0, 2.0]
     M[:, 2] = [9.0, 9.0, -2.0, 2.0]
-    assert riccati._pivot(M, 0, 4) == (1, 3.0)  # largest |.| of column k, the first of equal ones
-    assert riccati._pivot(M, 2, 4) == (2, 2.0)  # only rows k..n-1
+    assert kernels._pivot(M, 0, 4) == (1, 3.0)  # largest |.| of column k, the first of equal ones
+    assert kernels._pivot(M, 2, 4) == (2, 2.0)  # only rows k..n-1
     rng = np.random.default_rng(5)
     for m, n, ny in ((8, 4, 4), (6, 2, 1), (3, 3, 2)):
         A, Y = rng.normal(size=(m, n)), rng.normal(size=(m, ny))
         Mw, Yw = A.copy(), Y.copy()
-        assert riccati._householder_ls(Mw, Yw, np.empty(m), m, n, ny)
+        assert kernels._householder_ls(Mw, Yw, np.empty(m), m, n, ny)
         np.testing.assert_allclose(Yw[:n], np.linalg.lstsq(A, Y, rcond=None)[0],
                                    rtol=1e-10, atol=1e-12)
     A = rng.normal(size=(6, 3))
     for bad in (np.column_stack([A[:, :2], A[:, 0] - A[:, 1]]),  # rank deficient
                 np.column_stack([A[:, :2], np.zeros(6)]), np.full((6, 3), np.nan)):
-        assert not riccati._householder_ls(bad.copy(), np.ones((6, 1)), np.empty(6), 6, 3, 1)
+        assert not kernels._householder_ls(bad.copy(), np.ones((6, 1)), np.empty(6), 6, 3, 1)
 
 
 def test_lyapunov_kernel_reports_a_singular_operator():
     """``Acl' X + X Acl = -C`` has no unique solution when eigenvalues of Acl sum to zero
     (here 1 and -1): the compiled kernel says so instead of raising, and leaves ``out`` as is;
     a regular case solves the equation."""
-    from agents.control.sdre.riccati import _lyap_kron
+    from agents.control.sdre._care_kernels import _lyap_kron
     n = 2
     M, rhs = np.empty((n * n, n * n)), np.empty(n * n)
     out = np.full((n, n), 7.0)

@@ -12,9 +12,9 @@ pytestmark = pytest.mark.skipif(not _jit.ENABLED, reason="needs numba")
 
 
 def test_project_kernels_use_the_dependency_locator():
-    from agents.control.sdre import _sdc_fast, riccati
+    from agents.control.sdre import _care_kernels, _sdc_fast
     assert _jit.CACHE
-    for kernel in (_fast.reduced_rk4, _fast.full_rk4, riccati._care_kernel,
+    for kernel in (_fast.reduced_rk4, _fast.full_rk4, _care_kernels._care_kernel,
                    _sdc_fast._decide_kernel):
         assert isinstance(kernel._cache._impl.locator, _numba_cache.DependencyCacheLocator)
 

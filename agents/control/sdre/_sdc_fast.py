@@ -7,7 +7,7 @@ forces the numpy path. The functions take arrays and an :class:`SDCProblem`, the
 what the kernels need, which the controller builds once.
 
 :func:`decide_fused` runs a whole batch of decisions in one compiled call: this factorization,
-the compiled Riccati solve of ``agents/riccati.py`` (sign function from scratch + Newton polish),
+the compiled Riccati solve of ``agents/control/sdre/_care_kernels.py`` (sign function from scratch + Newton polish),
 the gain, the drift feedforward (the KKT steady state / least-squares cancellation of
 ``SDREController._apply_feedforward``) and the saturation. Cost per state on the climber tasks
 (2 Gauss points): 2 + n_act + 4 m derivative evaluations for the factorization (~2-3 us), the
@@ -22,7 +22,7 @@ import numpy as np
 from tss_gym import _jit
 from tss_gym.dynamics import _fast
 
-from . import riccati as _ric
+from . import _care_kernels
 
 #: The compiled SDC path is on (the project's switch, :mod:`tss_gym._jit`).
 ENABLED = _jit.ENABLED
@@ -161,9 +161,9 @@ def _sdc_kernel(terms, free, pars, X, XR, clim, fidx, flim, S, scale, h, gs, gw,
                 for j in range(m):
                     A[b, i, j] += c * E[b, j] / ee
 # the Riccati module's kernels (the same switch and flags)
-_care_kernel = _ric._care_kernel
-_lu_solve = _ric._lu_solve
-_householder_ls = _ric._householder_ls
+_care_kernel = _care_kernels._care_kernel
+_lu_solve = _care_kernels._lu_solve
+_householder_ls = _care_kernels._householder_ls
 
 @_jit.jit(fastmath=False)
 def _least_squares(B, d, out):
