@@ -101,7 +101,7 @@ def test_sdre_on_same_cases():
 
 
 def test_readme_block_generated_in_place(tmp_path):
-    update_readme = docs_script("agents").update_readme
+    update_readme = docs_script("agents_page").update_readme
     readme = tmp_path / "README.md"
     readme.write_text("# x\n<!-- BEGIN agents -->\nprose\n<!-- END agents -->\ntail\n")
     update_readme("tss_gym/Libration-A-v0", "| t1 |", "eval/a.png", "cmd1", readme=readme)
@@ -184,7 +184,7 @@ def test_headline_table_keeps_the_optimum_apart(tmp_path):
     each policy carries its gap to it."""
     import json
 
-    headline_table = docs_script("agents").headline_table
+    headline_table = docs_script("agents_page").headline_table
     res = {"env_id": "tss_gym/Libration-A-v0", "results": [
         {"policy": "PPO", "cost": {"mean": 100.0, "median": 90.0}, "n_episodes": 20,
          "seed": 10000, "gap": {"mean": 0.5}},
