@@ -27,6 +27,17 @@ def rows():
         return list(csv.DictReader(f))
 
 
+def _episode_cost(policy, env, seed: int) -> float:
+    """Minus the return of one episode of ``policy`` on ``env`` from reset ``seed``."""
+    obs, _ = env.reset(seed=seed)
+    cost, done = 0.0, False
+    while not done:
+        action, _ = policy.predict(obs, deterministic=True)
+        obs, reward, terminated, truncated, _ = env.step(action)
+        cost, done = cost - float(reward), terminated or truncated
+    return cost
+
+
 def _json(name):
     return json.loads((PRETRAINED / name).read_text())
 
@@ -96,14 +107,7 @@ def test_a_tuned_sdre_row_with_positive_alpha_replays(rows):
     costs = []
     for a in (alpha, 0.0):
         env = gym.make("tss_gym/Suppression-C-v0")
-        policy = SDREPolicy(env, alpha=a)
-        obs, _ = env.reset(seed=int(row["episode_seed"]))
-        cost, done = 0.0, False
-        while not done:
-            action, _ = policy.predict(obs)
-            obs, reward, terminated, truncated, _ = env.step(action)
-            cost, done = cost - float(reward), terminated or truncated
-        costs.append(cost)
+        costs.append(_episode_cost(SDREPolicy(env, alpha=a), env, int(row["episode_seed"])))
     assert costs[0] == pytest.approx(float(row["cost"]), rel=1e-6)
     assert costs[1] != pytest.approx(costs[0], rel=1e-3)
 
@@ -132,12 +136,7 @@ def test_every_shipped_pick_replays_its_csv_row(rows, name):
     cls = algo_class(algo, row["algo_class"] or None)
     env = gym.make(f"tss_gym/{task}")
     model = load_for_acting(PRETRAINED / f"{name}.zip", cls, env=env)
-    obs, _ = env.reset(seed=int(row["episode_seed"]))
-    cost, done = 0.0, False
-    while not done:
-        action, _ = model.predict(obs, deterministic=True)
-        obs, reward, terminated, truncated, _ = env.step(action)
-        cost, done = cost - float(reward), terminated or truncated
+    cost = _episode_cost(model, env, int(row["episode_seed"]))
     assert cost == pytest.approx(float(row["cost"]), rel=1e-6)
 
 
@@ -148,11 +147,6 @@ def test_free_orbit_sdre_rows_replay(rows, task):
 
     (row,) = [r for r in rows if r["task"] == task and r["algo"] == "sdre" and int(r["episode"]) == 0]
     env = gym.make(f"tss_gym/{task}")
-    policy = SDREPolicy(env, alpha=float(row["sdre_alpha"]))
-    obs, _ = env.reset(seed=int(row["episode_seed"]))
-    cost, done = 0.0, False
-    while not done:
-        action, _ = policy.predict(obs)
-        obs, reward, terminated, truncated, _ = env.step(action)
-        cost, done = cost - float(reward), terminated or truncated
+    cost = _episode_cost(SDREPolicy(env, alpha=float(row["sdre_alpha"])), env,
+                         int(row["episode_seed"]))
     assert cost == pytest.approx(float(row["cost"]), rel=1e-6)
