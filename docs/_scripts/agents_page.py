@@ -8,7 +8,6 @@ Reads ``agents/pretrained/<algo>_<Task>.json`` (the shipped agents' records) and
 """
 from __future__ import annotations
 
-import argparse
 import json
 import os
 import sys
@@ -227,11 +226,9 @@ def update_results(out_dir, command: str, readme=None) -> None:
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--root", default=None, help="the repository whose pages are written "
-                                                 "(default: this one)")
+    ap = blocks.page_arguments(__doc__.split("\n")[0])
     args = ap.parse_args(argv)
-    root = blocks.ROOT if args.root is None else Path(args.root)
+    root = blocks.repository_root(args)
     page = blocks.doc_path("agents.md", root)
     eval_dir = root / EVAL_DIR
     for js in sorted(eval_dir.glob("*.json"), key=lambda p: _order(p.stem)):

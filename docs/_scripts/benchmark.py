@@ -8,7 +8,6 @@ Reads ``agents/pretrained/benchmark.csv`` (the rows of ``python -m agents.benchm
 """
 from __future__ import annotations
 
-import argparse
 import json
 import math
 import sys
@@ -377,13 +376,11 @@ def _load_json(path: Path):
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--root", default=None, help="the repository whose pages are written "
-                                                 "(default: this one)")
+    ap = blocks.page_arguments(__doc__.split("\n")[0])
     ap.add_argument("--n-boot", type=int, default=2000)
     ap.add_argument("--no-figure", action="store_true", help="leave the profile figure alone")
     args = ap.parse_args(argv)
-    root = blocks.ROOT if args.root is None else Path(args.root)
+    root = blocks.repository_root(args)
     csv_path = root / CSV
     rep = report(csv_path, args.n_boot, figure=None if args.no_figure else root / PROFILE_PNG)
     page = write_docs(rep, _load_json(csv_path.parent / "sdre_tuning.json"), COMMAND, root=root,

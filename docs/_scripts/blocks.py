@@ -115,3 +115,19 @@ def write_blocks(rendered: dict, root=ROOT) -> int:
     for (page, name), text in rendered.items():
         print(f"wrote block {name} of {update_doc(page, name, text, root=root)}")
     return 0
+
+
+def page_arguments(description: str):
+    """A docs script's command line: ``--root``, the repository whose pages it writes (default:
+    this one, :data:`ROOT`); add the script's own options and call :func:`repository_root`."""
+    import argparse
+
+    ap = argparse.ArgumentParser(description=description)
+    ap.add_argument("--root", default=None, help="the repository whose pages are written "
+                                                 "(default: this one)")
+    return ap
+
+
+def repository_root(args) -> pathlib.Path:
+    """The ``--root`` of :func:`page_arguments`' parsed ``args`` as a path."""
+    return ROOT if args.root is None else pathlib.Path(args.root)

@@ -8,7 +8,6 @@ optimum of the first test episode of every task, minutes of IPOPT), and the benc
 """
 from __future__ import annotations
 
-import argparse
 import json
 import sys
 from pathlib import Path
@@ -79,11 +78,9 @@ def free_orbit_mpc(mpc_tuning: dict) -> str:
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--root", default=None, help="the repository whose pages are written "
-                                                 "(default: this one)")
+    ap = blocks.page_arguments(__doc__.split("\n")[0])
     args = ap.parse_args(argv)
-    root = blocks.ROOT if args.root is None else Path(args.root)
+    root = blocks.repository_root(args)
     data = json.loads((root / DATA).read_text())
     page = blocks.update_doc("optimal.md", "optimal-solves",
                              solves_table(data["rows"], data["command"],
