@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import json
 import sys
-from pathlib import Path
 
 if __package__ in (None, ""):  # run as a script: its sibling `blocks` is on sys.path[0]
     import blocks
