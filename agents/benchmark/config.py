@@ -7,6 +7,7 @@ import dataclasses
 from ..control.mpc.defaults import DEFAULT_MPC_HORIZON, DEFAULT_MPC_VALIDATION_EPISODES
 from ..control.sdre.defaults import ALPHA_GRID
 from ..evaluation.seeds import DEFAULT_VALIDATION_EPISODES
+from ..rl.hyperparams import ALGOS
 
 DEFAULT_TEST_EPISODES = 100
 
@@ -14,7 +15,9 @@ DEFAULT_TEST_EPISODES = 100
 BASELINES = ("zero", "pd", "sdre", "sdre_tuned")
 
 
-LEARNED = ("ppo", "sac")
+#: the learned rows: every algorithm a sweep can train (plain PPO / SAC and the learners guided by
+#: SDRE-alpha, ``agents.rl.hyperparams.ALGOS``)
+LEARNED = ALGOS
 
 
 #: the solver baselines, on the first M / N test episodes of a task

@@ -61,10 +61,9 @@ import numpy as np
 
 from ..evaluation import seeds as seed_ranges
 from ..evaluation.envs import make_env, task_name
-from ..evaluation.loading import algo_class
 from .config import MPC, OPTIMAL, BASELINES, BenchmarkConfig
 from .episodes import make_policy, optimal_test_rows, play_test_episodes
-from .runs import copy_seeds, finished_runs, pick_by_validation, picks_record, ship_picks
+from .runs import copy_seeds, pick_by_validation, picks_record, run_policy, ship_picks, sweep_runs
 from .store import _done_keys, _mpc_config_key, append_rows, mpc_config, read_rows
 from .tuning import tune_mpc_into, tune_sdre_alpha
 
@@ -82,7 +81,8 @@ def evaluate(config: BenchmarkConfig, printer=print) -> dict:
     values are clipped to ``n_episodes``, the clipped count is what runs); MPC on ``mpc_tasks``
     only where given (MPC on the free orbit is slow, docs/optimal.md), at the horizon chosen per
     task on validation episodes when several are given (:func:`tune_mpc_horizon`). ``printer``:
-    where the progress lines go. Returns {"rows_added", "picks", "tuning", "wall_s"}."""
+    where the progress lines go. Returns {"rows_added", "picks", "tuning", "unfinished" (the
+    names of the runs not evaluated because they did not finish), "wall_s"}."""
     import torch
 
     c = config
@@ -107,7 +107,10 @@ def evaluate(config: BenchmarkConfig, printer=print) -> dict:
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     csv_path = Path(csv_path) if csv_path else out_dir / "benchmark.csv"
-    runs = finished_runs(sweep_dir)
+    runs, unfinished = sweep_runs(sweep_dir)
+    if unfinished:  # counted and named, never dropped unseen
+        printer(f"{len(unfinished)} unfinished runs not evaluated: "
+                + ", ".join(Path(r["run_dir"]).name for r in unfinished))
     for r in runs:  # a run's task settings must be the ones evaluated here
         if dict(r.get("task_env_kwargs") or {}) != dict(env_kwargs or {}):
             raise ValueError(f"{r['run_dir']}: trained on env_kwargs {r.get('task_env_kwargs')}, "
@@ -184,9 +187,8 @@ def evaluate(config: BenchmarkConfig, printer=print) -> dict:
         for r in runs:
             if r["env_id"] != env_id or (task, r["algo"], int(r["seed"])) in done:
                 continue
-            cls = algo_class(r["algo"], (r.get("hyperparams") or {}).get("algo_class"))
-            model = cls.load(Path(r["run_dir"]) / r["model"], device="cpu")
-            rows = play_test_episodes(model, env_id, n_episodes, env_kwargs)
+            policy, cls = run_policy(r, env_kwargs)  # a residual run: on its own base
+            rows = play_test_episodes(policy, env_id, n_episodes, env_kwargs)
             for row in rows:
                 row["algo_class"] = cls.__name__
             put(task, r["algo"], r["seed"], rows)
@@ -198,4 +200,5 @@ def evaluate(config: BenchmarkConfig, printer=print) -> dict:
     if c.ship or c.ship_seeds:
         copy_seeds(runs, out_dir)
     return {"rows_added": added, "picks": picked, "tuning": tuning,
+            "unfinished": [Path(r["run_dir"]).name for r in unfinished],
             "wall_s": time.perf_counter() - t0}

@@ -315,11 +315,13 @@ def report(csv_path, n_boot: int = 2000) -> dict:
 
 
 def route_counts(rows) -> list[dict]:
-    """Gain-route counts of the SDRE rows per (task, algo, alpha), summed over episodes:
-    [{"task", "policy", "alpha_per_s", "counts": {route: decisions}}]."""
+    """Gain-route counts of the rows an SDRE decided in, per (task, algo, alpha), summed over
+    episodes (and runs): the SDRE baselines' and the residual learners' (their base's routes);
+    rows with an ``sdre_alpha``. [{"task", "policy", "alpha_per_s", "counts": {route:
+    decisions}}]."""
     agg = {}
     for r in rows:
-        if r["algo"] not in ("sdre", "sdre_tuned"):
+        if r.get("sdre_alpha") in (None, ""):
             continue
         key = (r["task"], r["algo"], r["sdre_alpha"])
         c = agg.setdefault(key, dict.fromkeys(ROUTE_NAMES, 0))

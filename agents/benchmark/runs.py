@@ -1,29 +1,60 @@
-"""The runs of a sweep: the finished ones, the pick per (task, algo) on validation costs only, and
-shipping the picks (and every seed's agent) into the output folder."""
+"""The runs of a sweep: the finished ones (and the unfinished, counted), the acting policy of a run
+(a residual run on the SDRE-alpha base its ``run.json`` records), the pick per (task, algo) on
+validation costs only, and shipping the picks (and every seed's agent) into the output folder."""
 from __future__ import annotations
 
 import json
 import shutil
 from pathlib import Path
 
-from ..evaluation.envs import task_name
+from ..evaluation.envs import make_env, task_name
+from ..evaluation.loading import algo_class
 from ..pretrained.manifest import write_manifest
+from ..rl.hyperparams import ALGOS, base_algo
 from ..rl.ship import ship as ship_run
+from ..rl.training import acting_policy
 
-def finished_runs(sweep_dir) -> list[dict]:
-    """Every finished run of a sweep directory (``run.json`` with ``num_timesteps >=
-    timesteps``): its ``run.json`` fields plus ``run_dir`` and, if scored, the validation cost."""
-    out = []
+
+def sweep_runs(sweep_dir) -> tuple[list[dict], list[dict]]:
+    """(finished, unfinished) runs of a sweep directory: every ``runs/*/run.json``, finished when
+    ``num_timesteps >= timesteps``; its fields plus ``run_dir`` and, if scored, the validation
+    cost. A run of an algorithm the benchmark does not know (not in
+    ``agents.rl.hyperparams.ALGOS``) raises ``ValueError`` naming it."""
+    finished, unfinished = [], []
     for rj in sorted(Path(sweep_dir).glob("runs/*/run.json")):
         info = json.loads(rj.read_text())
-        if int(info.get("num_timesteps", -1)) < int(info.get("timesteps", 0) or 0):
-            continue
+        if info.get("algo") not in ALGOS:
+            raise ValueError(f"{rj}: algo = {info.get('algo')!r} is not one of {ALGOS}; "
+                             "move the run out of the sweep directory to evaluate the others")
         info["run_dir"] = str(rj.parent)
+        if int(info.get("num_timesteps", -1)) < int(info.get("timesteps", 0) or 0):
+            unfinished.append(info)
+            continue
         vj = rj.parent / "validation.json"
         info["validation_cost"] = (json.loads(vj.read_text())["validation_cost"]
                                    if vj.exists() else None)
-        out.append(info)
-    return out
+        finished.append(info)
+    return finished, unfinished
+
+
+def finished_runs(sweep_dir) -> list[dict]:
+    """The finished runs of :func:`sweep_runs`."""
+    return sweep_runs(sweep_dir)[0]
+
+
+def run_policy(run: dict, env_kwargs=None):
+    """(the policy a finished run acts with, the SB3 class of its model): the model loaded by the
+    class its hyperparameters name (a guided learner's: its base algorithm's), and for a residual
+    run (``run["residual"]``) :class:`~agents.control.residual.ResidualPolicy` on the SDRE-alpha
+    base the run trained on (its record's spec, never the yaml's current ``sdre_alpha``)."""
+    cls = algo_class(base_algo(run["algo"]), (run.get("hyperparams") or {}).get("algo_class"))
+    model = cls.load(Path(run["run_dir"]) / run["model"], device="cpu")
+    env = make_env(run["env_id"], env_kwargs) if run.get("residual") else None
+    try:
+        return acting_policy(model, run, env), cls
+    finally:
+        if env is not None:
+            env.close()
 
 
 def pick_by_validation(runs: list[dict]) -> dict:
@@ -76,10 +107,16 @@ def ship_picks(runs: list[dict], picks: dict, out_dir, printer=print) -> None:
 
 
 def copy_seeds(runs: list[dict], out_dir) -> None:
-    """Every training seed's agent to ``OUT/seeds/<algo>_<Task>_seed<S>.zip``."""
+    """Every training seed's agent to ``OUT/seeds/<algo>_<Task>_seed<S>.zip``; a residual run's
+    with ``<name>.json`` beside it (its ``residual`` spec: ``load_agent(zip, env)`` then returns
+    the combined policy, not the bare residual)."""
     seeds_dir = Path(out_dir) / "seeds"
     seeds_dir.mkdir(exist_ok=True)
     for r in runs:
-        shutil.copyfile(Path(r["run_dir"]) / r["model"],
-                        seeds_dir / f"{r['algo']}_{task_name(r['env_id'])}_seed{r['seed']}.zip")
+        name = f"{r['algo']}_{task_name(r['env_id'])}_seed{r['seed']}"
+        shutil.copyfile(Path(r["run_dir"]) / r["model"], seeds_dir / f"{name}.zip")
+        if r.get("residual"):
+            record = {k: v for k, v in r.items() if k not in ("run_dir", "validation_cost")}
+            (seeds_dir / f"{name}.json").write_text(json.dumps(
+                {**record, "model": f"{name}.zip"}, indent=1))
     write_manifest(out_dir)

@@ -76,6 +76,15 @@ class ResidualPolicy:
         return combine(base, r, self.spec.scale), state
 
     @property
+    def alpha(self) -> float:
+        """The base's degree of stability, 1/s (what the benchmark's rows record)."""
+        return float(self.spec.alpha)
+
+    @property
     def fallback_counts(self) -> dict:
         """The base's gain routes (SDRE fallbacks are counted, never silent)."""
         return self.base.fallback_counts
+
+    def reset_counts(self) -> None:
+        """Zero the base's route counts (per-episode counts, as :class:`SDREPolicy`'s)."""
+        self.base.reset_counts()

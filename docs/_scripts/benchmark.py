@@ -129,7 +129,9 @@ def same_episodes_table(tasks, policies, on: str, horizons=None, compact=False) 
 
 
 _NAMES = {"zero": "zero torque", "pd": "PD", "sdre": "SDRE (alpha 0)", "sdre_tuned": "tuned SDRE",
-          "mpc": "MPC", "ppo": "PPO", "sac": "SAC", "optimal": "optimum"}
+          "mpc": "MPC", "ppo": "PPO", "sac": "SAC", "optimal": "optimum",
+          "ppo_residual": "PPO residual on SDRE", "sac_residual": "SAC residual on SDRE",
+          "ppo_bc": "PPO from SDRE's clone", "sac_bc": "SAC from SDRE's clone"}
 
 
 def log_ratio_table(rows) -> str:
@@ -300,7 +302,7 @@ def headline(csv_path, n_boot: int = 2000) -> str:
     h = bench_report.headline(csv_path, n_boot)
     learned = h["learned"]
     cols = list(learned) + ["pd", "sdre_tuned"]
-    head = ["task"] + [f"{a.upper()} (runs)" for a in learned] + ["PD", "tuned SDRE"]
+    head = ["task"] + [f"{_NAMES.get(a, a.upper())} (runs)" for a in learned] + ["PD", "tuned SDRE"]
     lines = ["| " + " | ".join(head) + " |", "|---|" + "---:|" * (len(head) - 1)]
 
     def one(pols, a):
