@@ -1,5 +1,5 @@
-"""The env side of an evaluation: the one ``make_env``, the task name of an ID, and what a
-rollout reads of a tss-gym task (libration error and angles, applied torques, the state of a step)."""
+"""The env side of an evaluation: the one ``make_env``, the task name of an ID, the benchmark's
+default task set (:data:`BENCHMARK_IDS`), and what a rollout reads of a tss-gym task (libration error and angles, applied torques, the state of a step)."""
 from __future__ import annotations
 
 import math
@@ -8,6 +8,26 @@ import gymnasium as gym
 import numpy as np
 
 import tss_gym  # noqa: F401  (registers the tss_gym/... IDs)
+
+
+def latest_ids(env_ids=None) -> tuple[str, ...]:
+    """The newest version of every (task, formulation) among ``env_ids`` (default: every registered
+    ID, ``tss_gym.ENV_IDS``), sorted: ``tss_gym/Suppression-A-v1`` replaces ``-v0``, a task with
+    one version keeps it."""
+    newest = {}
+    for env_id in tss_gym.ENV_IDS if env_ids is None else env_ids:
+        name, _, version = env_id.rpartition("-v")
+        if not version.isdigit():
+            raise ValueError(f"env_id = {env_id!r} must end in -v<N>")
+        if name not in newest or int(version) > int(newest[name].rpartition("-v")[2]):
+            newest[name] = env_id
+    return tuple(sorted(newest.values()))
+
+
+#: The benchmark's task set when none is named (``python -m agents.sweep``,
+#: ``studies.benchmarks.time_to_sdre``): every task and formulation at its newest version. The
+#: earlier versions stay registered and run when named (``--env tss_gym/FullOrbit-A-v0``).
+BENCHMARK_IDS = latest_ids()
 
 
 def make_env(env_id: str, env_kwargs: dict | None = None, **kwargs):

@@ -9,7 +9,8 @@ interval of each running one. At its end a trial scores the agent on the **valid
 (:data:`agents.evaluation.seeds.VALIDATION`): the number a search or a checkpoint choice may use.
 Test seeds are never touched here (``agents.benchmark`` reports on them).
 
-Grid mode (default): every task x algorithm x seed, with the yaml defaults
+Grid mode (default): every task (by default :data:`agents.evaluation.envs.BENCHMARK_IDS`, each task
+at its newest version) x algorithm x seed, with the yaml defaults
 (``agents/rl/hyperparams.yaml``). Search mode (``--search optuna``): ``--samples`` trials of one
 (task, algorithm) drawn by Tune's Optuna searcher over :data:`SEARCH_SPACES`, minimising the
 validation cost.
@@ -38,10 +39,11 @@ import os
 import time
 from pathlib import Path
 
-import tss_gym
+import tss_gym  # noqa: F401  (registers the IDs in the trials too)
 
 from ..evaluation import seeds as seed_ranges
 from ..evaluation.seeds import DEFAULT_VALIDATION_EPISODES
+from ..evaluation.envs import BENCHMARK_IDS
 from ..evaluation.heldout import heldout_costs
 from ..evaluation.loading import algo_class
 from .config import TrainConfig
@@ -237,7 +239,9 @@ def sweep(env_ids, algos, seeds, out, timesteps: int | None = None, search: str 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0],
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--env", nargs="+", default=None, help="IDs (default: every registered ID)")
+    ap.add_argument("--env", nargs="+", default=None,
+                    help="IDs (default: every task at its newest version, "
+                         "agents.evaluation.envs.BENCHMARK_IDS; name a -v0 to run it)")
     ap.add_argument("--algo", nargs="+", default=["ppo", "sac"], choices=ALGOS)
     ap.add_argument("--seeds", nargs="+", type=int, default=[0, 1, 2, 3, 4],
                     help="training seeds (the training range of agents.evaluation.seeds)")
@@ -253,7 +257,7 @@ def main(argv=None) -> int:
     ap.add_argument("--hyperparams", nargs="*", default=[], metavar="KEY=VALUE",
                     help="overrides of every trial (on top of agents/rl/hyperparams.yaml)")
     args = ap.parse_args(argv)
-    env_ids = args.env or sorted(tss_gym.ENV_IDS)
+    env_ids = args.env or list(BENCHMARK_IDS)
     records = sweep(env_ids, args.algo, args.seeds, args.out, args.timesteps, args.search,
                     args.samples, args.cpus_per_trial, args.address, args.validation_episodes,
                     parse_kv(args.env_kwargs) or None, parse_kv(args.hyperparams) or None)

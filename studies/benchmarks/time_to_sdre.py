@@ -14,7 +14,7 @@ cost; a second invocation skips what is there (``--force`` reruns). ``--docs`` d
 ``studies/benchmarks/time_to_sdre*.png``; ``python docs/_scripts/time_to_sdre.py`` writes the
 table into ``docs/agents.md`` (block ``time-to-sdre``) from the JSON::
 
-    python -m studies.benchmarks.time_to_sdre --algo ppo                  # every ID
+    python -m studies.benchmarks.time_to_sdre --algo ppo                  # every task, newest version
     python -m studies.benchmarks.time_to_sdre --algo sac --env tss_gym/Libration-A-v0 tss_gym/Libration-C-v0
     python -m studies.benchmarks.time_to_sdre --docs --table-only         # figures from the JSON
     python -m studies.benchmarks.time_to_sdre --from-sweep runs/sweep --algo sac   # import, no training
@@ -36,6 +36,7 @@ import time
 from pathlib import Path
 
 import tss_gym
+from agents.evaluation.envs import BENCHMARK_IDS
 from agents.evaluation.references import reference_policies
 from agents.evaluation.rollout import evaluate_policy_on
 from agents.evaluation.seeds import VALIDATION
@@ -173,7 +174,9 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0],
                                  formatter_class=argparse.RawDescriptionHelpFormatter,
                                  epilog=__doc__.split("\n", 2)[2])
-    ap.add_argument("--env", nargs="*", default=list(tss_gym.ENV_IDS), help="IDs (default all)")
+    ap.add_argument("--env", nargs="*", default=list(BENCHMARK_IDS),
+                    help="IDs (default: every task at its newest version, "
+                         "agents.evaluation.envs.BENCHMARK_IDS; any registered ID when named)")
     ap.add_argument("--algo", nargs="*", default=["ppo", "sac"], choices=["ppo", "sac"])
     ap.add_argument("--seeds", nargs="*", type=int, default=[0], help="training seeds (agents.seeds.TRAINING)")
     ap.add_argument("--episodes", type=int, default=20, help="held-out episodes per evaluation")
