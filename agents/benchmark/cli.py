@@ -8,6 +8,7 @@ import math
 
 import tss_gym  # noqa: F401  (registers the IDs)
 
+from ..control.baselines import PD_GAIN_SCALES
 from ..control.mpc.defaults import DEFAULT_MPC_HORIZON, DEFAULT_MPC_VALIDATION_EPISODES
 from ..control.sdre.defaults import ALPHA_GRID
 from ..evaluation.envs import task_name
@@ -28,9 +29,14 @@ def build_parser() -> argparse.ArgumentParser:
     ev.add_argument("--csv", default=None, help="CSV (default OUT/benchmark.csv); appended to")
     ev.add_argument("--episodes", type=int, default=DEFAULT_TEST_EPISODES, help="test episodes")
     ev.add_argument("--validation-episodes", type=int, default=DEFAULT_VALIDATION_EPISODES,
-                    help="validation episodes per SDRE alpha grid point")
+                    help="validation episodes per SDRE alpha and tuned-PD grid point")
     ev.add_argument("--alpha-grid", type=float, nargs="+", default=list(ALPHA_GRID),
                     help="SDRE alpha grid, multiples of omega0")
+    ev.add_argument("--pd-kp-scales", type=float, nargs="+", default=list(PD_GAIN_SCALES),
+                    metavar="S", help="tuned PD's grid: multiples of the default proportional "
+                                      "gains (with every --pd-kd-scales value)")
+    ev.add_argument("--pd-kd-scales", type=float, nargs="+", default=list(PD_GAIN_SCALES),
+                    metavar="S", help="tuned PD's grid: multiples of the default derivative gains")
     ev.add_argument("--optimal-episodes", type=int, default=DEFAULT_OPTIMAL_EPISODES, metavar="N",
                     help="the open-loop optimum (agents.control.mpc.optimal) on the first N "
                          "test episodes "
@@ -74,7 +80,8 @@ def config_from_args(args) -> BenchmarkConfig:
     """The :class:`BenchmarkConfig` of ``evaluate``'s flags."""
     return BenchmarkConfig(
         sweep_dir=args.sweep, out_dir=args.out, csv_path=args.csv, n_episodes=args.episodes,
-        validation_episodes=args.validation_episodes, grid=tuple(args.alpha_grid), ship=args.ship,
+        validation_episodes=args.validation_episodes, grid=tuple(args.alpha_grid),
+        pd_kp_scales=tuple(args.pd_kp_scales), pd_kd_scales=tuple(args.pd_kd_scales), ship=args.ship,
         ship_seeds=args.ship_seeds, optimal_episodes=args.optimal_episodes,
         mpc_episodes=args.mpc_episodes,
         mpc_horizon=(args.mpc_horizon[0] if len(args.mpc_horizon) == 1

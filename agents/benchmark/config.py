@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 
+from ..control.baselines import PD_GAIN_SCALES
 from ..control.mpc.defaults import DEFAULT_MPC_HORIZON, DEFAULT_MPC_VALIDATION_EPISODES
 from ..control.sdre.defaults import ALPHA_GRID
 from ..evaluation.seeds import DEFAULT_VALIDATION_EPISODES
@@ -12,7 +13,9 @@ from ..rl.hyperparams import ALGOS
 DEFAULT_TEST_EPISODES = 100
 
 
-BASELINES = ("zero", "pd", "sdre", "sdre_tuned")
+#: the baselines every task gets, in the order they are evaluated (``pd_tuned``, the PD law with
+#: gains chosen on validation episodes, last: the rows of the others keep their order)
+BASELINES = ("zero", "pd", "sdre", "sdre_tuned", "pd_tuned")
 
 
 #: the learned rows: every algorithm a sweep can train (plain PPO / SAC and the learners guided by
@@ -30,8 +33,8 @@ DEFAULT_MPC_EPISODES = 5
 DEFAULT_OPTIMAL_EPISODES = 5
 
 
-#: the order of the policies in the report (MPC beside SDRE, the optimum last)
-REPORT_ORDER = BASELINES + (MPC,) + LEARNED + (OPTIMAL,)
+#: the order of the policies in the report (tuned PD beside PD, MPC beside SDRE, the optimum last)
+REPORT_ORDER = ("zero", "pd", "pd_tuned", "sdre", "sdre_tuned", MPC) + LEARNED + (OPTIMAL,)
 
 
 
@@ -41,12 +44,15 @@ class BenchmarkConfig:
 
     Attributes:
         sweep_dir: the sweep directory (``agents.sweep --out``), its runs in ``runs/*/``.
-        out_dir: where the CSV, ``sdre_tuning.json``, ``mpc_tuning.json``, ``picks.json`` and the
-            shipped agents go (``agents/pretrained`` for the committed benchmark).
+        out_dir: where the CSV, ``sdre_tuning.json``, ``pd_tuning.json``, ``mpc_tuning.json``,
+            ``picks.json`` and the shipped agents go (``agents/pretrained`` for the committed benchmark).
         csv_path: the CSV appended to; None: ``out_dir/benchmark.csv``.
         n_episodes: test episodes per policy (reset seeds ``TEST.start + i``).
         validation_episodes: validation episodes per SDRE alpha grid point.
         grid: SDRE's alpha grid, multiples of omega0.
+        pd_kp_scales, pd_kd_scales: the tuned PD's grid, multiples of the default proportional
+            and derivative gains (``agents.control.baselines.PD_DEFAULT_GAINS``); validated on
+            ``validation_episodes`` episodes per point.
         ship: copy each (task, algo)'s validation pick to ``out_dir/<algo>_<Task>.zip`` and every
             seed's agent to ``out_dir/seeds/``.
         ship_seeds: only copy every seed's agent to ``out_dir/seeds/``.
@@ -66,6 +72,8 @@ class BenchmarkConfig:
     n_episodes: int = DEFAULT_TEST_EPISODES
     validation_episodes: int = DEFAULT_VALIDATION_EPISODES
     grid: tuple = ALPHA_GRID
+    pd_kp_scales: tuple = PD_GAIN_SCALES
+    pd_kd_scales: tuple = PD_GAIN_SCALES
     ship: bool = False
     ship_seeds: bool = False
     env_kwargs: dict | None = None

@@ -113,17 +113,23 @@ def optimal_test_rows(env_id: str, episodes, env_kwargs=None, printer=None) -> l
     return rows
 
 
-def make_policy(name: str, env_id: str, env_kwargs=None, alpha_per_s: float | None = None):
-    """A baseline by its CSV name: 'zero', 'pd', 'sdre' (alpha = 0) or 'sdre_tuned'
-    (``alpha_per_s``, 1/s)."""
+def make_policy(name: str, env_id: str, env_kwargs=None, alpha_per_s: float | None = None,
+                pd_scales: tuple | None = None):
+    """A baseline by its CSV name: 'zero', 'pd', 'sdre' (alpha = 0), 'sdre_tuned'
+    (``alpha_per_s``, 1/s) or 'pd_tuned' (``pd_scales`` = (kp scale, kd scale), multiples of
+    the default gains)."""
     if name == "sdre_tuned" and alpha_per_s is None:
         raise ValueError("sdre_tuned needs alpha_per_s (the alpha chosen on validation)")
+    if name == "pd_tuned" and pd_scales is None:
+        raise ValueError("pd_tuned needs pd_scales (the gain scales chosen on validation)")
     env = make_env(env_id, env_kwargs)
     try:
         if name == "zero":
             return ZeroPolicy(env)
         if name == "pd":
             return PDPolicy(env)
+        if name == "pd_tuned":
+            return PDPolicy.scaled(env, *pd_scales)
         if name in ("sdre", "sdre_tuned"):
             return make_sdre(env, alpha=0.0 if name == "sdre" else float(alpha_per_s))
     finally:

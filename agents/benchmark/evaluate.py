@@ -6,11 +6,18 @@ scored on the same ``--episodes`` **test** episodes (reset seeds ``agents.evalua
 one row per episode is appended to the CSV (``agents.benchmark.store.COLUMNS``). Baselines (``seed = -1``):
 
 - ``zero``: zero torque; ``pd``: the PD law (``agents.control.baselines.PDPolicy``, untuned gains);
+- ``pd_tuned``: the PD law with its gains chosen on **validation** episodes as SDRE's alpha is
+  (:func:`~agents.benchmark.tuning.tune_pd_gains`): a grid of (kp scale, kd scale), multiples of
+  the default proportional and derivative gains (``agents.control.baselines.PD_GAIN_SCALES`` on
+  both axes by default), the point of the lowest mean validation cost. The grid, every point's
+  validation cost, the choice, the env steps and the CPU seconds spent go to
+  ``OUT/pd_tuning.json``; the rows carry the chosen scales (``pd_kp_scale``, ``pd_kd_scale``).
 - ``sdre``: SDRE with alpha = 0;
 - ``sdre_tuned``: SDRE with alpha chosen on **validation** episodes (reset seeds
   ``agents.evaluation.seeds.VALIDATION.start + i``) from a grid of multiples of the orbit rate omega0
   (``agents.control.sdre.defaults.ALPHA_GRID``): the alpha of the lowest mean validation cost (ties: the smaller alpha).
-  The grid, every point's validation cost and the choice go to ``OUT/sdre_tuning.json``.
+  The grid, every point's validation cost, the choice, the env steps and the CPU seconds spent go
+  to ``OUT/sdre_tuning.json``.
 - ``mpc``: nonlinear MPC (``agents.MPCPolicy``, its horizon chosen on validation episodes from
   ``mpc_horizon`` control intervals, see below; alpha = 0, the env's nominal model, the
   terminal climber constraint at its default deceleration) on the first ``mpc_episodes`` (M) test episodes only (a
@@ -42,6 +49,13 @@ Every episode's termination reason (``info['termination']`` at its last step; ``
 truncated episode) is recorded. The command is incremental: a (task, algo, seed) already in the
 CSV is skipped, so it can be rerun as a sweep fills up.
 
+The learned runs are those of every algorithm a sweep trains (``agents.rl.hyperparams.ALGOS``:
+``ppo``, ``sac`` and the guided ``*_residual``, ``*_bc``), their rows carrying the class trained
+(``algo_class``); a residual run plays its test episodes as
+:class:`~agents.control.residual.ResidualPolicy` on the SDRE-alpha base its ``run.json`` records
+(its rows' ``sdre_alpha`` and ``route_*`` are the base's). A run of another algorithm raises;
+unfinished runs are named in the output and the result, not evaluated.
+
 The agent shipped for a (task, algo) is the run with the lowest **validation** cost (from its
 ``validation.json``; test rows are never read for the choice): ``OUT/picks.json`` lists it with
 every seed's validation cost, and ``--ship`` ships it as ``OUT/<algo>_<Task>.zip`` with its JSON
@@ -65,7 +79,7 @@ from .config import MPC, OPTIMAL, BASELINES, BenchmarkConfig
 from .episodes import make_policy, optimal_test_rows, play_test_episodes
 from .runs import copy_seeds, pick_by_validation, picks_record, run_policy, ship_picks, sweep_runs
 from .store import _done_keys, _mpc_config_key, append_rows, mpc_config, read_rows
-from .tuning import tune_mpc_into, tune_sdre_alpha
+from .tuning import tune_mpc_into, tune_pd_gains, tune_sdre_alpha
 
 def _check_count(name: str, value, n_episodes: int) -> int:
     """A number of episodes in [0, inf), at most the ``n_episodes`` test episodes (clipped)."""
@@ -81,7 +95,8 @@ def evaluate(config: BenchmarkConfig, printer=print) -> dict:
     values are clipped to ``n_episodes``, the clipped count is what runs); MPC on ``mpc_tasks``
     only where given (MPC on the free orbit is slow, docs/optimal.md), at the horizon chosen per
     task on validation episodes when several are given (:func:`tune_mpc_horizon`). ``printer``:
-    where the progress lines go. Returns {"rows_added", "picks", "tuning", "unfinished" (the
+    where the progress lines go. Returns {"rows_added", "picks", "tuning" (SDRE's),
+    "pd_tuning", "unfinished" (the
     names of the runs not evaluated because they did not finish), "wall_s"}."""
     import torch
 
@@ -120,6 +135,9 @@ def evaluate(config: BenchmarkConfig, printer=print) -> dict:
     done = _done_keys(old_rows)
     tuning_path = out_dir / "sdre_tuning.json"
     tuning = json.loads(tuning_path.read_text()) if tuning_path.exists() else {}
+    pd_path = out_dir / "pd_tuning.json"
+    pd_tuning = json.loads(pd_path.read_text()) if pd_path.exists() else {}
+    pd_grid = ([float(k) for k in c.pd_kp_scales], [float(k) for k in c.pd_kd_scales])
     t0 = time.perf_counter()
     added = 0
 
@@ -157,10 +175,31 @@ def evaluate(config: BenchmarkConfig, printer=print) -> dict:
             raise ValueError(f"{csv_path}: the sdre_tuned rows of {task} used alpha {old_alpha} "
                              f"1/s but the tuning now chooses {tk['chosen_alpha_per_s']} 1/s "
                              "(another grid or validation count): use a new CSV")
+        pk = pd_tuning.get(task)
+        if pk is None or (pk.get("grid_kp_scale"), pk.get("grid_kd_scale")) != pd_grid \
+                or pk.get("validation_episodes") != int(validation_episodes):
+            pk = tune_pd_gains(env_id, *pd_grid, validation_episodes, env_kwargs)
+            printer(f"{task} pd_tuned: gains x ({pk['chosen_kp_scale']}, {pk['chosen_kd_scale']}) "
+                    f"(kp, kd) of the defaults ({len(pk['points'])} grid points, "
+                    f"{pk['env_steps']} env steps, {pk['cpu_s']:.1f} CPU s)")
+        pd_scales = (pk["chosen_kp_scale"], pk["chosen_kd_scale"])
+        old_scales = {(float(r["pd_kp_scale"]), float(r["pd_kd_scale"])) for r in old_rows
+                      if r["task"] == task and r["algo"] == "pd_tuned" and r.get("pd_kp_scale")}
+        if old_scales and old_scales != {pd_scales}:  # before writing: the file keeps the rows'
+            raise ValueError(f"{csv_path}: the pd_tuned rows of {task} used gain scales (kp, kd) "
+                             f"{sorted(old_scales)} but the tuning now chooses {pd_scales} "
+                             "(another grid or validation count): use a new CSV")
+        if pd_tuning.get(task) is not pk:
+            pd_tuning[task] = pk
+            pd_path.write_text(json.dumps(pd_tuning, indent=1))
         for algo in BASELINES:
             if (task, algo, -1) not in done:
-                policy = make_policy(algo, env_id, env_kwargs, tk["chosen_alpha_per_s"])
-                put(task, algo, -1, play_test_episodes(policy, env_id, n_episodes, env_kwargs))
+                policy = make_policy(algo, env_id, env_kwargs, tk["chosen_alpha_per_s"], pd_scales)
+                rows = play_test_episodes(policy, env_id, n_episodes, env_kwargs)
+                if algo == "pd_tuned":
+                    for row in rows:
+                        row.update(pd_kp_scale=pd_scales[0], pd_kd_scale=pd_scales[1])
+                put(task, algo, -1, rows)
         if mpc_episodes and (mpc_only is None or task in mpc_only):
             from ..control.mpc.mpc import MPCPolicy  # casadi: the optional 'control' extra
             horizon = horizons[0]
@@ -199,6 +238,6 @@ def evaluate(config: BenchmarkConfig, printer=print) -> dict:
         ship_picks(runs, picks, out_dir, printer)
     if c.ship or c.ship_seeds:
         copy_seeds(runs, out_dir)
-    return {"rows_added": added, "picks": picked, "tuning": tuning,
+    return {"rows_added": added, "picks": picked, "tuning": tuning, "pd_tuning": pd_tuning,
             "unfinished": [Path(r["run_dir"]).name for r in unfinished],
             "wall_s": time.perf_counter() - t0}

@@ -27,7 +27,9 @@ COLUMNS = (["task", "algo", "seed", "episode", "episode_seed", "cost", "success"
            # MPC's terminal climber deceleration (m/s^2; blank: no such constraint)
            + ["mpc_climber_brake"]
            # MPCPolicy.RULES of the horizon problem's formulation (blank: before the column)
-           + ["mpc_rules"])
+           + ["mpc_rules"]
+           # the tuned PD's multiples of the default proportional and derivative gains
+           + ["pd_kp_scale", "pd_kd_scale"])
 
 
 

@@ -1,15 +1,18 @@
 """The baselines' settings chosen on validation episodes: SDRE's alpha from a grid
-(:func:`tune_sdre_alpha`, ``sdre_tuning.json``) and MPC's horizon (:func:`tune_mpc_horizon`,
-resumable, ``mpc_tuning.json``)."""
+(:func:`tune_sdre_alpha`, ``sdre_tuning.json``), the PD law's gains from a grid of multiples of
+its defaults (:func:`tune_pd_gains`, ``pd_tuning.json``) and MPC's horizon
+(:func:`tune_mpc_horizon`, resumable, ``mpc_tuning.json``). The grid tunings record what they
+spent: the env steps of their validation episodes and the CPU seconds."""
 from __future__ import annotations
 
 import json
 import os
+import time
 from pathlib import Path
 
 import numpy as np
 
-from ..control.baselines import make_sdre
+from ..control.baselines import PD_DEFAULT_GAINS, PD_GAIN_SCALES, PDPolicy, make_sdre
 from ..control.mpc.defaults import DEFAULT_MPC_HORIZON, DEFAULT_MPC_VALIDATION_EPISODES, MPC_COUNTS
 from ..control.sdre.defaults import ALPHA_GRID
 from ..evaluation import seeds as seed_ranges
@@ -18,25 +21,93 @@ from ..evaluation.rollout import rollout
 from ..evaluation.seeds import DEFAULT_VALIDATION_EPISODES
 from .episodes import validation_costs
 
+
+class _CountedSteps:
+    """A policy whose batched ``predict`` calls are counted: in the validation episodes' vector
+    env each call is one step of all ``n_episodes`` copies (a copy whose episode ended first
+    keeps stepping until the last one ends: those steps are spent too)."""
+
+    def __init__(self, policy, n_episodes: int):
+        self.policy, self.n_episodes, self.env_steps = policy, int(n_episodes), 0
+
+    def __getattr__(self, name):  # the wrapped policy's attributes (alpha, task, gains, ...)
+        if name == "policy":
+            raise AttributeError(name)
+        return getattr(self.policy, name)
+
+    def predict(self, observation, state=None, episode_start=None, deterministic=True):
+        self.env_steps += self.n_episodes
+        return self.policy.predict(observation, state=state, episode_start=episode_start,
+                                   deterministic=deterministic)
+
+
+def _spent_validation_cost(policy, env_id, n_episodes, env_kwargs) -> tuple[float, int]:
+    """(mean validation cost, env steps the batched validation episodes took)."""
+    counted = _CountedSteps(policy, n_episodes)
+    return float(np.mean(validation_costs(counted, env_id, n_episodes, env_kwargs))), \
+        counted.env_steps
+
+
 def tune_sdre_alpha(env_id: str, grid=ALPHA_GRID, n_episodes: int = DEFAULT_VALIDATION_EPISODES,
                     env_kwargs=None) -> dict:
     """SDRE's alpha on validation episodes: every grid point's mean cost and the choice (the
-    lowest; ties: the first, i.e. the smaller alpha). ``grid`` in multiples of omega0."""
+    lowest; ties: the first, i.e. the smaller alpha). ``grid`` in multiples of omega0. Also the
+    env steps (``env_steps``) and the CPU seconds of this process (``cpu_s``) the tuning spent."""
+    cpu0 = time.process_time()
     env = make_env(env_id, env_kwargs)
     omega0 = float(env.unwrapped.task.omega0)
-    points = []
+    points, steps = [], 0
     for k in grid:
         alpha = float(k) * omega0
-        costs = validation_costs(make_sdre(env, alpha=alpha), env_id, n_episodes, env_kwargs)
-        points.append({"alpha_omega0": float(k), "alpha_per_s": alpha,
-                       "validation_cost": float(np.mean(costs))})
+        cost, n = _spent_validation_cost(make_sdre(env, alpha=alpha), env_id, n_episodes,
+                                         env_kwargs)
+        steps += n
+        points.append({"alpha_omega0": float(k), "alpha_per_s": alpha, "validation_cost": cost})
     env.close()
     best = min(range(len(points)), key=lambda i: (points[i]["validation_cost"], i))
     return {"env_id": env_id, "omega0_per_s": omega0, "grid_omega0": [float(k) for k in grid],
             "validation_episodes": int(n_episodes),
             "first_validation_seed": seed_ranges.VALIDATION.start, "points": points,
             "chosen_alpha_omega0": points[best]["alpha_omega0"],
-            "chosen_alpha_per_s": points[best]["alpha_per_s"]}
+            "chosen_alpha_per_s": points[best]["alpha_per_s"],
+            "env_steps": int(steps), "cpu_s": round(time.process_time() - cpu0, 3)}
+
+
+def tune_pd_gains(env_id: str, kp_scales=PD_GAIN_SCALES, kd_scales=PD_GAIN_SCALES,
+                  n_episodes: int = DEFAULT_VALIDATION_EPISODES, env_kwargs=None) -> dict:
+    """The PD law's gains on validation episodes (reset seeds ``VALIDATION.start + i``), as
+    :func:`tune_sdre_alpha` chooses SDRE's alpha: every point of the grid ``kp_scales`` x
+    ``kd_scales`` (multiples of the default proportional gains ``kp``, ``kp_l`` and of the
+    derivative gains ``kd``, ``kd_l``, :data:`~agents.control.baselines.PD_DEFAULT_GAINS`) is
+    played with :meth:`PDPolicy.scaled`; its mean cost is recorded and the lowest chosen (ties:
+    the first in the grid's order, kp scale major). Also the env steps (``env_steps``) and the
+    CPU seconds of this process (``cpu_s``) the tuning spent."""
+    kp_scales, kd_scales = [float(k) for k in kp_scales], [float(k) for k in kd_scales]
+    if not kp_scales or not kd_scales:
+        raise ValueError(f"kp_scales = {kp_scales!r}, kd_scales = {kd_scales!r}: each must hold "
+                         "at least one real number in (0, inf)")
+    cpu0 = time.process_time()
+    env = make_env(env_id, env_kwargs)
+    points, steps = [], 0
+    try:
+        for kp in kp_scales:
+            for kd in kd_scales:
+                policy = PDPolicy.scaled(env, kp, kd)
+                cost, n = _spent_validation_cost(policy, env_id, n_episodes, env_kwargs)
+                steps += n
+                points.append({"kp_scale": kp, "kd_scale": kd, "gains": policy.gains,
+                               "validation_cost": cost})
+    finally:
+        env.close()
+    best = min(range(len(points)), key=lambda i: (points[i]["validation_cost"], i))
+    return {"env_id": env_id, "default_gains": dict(PD_DEFAULT_GAINS),
+            "grid_kp_scale": kp_scales, "grid_kd_scale": kd_scales,
+            "validation_episodes": int(n_episodes),
+            "first_validation_seed": seed_ranges.VALIDATION.start, "points": points,
+            "chosen_kp_scale": points[best]["kp_scale"],
+            "chosen_kd_scale": points[best]["kd_scale"],
+            "chosen_gains": points[best]["gains"],
+            "env_steps": int(steps), "cpu_s": round(time.process_time() - cpu0, 3)}
 
 
 def tune_mpc_horizon(env_id: str, horizons=DEFAULT_MPC_HORIZON,

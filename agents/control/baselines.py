@@ -46,17 +46,44 @@ class RandomPolicy:
         return self.rng.uniform(low, high).astype(self.action_space.dtype), state
 
 
+#: The PD law's default gains (action units per unit of the task's scaled error).
+PD_DEFAULT_GAINS = {"kp": 0.5, "kd": 0.5, "kp_l": 1.0, "kd_l": 2.0}
+
+#: Multiples of the default gains that the benchmark's tuned PD tries, on each of the two axes
+#: (proportional gains ``kp``, ``kp_l``; derivative gains ``kd``, ``kd_l``): a 5 x 5 grid from a
+#: quarter to four times the defaults, log-spaced.
+PD_GAIN_SCALES = (0.25, 0.5, 1.0, 2.0, 4.0)
+
+
 class PDPolicy:
     """A PD law on the task's scaled error, from the observation alone:
     ``a_k = -kp e_theta_k - kd e_theta_k_dot`` per angle and, where the climber is actuated,
     ``a_l = -kp_l e_l1 - kd_l e_l1_dot``; clipped to [-1, 1]. Order-one gains (no tuning):
-    the defaults are those of the env docs' zero-vs-PD measurement (``tss_gym.envs._measure``)."""
+    the defaults (:data:`PD_DEFAULT_GAINS`) are those of the env docs' zero-vs-PD measurement
+    (``tss_gym.envs._measure``); :meth:`scaled` multiplies them."""
 
     name = "PD"
 
     def __init__(self, env, kp: float = 0.5, kd: float = 0.5, kp_l: float = 1.0, kd_l: float = 2.0):
         self.task = task_of(env)
         self.kp, self.kd, self.kp_l, self.kd_l = kp, kd, kp_l, kd_l
+
+    @classmethod
+    def scaled(cls, env, kp_scale: float = 1.0, kd_scale: float = 1.0) -> "PDPolicy":
+        """The default gains with the proportional ones (``kp``, ``kp_l``) times ``kp_scale`` and
+        the derivative ones (``kd``, ``kd_l``) times ``kd_scale`` (both real numbers > 0)."""
+        for name, v in (("kp_scale", kp_scale), ("kd_scale", kd_scale)):
+            if isinstance(v, bool) or not isinstance(v, (int, float, np.floating)) \
+                    or not np.isfinite(v) or v <= 0:
+                raise ValueError(f"{name} = {v!r} must be a real number in (0, inf)")
+        g = PD_DEFAULT_GAINS
+        return cls(env, kp=g["kp"] * kp_scale, kd=g["kd"] * kd_scale, kp_l=g["kp_l"] * kp_scale,
+                   kd_l=g["kd_l"] * kd_scale)
+
+    @property
+    def gains(self) -> dict:
+        """{"kp", "kd", "kp_l", "kd_l"}."""
+        return {"kp": self.kp, "kd": self.kd, "kp_l": self.kp_l, "kd_l": self.kd_l}
 
     def predict(self, observation, state=None, episode_start=None, deterministic=True):
         task = self.task

@@ -89,7 +89,7 @@ def test_evaluate_writes_rows_and_is_incremental(sweep_dir, tmp_path):
         assert col in rows[0]
     algos = sorted({r["algo"] for r in rows})
     assert algos == sorted(bconfig.BASELINES + ("ppo", "mpc", "optimal"))
-    assert len(rows) == n * 5 + 2 == res["rows_added"]
+    assert len(rows) == n * (len(bconfig.BASELINES) + 1) + 2 == res["rows_added"]  # + ppo
     assert {int(r["episode_seed"]) for r in rows} == set(seeds.TEST.seeds(n))
     # the solver baselines: the first test episode only, seed -1
     opt, = [r for r in rows if r["algo"] == "optimal"]

@@ -1,7 +1,8 @@
-"""The benchmark's learned rows for every trainable algorithm: a residual run plays its test
-episodes on the SDRE-alpha base its run.json records (not the yaml's current alpha), the guided
-learners are picked, shipped and loaded back like PPO and SAC, the report orders them, and a sweep
-directory holding an unknown algorithm or an unfinished run says so."""
+"""The benchmark's new rows end to end. Learned rows for every trainable algorithm: a residual run
+plays its test episodes on the SDRE-alpha base its run.json records (not the yaml's current
+alpha), the guided learners are picked, shipped and loaded back like PPO and SAC, the report
+orders them, and a sweep directory holding an unknown algorithm or an unfinished run says so.
+The tuned PD baseline: its choice in pd_tuning.json and the rows played with it."""
 from __future__ import annotations
 
 import json
@@ -19,6 +20,7 @@ from agents.benchmark import config as bconfig  # noqa: E402
 from agents.benchmark import evaluate as bevaluate  # noqa: E402
 from agents.benchmark import report as breport  # noqa: E402
 from agents.benchmark import store  # noqa: E402
+from agents.control.baselines import PD_GAIN_SCALES, PDPolicy  # noqa: E402
 from agents.control.residual import ResidualPolicy, ResidualSpec  # noqa: E402
 from agents.evaluation import seeds  # noqa: E402
 from agents.evaluation.loading import load_agent  # noqa: E402
@@ -162,3 +164,34 @@ def test_unknown_algorithm_raises_and_unfinished_runs_are_counted(sweep_dir, tmp
             env_kwargs=TASK_KW, optimal_episodes=0, mpc_episodes=0), printer=lambda *a: None)
     assert not (tmp_path / "pre2" / "benchmark.csv").exists()
     assert np.isfinite([float(r["cost"]) for r in store.read_rows(out / "benchmark.csv")]).all()
+
+
+def test_pd_tuned_rows_use_the_gains_chosen_on_validation(sweep_dir, evaluated):
+    out, res, rows = evaluated
+    pk = json.loads((out / "pd_tuning.json").read_text())[TASK]
+    assert pk == res["pd_tuning"][TASK]
+    assert len(pk["points"]) == len(PD_GAIN_SCALES) ** 2
+    best = min(pk["points"], key=lambda p: p["validation_cost"])
+    chosen = (pk["chosen_kp_scale"], pk["chosen_kd_scale"])
+    assert chosen == (best["kp_scale"], best["kd_scale"])
+    assert pk["env_steps"] > 0 and pk["cpu_s"] > 0
+    sk = json.loads((out / "sdre_tuning.json").read_text())[TASK]  # the same record for SDRE
+    assert sk["env_steps"] > 0 and sk["cpu_s"] > 0
+    tuned = sorted((r for r in rows if r["algo"] == "pd_tuned"), key=lambda r: int(r["episode"]))
+    plain = [r for r in rows if r["algo"] == "pd"]
+    assert [int(r["episode"]) for r in tuned] == list(range(N_TEST)) and len(plain) == N_TEST
+    assert {(float(r["pd_kp_scale"]), float(r["pd_kd_scale"])) for r in tuned} == {chosen}
+    assert all(r["pd_kp_scale"] == "" == r["pd_kd_scale"] for r in plain)  # pd: the defaults
+    env = gym.make(ENV, **TASK_KW)
+    replay = [rollout(PDPolicy.scaled(env, *chosen), env, int(r["episode_seed"]))["cost"]
+              for r in tuned]
+    assert replay == pytest.approx([float(r["cost"]) for r in tuned], rel=1e-9)
+    # another grid whose choice differs from the rows written: refused, not mixed
+    other = next(k for k in PD_GAIN_SCALES if k != chosen[0])
+    written = (out / "pd_tuning.json").read_text()
+    with pytest.raises(ValueError, match="pd_tuned rows"):
+        bevaluate.evaluate(bconfig.BenchmarkConfig(
+            sweep_dir, out, n_episodes=N_TEST, validation_episodes=2, grid=(0.0,),
+            pd_kp_scales=(other,), pd_kd_scales=(chosen[1],), env_kwargs=TASK_KW,
+            optimal_episodes=0, mpc_episodes=0), printer=lambda *a: None)
+    assert (out / "pd_tuning.json").read_text() == written  # still the choice the rows used
