@@ -84,3 +84,14 @@ def test_bad_gain_scales_raise():
         tuning.tune_pd_gains(ENV, (), (1.0,), 1, TASK_KW)
     with pytest.raises(ValueError, match="pd_tuned needs pd_scales"):
         episodes.make_policy("pd_tuned", ENV, TASK_KW)
+
+
+def test_cli_pd_grid_options():
+    from agents.benchmark import cli
+    args = cli.build_parser().parse_args(["evaluate", "--sweep", "s"])
+    config = cli.config_from_args(args)
+    assert config.pd_kp_scales == config.pd_kd_scales == PD_GAIN_SCALES
+    args = cli.build_parser().parse_args(["evaluate", "--sweep", "s", "--pd-kp-scales", "1", "3",
+                                          "--pd-kd-scales", "0.5"])
+    config = cli.config_from_args(args)
+    assert (config.pd_kp_scales, config.pd_kd_scales) == ((1.0, 3.0), (0.5,))
