@@ -96,8 +96,8 @@ def evaluate(config: BenchmarkConfig, printer=print) -> dict:
     only where given (MPC on the free orbit is slow, docs/optimal.md), at the horizon chosen per
     task on validation episodes when several are given (:func:`tune_mpc_horizon`). ``printer``:
     where the progress lines go. Returns {"rows_added", "picks", "tuning" (SDRE's),
-    "pd_tuning", "unfinished" (the
-    names of the runs not evaluated because they did not finish), "wall_s"}."""
+    "pd_tuning", "unfinished" (the names of the runs not evaluated because they did not finish),
+    "wall_s"}."""
     import torch
 
     c = config
