@@ -42,7 +42,8 @@ def rendered(tmp_path_factory):
 #: blocks the three scripts write, emptied in the copy; the others (the learning curves' and
 #: other pages' blocks) are left as committed
 WRITTEN = ("benchmark-headline", "results", "benchmark-tasks", "benchmark-same-episodes",
-           "benchmark-aggregate", "benchmark-sdre", "benchmark-solvers", "optimal-solves",
+           "benchmark-aggregate", "benchmark-sdre", "benchmark-solvers",
+           "benchmark-mpc-protocol", "optimal-solves",
            "optimal-mpc-free-orbit")
 #: the scripts this test runs; the other data scripts' blocks: tests/test_docs.py (``RENDERED``,
 #: the curves' script while its data is exported)
@@ -105,3 +106,45 @@ def test_the_same_episode_tables_are_over_the_optimums_episodes():
         assert shown == float(f"{np.mean(sdre):.4g}"), task
         checked += 1
     assert checked == len({r["task"] for r in rows})
+
+
+def test_the_mpc_protocol_table_counts_the_committed_episodes():
+    """The committed MPC protocol table, recomputed here from the CSV and ``mpc_tuning.json``:
+    per task the validation episodes of each horizon, the test episodes, the missing ones
+    against the protocol's targets, and the IPOPT hours they would take at the committed
+    per-episode times."""
+    import csv
+    import json
+    import re
+
+    from agents.benchmark.config import DEFAULT_MPC_EPISODES
+    from agents.control.mpc.defaults import PROTOCOL_MPC_VALIDATION_EPISODES
+    rows = [r for r in csv.DictReader((ROOT / "agents/pretrained/benchmark.csv").open())
+            if r["algo"] == "mpc"]
+    tuning = json.loads((ROOT / "agents/pretrained/mpc_tuning.json").read_text())
+    text = (ROOT / "docs/benchmark.md").read_text()
+    block = text.split("<!-- BEGIN benchmark-mpc-protocol -->")[1].split("<!-- END")[0]
+    table = [ln for ln in block.splitlines() if ln.startswith("|")]
+    assert f"target {PROTOCOL_MPC_VALIDATION_EPISODES} each" in table[0]
+    assert f"test episodes (target {DEFAULT_MPC_EPISODES})" in table[0]
+    seen = set()
+    for line in table[2:]:
+        task, per, chosen, n_test, miss_v, miss_t, hours = [c.strip() for c in
+                                                             line.split("|")[1:-1]]
+        points = tuning[task]["points"]
+        assert per == ", ".join(f"{p['horizon']}: {p['validation_episodes']}" for p in
+                                sorted(points, key=lambda p: p["horizon"]))
+        assert int(chosen) == tuning[task]["chosen_horizon"]
+        secs = [float(r["solver_s"]) for r in rows if r["task"] == task]
+        assert int(n_test) == len(secs) == len({r["episode"] for r in rows if r["task"] == task})
+        gaps = [max(0, PROTOCOL_MPC_VALIDATION_EPISODES - p["validation_episodes"]) for p in points]
+        assert int(miss_v) == sum(gaps)
+        assert int(miss_t) == max(0, DEFAULT_MPC_EPISODES - len(secs))
+        val_h = sum(g * p["solve_s"] / p["validation_episodes"] for g, p in zip(gaps, points)) / 3600
+        test_h = int(miss_t) * sum(secs) / len(secs) / 3600
+        assert hours == f"{val_h + test_h:.2f} ({val_h:.2f} + {test_h:.2f})", task
+        seen.add(task)
+    assert seen == set(tuning) | {r["task"] for r in rows}
+    short = any(r[4] != "0" or r[5] != "0" for r in
+                ([c.strip() for c in ln.split("|")[1:-1]] for ln in table[2:]))
+    assert ("fall short of the protocol" in block) == short

@@ -6,7 +6,9 @@ the success rate, the paired win rate over tuned SDRE (per (run, episode) on the
 (:func:`same_episodes`); across tasks the IQM of log(cost / tuned SDRE) per (run, task) on the
 shared episodes with its interval and its ratio profile (:func:`log_ratio_scores`), beside the
 SDRE-normalised score (0 = zero torque, 1 = tuned SDRE) and its profile; the SDRE gain routes and
-the solver baselines' outcomes; and the README's headline (:func:`headline`).
+the solver baselines' outcomes; MPC's episode counts against the protocol's with the IPOPT time
+the missing ones would take (:func:`mpc_protocol_shortfall`, which also reads ``mpc_tuning.json``'s
+record); and the README's headline (:func:`headline`).
 
 Numbers, lists and dicts only: ``python docs/_scripts/benchmark.py`` writes them as the tables
 and the figure of docs/benchmark.md and the README.
@@ -17,10 +19,10 @@ import math
 
 import numpy as np
 
-from ..control.mpc.defaults import MPC_COUNTS
+from ..control.mpc.defaults import MPC_COUNTS, PROTOCOL_MPC_VALIDATION_EPISODES
 from ..evaluation import seeds as seed_ranges
 from ..evaluation import stats
-from .config import LEARNED, MPC, OPTIMAL, REPORT_ORDER
+from .config import DEFAULT_MPC_EPISODES, LEARNED, MPC, OPTIMAL, REPORT_ORDER
 from .store import ROUTE_NAMES, read_rows
 
 #: the performance profile's thresholds of the normalised score
@@ -365,6 +367,50 @@ def solver_outcomes(rows) -> list[dict]:
         item["solve_s_mean"] = float(np.mean(sec)) if sec else math.nan
         out.append(item)
     return out
+
+
+def mpc_protocol_shortfall(rows, mpc_tuning: dict | None) -> dict:
+    """MPC's episodes against the protocol's targets, per task, and the IPOPT time (s, one core)
+    the missing ones would take at the committed per-episode times.
+
+    ``rows``: the CSV's rows (its ``mpc`` rows: one per test episode, with ``solver_s``);
+    ``mpc_tuning``: ``mpc_tuning.json`` ({task: {"points": [{"horizon", "validation_episodes",
+    "solve_s"}], "chosen_horizon"}}) or None. Targets: ``PROTOCOL_MPC_VALIDATION_EPISODES``
+    validation episodes per horizon, ``DEFAULT_MPC_EPISODES`` test episodes. A missing validation
+    episode is costed at its horizon's mean (its ``solve_s`` over its episodes), a missing test
+    episode at the mean ``solver_s`` of the task's MPC test rows (None where a task has none).
+    Returns {"validation_target", "test_target", "tasks": [{"task", "validation": {horizon:
+    episodes}, "chosen_horizon", "test_episodes", "validation_missing", "test_missing",
+    "validation_s", "test_s"}], "validation_s", "test_s", "done_s"} (``done_s``: the IPOPT
+    time of the committed MPC episodes, validation and test)."""
+    val_target, test_target = PROTOCOL_MPC_VALIDATION_EPISODES, DEFAULT_MPC_EPISODES
+    tests = {}
+    for r in rows:
+        if r["algo"] == MPC:
+            tests.setdefault(r["task"], []).append(float(r["solver_s"]) if r.get("solver_s")
+                                                   else math.nan)
+    tuning = mpc_tuning or {}
+    out, done = [], 0.0
+    for t in sorted(set(tests) | set(tuning)):
+        points = tuning.get(t, {}).get("points", [])
+        val_missing = {p["horizon"]: max(0, val_target - p["validation_episodes"]) for p in points}
+        val_s = sum(m * p["solve_s"] / p["validation_episodes"]
+                    for p, m in zip(points, val_missing.values()) if m)
+        secs = tests.get(t, [])
+        test_missing = max(0, test_target - len(secs))
+        per_test = float(np.mean(secs)) if secs else None
+        test_s = test_missing * per_test if per_test is not None else (None if test_missing
+                                                                       else 0.0)
+        done += sum(p["solve_s"] for p in points) + float(np.nansum(secs))
+        out.append({"task": t, "validation": {p["horizon"]: p["validation_episodes"]
+                                              for p in points},
+                    "chosen_horizon": tuning.get(t, {}).get("chosen_horizon"),
+                    "test_episodes": len(secs), "validation_missing": sum(val_missing.values()),
+                    "test_missing": test_missing, "validation_s": val_s, "test_s": test_s})
+    known = [r["test_s"] for r in out if r["test_s"] is not None]
+    return {"validation_target": val_target, "test_target": test_target, "tasks": out,
+            "validation_s": sum(r["validation_s"] for r in out), "test_s": sum(known),
+            "done_s": done}
 
 
 def mpc_horizons(rows) -> dict:

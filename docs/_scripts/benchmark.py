@@ -3,7 +3,8 @@ benchmark results: ``python docs/_scripts/benchmark.py``.
 
 Reads ``agents/pretrained/benchmark.csv`` (the rows of ``python -m agents.benchmark evaluate``),
 ``sdre_tuning.json`` and ``mpc_tuning.json`` beside it; the numbers come from
-``agents.benchmark.report``, this script only writes them. The blocks ``benchmark-curves`` and
+``agents.benchmark.report`` (MPC's episodes against the protocol's: ``mpc_protocol_shortfall``),
+this script only writes them. The blocks ``benchmark-curves`` and
 ``benchmark-compute`` of the same page are another command's (the learning curves study).
 """
 from __future__ import annotations
@@ -20,7 +21,8 @@ else:  # imported as docs._scripts.<page> (the tests)
 
 from agents.benchmark import report as bench_report
 from agents.benchmark.config import MPC, OPTIMAL, REPORT_ORDER
-from agents.benchmark.store import ROUTE_NAMES
+from agents.benchmark.store import ROUTE_NAMES, read_rows
+from agents.control.mpc.defaults import DEFAULT_MPC_VALIDATION_EPISODES
 from agents.evaluation import seeds as seed_ranges
 
 PAGE = "benchmark.md"
@@ -285,6 +287,52 @@ def mpc_tuning_table(mpc_tuning: dict) -> str:
     return "\n".join(lines)
 
 
+def _hours(seconds) -> str:
+    return "-" if seconds is None else f"{seconds / 3600:.2f}"
+
+
+def mpc_protocol_table(short: dict) -> str:
+    """MPC's validation and test episodes per task against the protocol's targets, the IPOPT
+    time the missing ones would take, and why the rows fall short
+    (``agents.benchmark.report.mpc_protocol_shortfall``)."""
+    val_t, test_t = short["validation_target"], short["test_target"]
+    lines = [f"| task | validation episodes per horizon (target {val_t} each) | chosen horizon | "
+             f"test episodes (target {test_t}) | validation episodes missing | test episodes "
+             "missing | IPOPT core-h to the targets (validation + test) |",
+             "|---|---|---:|---:|---:|---:|---:|"]
+    for r in short["tasks"]:
+        per = ", ".join(f"{h}: {n}" for h, n in sorted(r["validation"].items())) or "-"
+        both = (None if r["test_s"] is None else r["validation_s"] + r["test_s"])
+        lines.append(f"| {r['task']} | {per} | {r['chosen_horizon'] or '-'} | "
+                     f"{r['test_episodes']} | {r['validation_missing']} | {r['test_missing']} | "
+                     f"{_hours(both)} ({_hours(r['validation_s'])} + {_hours(r['test_s'])}) |")
+    tasks = short["tasks"]
+    behind = [r for r in tasks if r["validation_missing"] or r["test_missing"]]
+    if not behind:
+        return "\n".join(lines) + "\n\nMPC's rows meet the protocol's episode counts on every task."
+    missing_v = sum(r["validation_missing"] for r in tasks)
+    missing_t = sum(r["test_missing"] for r in tasks)
+    total = short["validation_s"] + short["test_s"]
+    return "\n".join(lines) + (
+        f"\n\n**MPC's rows fall short of the protocol** (at least {val_t} validation episodes "
+        f"per horizon, {test_t} test episodes per task) on {len(behind)} of {len(tasks)} tasks: "
+        f"{missing_v} validation and {missing_t} test episodes are missing. Why: MPC solves one "
+        "NLP per control step, minutes of IPOPT time per episode (the solver table above), and "
+        "the committed tuning ran the default `--mpc-validation-episodes` "
+        f"({DEFAULT_MPC_VALIDATION_EPISODES}) while the test rows stopped where the compute "
+        f"given to them ran out. Running the missing episodes would take about {total / 3600:.1f} "
+        f"core-hours of IPOPT time ({short['validation_s'] / 3600:.1f} validation + "
+        f"{short['test_s'] / 3600:.1f} test), on top of the {short['done_s'] / 3600:.1f} h the "
+        "committed MPC episodes took: estimated from the committed per-episode times, each "
+        "horizon's validation IPOPT time per episode (`mpc_tuning.json`, `solve_s` / "
+        "`validation_episodes`) and the mean `solver_s` of the task's MPC test rows "
+        "(`benchmark.csv`); machine-dependent, one core per episode, IPOPT time only (the env "
+        "steps beside it are not counted). The estimate keeps the chosen horizons: more "
+        "validation episodes may choose another, whose test episodes would all run anew. Until "
+        "then MPC's means are over fewer starts than the protocol asks (the tables state each "
+        "row's episode count).")
+
+
 def _below_reference(tasks, policies, reference: str = "sdre_tuned") -> str:
     """``Mean below tuned SDRE's: PD on 6 of 10 tasks, ...``, counted from the rows."""
     parts = []
@@ -342,7 +390,8 @@ def headline(csv_path, n_boot: int = 2000) -> str:
 def write_docs(rep: dict, tuning: dict | None, command: str, root=None,
                csv_path=None, mpc_tuning: dict | None = None) -> Path:
     """Rewrite the generated blocks of ``docs/benchmark.md`` (and, given the CSV, the README's
-    ``benchmark-headline`` block) under ``root`` (default: this repository)."""
+    ``benchmark-headline`` block and the MPC protocol table, ``benchmark-mpc-protocol``) under
+    ``root`` (default: this repository)."""
     root = blocks.ROOT if root is None else Path(root)
     note = f"Generated by `{command}`."
     if csv_path is not None:
@@ -370,6 +419,9 @@ def write_docs(rep: dict, tuning: dict | None, command: str, root=None,
     blocks.update_doc(PAGE, "benchmark-solvers",
                       f"{note}\n\n{rep['solvers']}{mpc_tune}" + (f"\n\n{compute}" if compute else ""),
                       root=root)
+    short = ("(no CSV given)" if csv_path is None else mpc_protocol_table(
+        bench_report.mpc_protocol_shortfall(read_rows(csv_path), mpc_tuning)))
+    blocks.update_doc(PAGE, "benchmark-mpc-protocol", f"{note}\n\n{short}", root=root)
     return root / "docs" / PAGE
 
 
