@@ -70,11 +70,11 @@ def full_terms_a(r, theta1, theta2, l1, r_dot, nu_dot, theta1_dot, theta2_dot, l
     y3 = l1**2 + y0 + y1*y2
     y4 = c2*l2
     d_A = y0
-    g_A = (1 + k[1]/d_A)/(d_A*sqrt(d_A))
+    g_A = 1/(d_A*sqrt(d_A)) if k[1] == 0.0 else (1 + k[1]/d_A)/(d_A*sqrt(d_A))
     d_B = y3
-    g_B = (1 + k[1]/d_B)/(d_B*sqrt(d_B))
+    g_B = 1/(d_B*sqrt(d_B)) if k[1] == 0.0 else (1 + k[1]/d_B)/(d_B*sqrt(d_B))
     d_D = 2*l1*l2*s1*s2 + l2**2 + y1*y4 + 2*y2*y4 + y3
-    g_D = (1 + k[1]/d_D)/(d_D*sqrt(d_D))
+    g_D = 1/(d_D*sqrt(d_D)) if k[1] == 0.0 else (1 + k[1]/d_D)/(d_D*sqrt(d_D))
     x0 = l1*k[3]
     x1 = s1*x0
     x2 = l2*k[4]
@@ -166,9 +166,9 @@ def reduced_terms_a(theta1, theta2, l1, theta1_dot, theta2_dot, l1_dot, k):
     y1 = l1**2 + y0*k[12] + k[13]
     y2 = c2*l2
     d_B = y1
-    g_B = (1 + k[1]/d_B)/(d_B*sqrt(d_B))
+    g_B = 1/(d_B*sqrt(d_B)) if k[1] == 0.0 else (1 + k[1]/d_B)/(d_B*sqrt(d_B))
     d_D = 2*l1*l2*s1*s2 + l2**2 + 2*y0*y2 + y1 + y2*k[12]
-    g_D = (1 + k[1]/d_D)/(d_D*sqrt(d_D))
+    g_D = 1/(d_D*sqrt(d_D)) if k[1] == 0.0 else (1 + k[1]/d_D)/(d_D*sqrt(d_D))
     x0 = c1*c2
     x1 = s1*s2
     x2 = l2*k[4]
@@ -236,11 +236,11 @@ def full_terms_c(r, theta1, theta2, l1, r_dot, nu_dot, theta1_dot, theta2_dot, l
     y9 = y6 + y7*k[26] + y8*k[23]
     y10 = y0*k[28] + y2*k[27]
     d_A = y0*k[24] + y2*k[22] + y4*k[25] + y5*k[25] + y9
-    g_A = (1 + k[1]/d_A)/(d_A*sqrt(d_A))
+    g_A = 1/(d_A*sqrt(d_A)) if k[1] == 0.0 else (1 + k[1]/d_A)/(d_A*sqrt(d_A))
     d_B = y10 + y4*k[29] + y5*k[29] + y9
-    g_B = (1 + k[1]/d_B)/(d_B*sqrt(d_B))
+    g_B = 1/(d_B*sqrt(d_B)) if k[1] == 0.0 else (1 + k[1]/d_B)/(d_B*sqrt(d_B))
     d_D = y10 + y4*k[31] + y5*k[31] + y6 + y7*k[32] + y8*k[30]
-    g_D = (1 + k[1]/d_D)/(d_D*sqrt(d_D))
+    g_D = 1/(d_D*sqrt(d_D)) if k[1] == 0.0 else (1 + k[1]/d_D)/(d_D*sqrt(d_D))
     x0 = l1**2*k[34]
     x1 = l2**2*k[36]
     x2 = c1*c2
@@ -336,11 +336,11 @@ def reduced_terms_c(theta1, theta2, l1, theta1_dot, theta2_dot, l1_dot, k):
     y6 = y2*k[60] + y5*k[26] + k[13]
     y7 = y0*k[28] + y1*k[61]
     d_A = y0*k[24] + y1*k[59] + y3*k[25] + y4*k[25] + y6
-    g_A = (1 + k[1]/d_A)/(d_A*sqrt(d_A))
+    g_A = 1/(d_A*sqrt(d_A)) if k[1] == 0.0 else (1 + k[1]/d_A)/(d_A*sqrt(d_A))
     d_B = y3*k[29] + y4*k[29] + y6 + y7
-    g_B = (1 + k[1]/d_B)/(d_B*sqrt(d_B))
+    g_B = 1/(d_B*sqrt(d_B)) if k[1] == 0.0 else (1 + k[1]/d_B)/(d_B*sqrt(d_B))
     d_D = y2*k[62] + y3*k[31] + y4*k[31] + y5*k[32] + y7 + k[13]
-    g_D = (1 + k[1]/d_D)/(d_D*sqrt(d_D))
+    g_D = 1/(d_D*sqrt(d_D)) if k[1] == 0.0 else (1 + k[1]/d_D)/(d_D*sqrt(d_D))
     x0 = c1*c2
     x1 = s1*s2
     x2 = c1*s2
