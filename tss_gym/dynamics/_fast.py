@@ -17,10 +17,11 @@ from . import _generated as _gen
 # plain Python functions, which the models never call (they take the numpy route then).
 _jit = _switch.jit
 _pjit = _switch.jit(parallel=True)
+_ijit = _switch.jit(inline="always")
 # Kinematics (info, rendering, energy checks): exact IEEE arithmetic, no fast-math.
 _kjit = _switch.jit(fastmath=False)
-_full_a, _full_c = _jit(_gen.full_terms_a), _jit(_gen.full_terms_c)
-_reduced_a, _reduced_c = _jit(_gen.reduced_terms_a), _jit(_gen.reduced_terms_c)
+_full_a, _full_c = _ijit(_gen.full_terms_a), _ijit(_gen.full_terms_c)
+_reduced_a, _reduced_c = _ijit(_gen.reduced_terms_a), _ijit(_gen.reduced_terms_c)
 _kin_a, _kin_c = _kjit(_gen.kinematics_a), _kjit(_gen.kinematics_c)
 # Kernels pick the formulation by an integer (0: A, 1: C) rather than taking a function
 # argument: dispatcher arguments cost tens of microseconds per call from Python.
@@ -56,7 +57,7 @@ def _spd_solve(M, b, n):
     return y
 
 
-@_jit
+@_ijit
 def _solve3(m00, m01, m02, m11, m12, m22, b0, b1, b2):
     """Solve the symmetric positive-definite 3x3 system (the Cholesky of :func:`_spd_solve`,
     same arithmetic, unrolled: no allocation)."""
@@ -75,7 +76,7 @@ def _solve3(m00, m01, m02, m11, m12, m22, b0, b1, b2):
     return z0, z1, z2
 
 
-@_jit
+@_ijit
 def _reduced_acc(terms, th1, th2, th1d, th2d, l1, l1d, l1dd, q0, q1, q2, free, k):
     """Accelerations (theta1_ddot, theta2_ddot, l1_ddot) of one reduced state (scalars):
     l1_ddot from the 3x3 solve if ``free``, else the prescribed ``l1dd`` (q2 unused)."""
@@ -107,7 +108,7 @@ def _reduced_deriv(terms, x, Q, l1, l1d, l1dd, free, pars, out):
         out[4], out[5] = l1d, a2
 
 
-@_jit
+@_ijit
 def _reduced_rk4_state(terms, t1, t2, w1, w2, l, ld, q0, q1, q2, prof, h, substeps, free, k):
     """RK4 of one reduced state given as scalars (l, ld, q2 used only if ``free``); prof
     (substeps, 3, 3). Returns the new (theta1, theta2, theta1_dot, theta2_dot,
@@ -203,7 +204,7 @@ def reduced_rk4_parallel(terms, X, Qs, prof, h, substeps, free, pars):
     return out
 
 
-@_jit
+@_ijit
 def _solve5(v, b0, b1, b2, b3, b4):
     """Solve M z = b for the symmetric positive-definite 5x5 M whose upper triangle is
     v[0:15] (row by row, as the generated terms give it): the Cholesky of
@@ -236,7 +237,7 @@ def _solve5(v, b0, b1, b2, b3, b4):
     return z0, z1, z2, z3, z4
 
 
-@_jit
+@_ijit
 def _solve4(v, b0, b1, b2, b3):
     """:func:`_solve5` for the leading 4x4 block of the same M (the prescribed climber)."""
     l00 = np.sqrt(v[0])
@@ -260,7 +261,7 @@ def _solve4(v, b0, b1, b2, b3):
     return z0, z1, z2, z3
 
 
-@_jit
+@_ijit
 def _full_k(terms, y, q, l1, l1d, l1dd, prescribed, k):
     """Derivative (10-tuple) of one full state given as a 10-tuple ``y`` under forces ``q``
     (5-tuple); the climber coordinates replaced by the prescribed (l1, l1d, l1dd) if
@@ -282,7 +283,7 @@ def _full_k(terms, y, q, l1, l1d, l1dd, prescribed, k):
     return (y[5], y[6], y[7], y[8], y9, a0, a1, a2, a3, a4)
 
 
-@_jit
+@_ijit
 def _axpy10(x, c, d):
     """x + c d of two 10-tuples."""
     return (x[0] + c * d[0], x[1] + c * d[1], x[2] + c * d[2], x[3] + c * d[3],
@@ -290,7 +291,7 @@ def _axpy10(x, c, d):
             x[8] + c * d[8], x[9] + c * d[9])
 
 
-@_jit
+@_ijit
 def _full_rk4_state(terms, x, q, prof, h, substeps, prescribed, k):
     """RK4 of one full state given as a 10-tuple ``x`` under forces ``q`` (5-tuple); prof
     (substeps, 3, 3). Returns the new state (10-tuple). The stages live in scalars (tuples),
