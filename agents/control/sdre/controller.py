@@ -435,6 +435,12 @@ class SDREController:
         (the policy's predict on a time-invariant task): :meth:`decide`'s one-call path without
         its batch plumbing where that path applies (a constant reference, a fixed or free
         climber), the same kernel on the same arguments; else :meth:`decide`."""
+        return self.decide_row(x[None]).copy()
+
+    def decide_row(self, X) -> np.ndarray:
+        """:meth:`decide_one` for the state given as one row ``X`` (1, n), C-contiguous; the
+        action (n_act,) is a view of the kernel's output, rewritten by the next call but one."""
+        x = X[0]
         one = self._one
         if one is None:  # built once: whether the path applies, its packed arguments
             one = self._one = (self._fused and self.check == "certificate" and self._static_ref
@@ -453,12 +459,12 @@ class SDREController:
             P0 = self._P_prev
             if P0 is None or P0.shape[0] != 1 or not P0.flags.c_contiguous:
                 P0 = self._P_ref1
-            out = one(x[None], XR, P0)
+            out = one(X, XR, P0)
             if out[9][0] and out[7][0] < one.tol:  # certified: decide's route, one increment
                 self.fallback_counts[ROUTES[min(int(out[11][0]), 2)]] += 1
                 self._P_prev, self._K_prev = out[6], out[12]
-                return out[13][0].copy()
-        return self.decide(np.zeros(1), x[None])[0]
+                return out[13][0]
+        return self.decide(np.zeros(1), X)[0]
 
     def _apply_feedforward(self, fac, Kg):
         e = fac.e

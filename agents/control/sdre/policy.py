@@ -4,7 +4,22 @@ from __future__ import annotations
 
 import numpy as np
 
+from tss_gym import _jit
+
 from .controller import SDREController
+
+
+@_jit.jit(fastmath=False)
+def _decode_row(observation, index, scale, offset, out):
+    """``out[0, index[j]] = observation[j] * scale[j] + offset[j]`` (``TaskSpec.decode``'s
+    arithmetic at t = 0, in float64) for one observation; the other entries of ``out`` are left
+    as they are. False, with ``out`` untouched, if an observation entry is not finite."""
+    for j in range(observation.shape[0]):
+        if not np.isfinite(observation[j]):
+            return False
+    for j in range(index.shape[0]):
+        out[0, index[j]] = np.float64(observation[j]) * scale[j] + offset[j]
+    return True
 
 
 def task_of(env, params=None):
@@ -56,10 +71,13 @@ class SDREPolicy:
         # one observation of a time-invariant task without a target: decoded here (the
         # arithmetic of TaskSpec.decode, t = 0) for the controller's one-state path
         task = self.task
-        index = np.asarray(task.obs_index)
-        self._decode_one = ((index, len(index), task.obs_scale, task.obs_offset, task.state_dim,
-                             (task.obs_dim,), list(index) == list(range(task.state_dim))
-                             and task.obs_dim == len(index))
+        index = np.ascontiguousarray(task.obs_index, dtype=np.int64)
+        k = len(index)
+        self._decode_one = ((index, np.ascontiguousarray(np.broadcast_to(task.obs_scale, (k,)),
+                                                         dtype=float),
+                             np.ascontiguousarray(np.broadcast_to(task.obs_offset, (k,)),
+                                                  dtype=float),
+                             np.zeros((1, task.state_dim)), (task.obs_dim,))
                             if task.time_horizon is None and getattr(task, "target_index", None)
                             is None else None)
 
@@ -84,16 +102,10 @@ class SDREPolicy:
         ``(action, state)`` with ``state`` passed through (the policy is feedback only)."""
         one = self._decode_one
         if one is not None and episode_start is None and not return_info \
-                and type(observation) is np.ndarray and observation.shape == one[5] \
+                and type(observation) is np.ndarray and observation.shape == one[4] \
                 and observation.dtype.kind == "f" \
-                and np.isfinite(observation).all():  # (float32 * float64 computes in float64)
-            index, k, scale, offset, n, _, every_state = one
-            if every_state:
-                x = observation * scale + offset
-            else:
-                x = np.zeros(n)
-                x[index] = observation[:k] * scale + offset
-            return self.controller.decide_one(x).astype(np.float32), state
+                and _decode_row(observation, one[0], one[1], one[2], one[3]):
+            return self.controller.decide_row(one[3]).astype(np.float32), state
         obs = np.asarray(observation, dtype=float)
         if obs.shape[-1:] != (self.observation_dim,) or obs.ndim > 2:
             raise ValueError(f"observation has shape {obs.shape}; expected ({self.observation_dim},) "
