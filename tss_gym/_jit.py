@@ -28,7 +28,10 @@ compiled what first; on a tumbling trajectory that grows to any size. The same h
 compiling and the cache-loading process of ``tests/dynamics/test_numba_cache.py`` differ. The sets
 that keep the bits there (``nsz``, ``arcp`` and ``afn``, with or without ``nnan``/``ninf``;
 ``reassoc`` alone) did not make the RK4 kernels measurably faster: LLVM reassociates only with
-``reassoc`` and ``nsz`` together. With exact IEEE arithmetic every route gives the same bytes for
+``reassoc`` and ``nsz`` together. Splicing the per-state callees into the batch kernels at numba
+IR level (``inline='always'``, one function for LLVM per kernel) does not change that: with
+``{nsz, reassoc, arcp, afn}``, with or without ``contract``, the two processes still differ. It
+is what made exact arithmetic as fast as the earlier fast-math kernels. With exact IEEE arithmetic every route gives the same bytes for
 the same seed (``studies/benchmarks/run.py`` states the switch beside its numbers).
 ``TSS_GYM_FASTMATH=1`` opts in to :data:`FASTMATH_FLAGS`:
 ``contract``, ``afn`` (approximate-function identities), ``arcp`` (reciprocals) and ``nsz``

@@ -5,6 +5,11 @@ The pure-numpy path (``CircularModel.derivative`` / ``FullModel.derivative`` wit
 *same* functions of ``_generated.py`` and perform the same arithmetic per state, so results
 agree to rounding (tests check it). Compiled with the flags of :mod:`tss_gym._jit`; the models
 use them where ``tss_gym._jit.ENABLED`` (numba importable, ``TSS_GYM_NUMBA`` not ``0``).
+
+The per-state callees (generated terms, the SPD solves, accelerations, the RK4 stage loops) are
+spliced into their callers at numba IR level (``inline='always'``): a batch kernel is then one
+function for LLVM, which keeps the stages in registers and schedules across the calls; out of
+line, each stage was a call returning a tuple through memory.
 """
 from __future__ import annotations
 
