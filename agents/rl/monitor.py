@@ -1,9 +1,13 @@
 """What a training run measures of itself: its learning time (:class:`LearningClock`, the
-held-out evaluations left out) and the held-out cost of the current policy every ``eval_freq``
-steps (:func:`make_eval_callback`), printed and kept as the run's learning curve."""
+held-out evaluations left out), the held-out cost of the current policy every ``eval_freq``
+steps (:func:`make_eval_callback`), printed and kept as the run's learning curve, and a caller's
+measurements at fixed step counts (:class:`Milestones`, e.g. a sweep trial's intermediate
+validation costs)."""
 from __future__ import annotations
 
+import dataclasses
 import time
+from typing import Callable
 
 import numpy as np
 
@@ -111,3 +115,48 @@ def make_eval_callback(env_id: str, freq: int, n_episodes: int, timesteps: int, 
             printer(msg, flush=True)
 
     return HeldoutEval()
+
+
+@dataclasses.dataclass(frozen=True)
+class Milestones:
+    """A caller's measurements of the policy at fixed env-step counts.
+
+    At the first rollout start at or past each of ``steps`` (env steps, summed over the vector
+    env's copies), ``measure(model)`` is called, its wall and CPU time booked on the learning
+    clock as evaluation (not learning), then ``report(num_timesteps, value, clock_state)`` with
+    the step count reached, what ``measure`` returned and :meth:`LearningClock.state` after it.
+    Several milestones crossed by one rollout give one measurement. Milestones at or past the
+    run's end are not measured here (the caller measures the finished run itself)."""
+
+    steps: tuple
+    measure: Callable
+    report: Callable
+
+    def __post_init__(self):
+        steps = tuple(sorted(int(s) for s in self.steps))
+        if any(s < 1 for s in steps):
+            raise ValueError(f"Milestones.steps = {self.steps!r}: every entry must be an integer "
+                             "in [1, inf)")
+        object.__setattr__(self, "steps", steps)
+
+
+def make_milestone_callback(milestones: Milestones, clock):
+    """The SB3 callback of :class:`Milestones` on the run's ``clock``."""
+    from stable_baselines3.common.callbacks import BaseCallback
+
+    class MilestoneEval(BaseCallback):
+        def __init__(self):
+            super().__init__(verbose=0)
+            self.pending = list(milestones.steps)
+
+        def _on_rollout_start(self):
+            n_steps = int(self.model.num_timesteps)
+            if self.pending and n_steps >= self.pending[0]:
+                self.pending = [s for s in self.pending if s > n_steps]
+                value = clock.timed_eval(lambda: milestones.measure(self.model))
+                milestones.report(n_steps, value, clock.state())
+
+        def _on_step(self):
+            return True
+
+    return MilestoneEval()

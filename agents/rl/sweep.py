@@ -42,12 +42,9 @@ import tss_gym
 
 from ..evaluation import seeds as seed_ranges
 from ..evaluation.seeds import DEFAULT_VALIDATION_EPISODES
-from ..evaluation.heldout import heldout_costs
-from ..evaluation.loading import algo_class
-from .config import TrainConfig
-from ..control.residual import ResidualSpec
 from .hyperparams import ALGOS, base_algo, get_hyperparams, parse_kv
-from .training import train
+from .sweep_records import export_summary, trial_record, write_sweep_json
+from .sweep_trial import _finished, run_dir, run_trial, trial_dir  # noqa: F401  (the API)
 
 #: Tune search spaces per algorithm (names are agents/rl/hyperparams.yaml keys); the values are
 #: (kind, low, high) with kind 'log' (log-uniform), 'uniform', 'int' or 'choice'.
@@ -59,93 +56,16 @@ SEARCH_SPACES = {
 }
 
 
-def run_dir(out, env_id: str, algo: str, seed: int) -> Path:
-    """The run directory of one trial."""
-    return Path(out).resolve() / "runs" / f"{algo}_{env_id.split('/')[-1]}_seed{int(seed)}"
-
-
-def _finished(run: Path, timesteps: int | None) -> dict | None:
-    """The run's ``run.json`` when it holds a finished run of ``timesteps`` steps, else None."""
-    path = run / "run.json"
-    if not path.exists():
-        return None
-    info = json.loads(path.read_text())
-    if timesteps is not None and int(info.get("num_timesteps", -1)) < int(timesteps):
-        return None
-    return info
-
-
-def run_trial(config: dict) -> dict:
-    """One trial: train (or resume, or reuse a finished run), then the validation cost.
-
-    ``config``: ``env_id``, ``algo``, ``seed``, ``out``; optional ``timesteps`` (None: the
-    yaml's), ``hyperparams`` (overrides of every trial), ``sampled`` (a search's sample, which
-    also names the run directory), ``env_kwargs``, ``validation_episodes``. Returns the metrics
-    (also reported to Tune when run inside a trial)."""
-    import torch
-
-    torch.set_num_threads(1)
-    nice = _set_niceness(config.get("nice"))
-    env_id, algo, seed = config["env_id"], config["algo"], int(config["seed"])
-    sampled = dict(config.get("sampled") or {})
-    overrides = {**dict(config.get("hyperparams") or {}), **sampled}
-    run = run_dir(config["out"], env_id, algo, seed)
-    if sampled:  # a searched sample: its own directory
-        tag = "_".join(f"{k}={sampled[k]:.4g}" if isinstance(sampled[k], float)
-                       else f"{k}={sampled[k]}" for k in sorted(sampled))
-        run = run.with_name(run.name + "_" + tag)
-    hp = get_hyperparams(env_id, algo, overrides)
-    timesteps = config.get("timesteps") or hp.get("n_timesteps")
-    seed_ranges.check_training_block(seed, int(hp.get("n_envs", 1)))
-    info = _finished(run, timesteps)
-    reused = info is not None
-    if info is None:
-        _, info = train(TrainConfig(env_id, algo, timesteps, seed, run, hyperparams=overrides,
-                                    env_kwargs=config.get("env_kwargs") or {}, resume=True,
-                                    command=f"python -m agents.sweep (trial {run.name})"),
-                        printer=lambda *a, **k: None)
-    model = algo_class(base_algo(algo), hp.get("algo_class")).load(run / info["model"],
-                                                                   device="cpu")
-    n_val = int(config.get("validation_episodes") or DEFAULT_VALIDATION_EPISODES)
-    residual = ResidualSpec.from_dict(info["residual"]) if info.get("residual") else None
-    costs = heldout_costs(model, env_id, n_val, seed_ranges.VALIDATION.start,
-                          config.get("env_kwargs"), residual=residual)
-    metrics = {"validation_cost": float(costs.mean()), "validation_episodes": n_val,
-               "num_timesteps": int(info["num_timesteps"]), "wall_s": float(info.get("wall_s", 0)),
-               "run_dir": str(run), "reused": reused, "nice": nice}
-    (run / "validation.json").write_text(json.dumps({**metrics, "costs": costs.tolist(),
-                                                     "first_seed": seed_ranges.VALIDATION.start},
-                                                    indent=1))
-    return metrics
-
-
-def _set_niceness(target: int | None) -> int:
-    """Run this thread (the trial's; torch uses one) at niceness ``target`` where the system allows
-    it; returns the niceness it runs at."""
-    if target is not None and os.getpriority(os.PRIO_PROCESS, 0) != int(target):
-        try:
-            os.setpriority(os.PRIO_PROCESS, 0, int(target))
-        except PermissionError:
-            pass  # the record's "nice" shows the trial kept Ray's niceness
-    return os.getpriority(os.PRIO_PROCESS, 0)
-
-
 def _experiment_name(spec: dict) -> str:
     """The Tune experiment of one grid: ``tune_`` + a digest of what defines its trials."""
     digest = hashlib.sha1(json.dumps(spec, sort_keys=True, default=str).encode()).hexdigest()
     return "tune_" + digest[:12]
 
 
-def _merge_records(path: Path, records: list[dict]) -> list[dict]:
-    """This sweep's records plus the other grids' already in ``path``, one per run directory."""
-    mine = {r.get("run_dir") for r in records}
-    old = json.loads(path.read_text()).get("trials", []) if path.exists() else []
-    return [r for r in old if r.get("run_dir") not in mine or r.get("run_dir") is None] + records
-
-
 def _tune_trainable(config):
     from ray import tune
-    tune.report(run_trial(config))
+    # each milestone's cost goes to the scheduler (which may stop the trial there) and searcher
+    tune.report(run_trial(config, report=tune.report))
 
 
 def _search_space(algo: str):
@@ -163,12 +83,41 @@ def _search_space(algo: str):
     return space
 
 
+def _space_spec(algo: str) -> dict:
+    """The search space of ``algo`` as recorded: ``{key: [kind, low, high]}`` or
+    ``{key: ["choice", [values]]}``."""
+    return {k: [kind, *args] if kind != "choice" else [kind, list(args[0])]
+            for k, (kind, *args) in SEARCH_SPACES[base_algo(algo)].items()}
+
+
+def search_milestones(timesteps: int, grace: int | None = None, factor: float = 3) -> list[int]:
+    """The env-step counts at which a search's trial is scored on the validation seeds before its
+    end (and may be pruned): ASHA's rungs ``grace * factor**k`` below ``timesteps``; ``grace``
+    default ``timesteps / factor**2`` (two rungs)."""
+    if not factor > 1:
+        raise ValueError(f"prune_factor = {factor!r} must be a number in (1, inf)")
+    grace = int(-(-timesteps // factor ** 2)) if grace is None else int(grace)
+    if not 1 <= grace < timesteps:
+        raise ValueError(f"prune_grace = {grace!r} must be an integer in [1, {timesteps}) "
+                         f"(env steps, below the trial's {timesteps})")
+    from math import ceil
+    out, k = [], 0
+    while grace * factor ** k < timesteps:
+        out.append(int(ceil(grace * factor ** k)))
+        k += 1
+    return out
+
+
 def sweep(env_ids, algos, seeds, out, timesteps: int | None = None, search: str | None = None,
           samples: int = 8, cpus_per_trial: float = 1.0, address: str | None = None,
           validation_episodes: int = DEFAULT_VALIDATION_EPISODES, env_kwargs: dict | None = None,
-          hyperparams: dict | None = None, verbose: int = 1) -> list[dict]:
+          hyperparams: dict | None = None, verbose: int = 1, prune: bool = True,
+          prune_grace: int | None = None, prune_factor: float = 3,
+          max_concurrent: int | None = None) -> list[dict]:
     """Run the trials on Ray Tune (see the module doc); returns every trial's record.
-    ``hyperparams``: overrides applied to every trial (on top of the yaml's)."""
+    ``hyperparams``: overrides applied to every trial (on top of the yaml's). Search mode:
+    ``prune`` (ASHA on the milestones of :func:`search_milestones` with ``prune_grace``,
+    ``prune_factor``); ``max_concurrent``: trials at once (None: as the CPUs allow)."""
     import ray
     from ray import tune
 
@@ -176,35 +125,65 @@ def sweep(env_ids, algos, seeds, out, timesteps: int | None = None, search: str 
     out.mkdir(parents=True, exist_ok=True)
     for s in seeds:
         seed_ranges.TRAINING.check(int(s), 1, what=f"sweep seed {s}")
+    if max_concurrent is not None and int(max_concurrent) < 1:
+        raise ValueError(f"max_concurrent = {max_concurrent!r} must be None or an integer in "
+                         "[1, inf)")
     base = {"out": str(out), "timesteps": timesteps, "validation_episodes": validation_episodes,
             "env_kwargs": env_kwargs or None, "hyperparams": hyperparams or None}
-    name = _experiment_name({**base, "env_ids": list(env_ids), "algos": list(algos),
-                             "seeds": [int(s) for s in seeds], "search": search,
-                             "samples": int(samples) if search else None})
-    base["nice"] = os.getpriority(os.PRIO_PROCESS, 0)
+    defining = {**base, "env_ids": list(env_ids), "algos": list(algos),
+                "seeds": [int(s) for s in seeds], "search": search,
+                "samples": int(samples) if search else None}
+    spec = {"mode": "grid" if search is None else "search", "env_ids": list(env_ids),
+            "algos": list(algos), "seeds": [int(s) for s in seeds], "timesteps": timesteps,
+            "validation_episodes": int(validation_episodes),
+            "validation_first_seed": seed_ranges.VALIDATION.start,
+            "env_kwargs": env_kwargs or None, "hyperparams": hyperparams or None}
+    scheduler = None
     if search is None:
         space = {**base, "env_id": tune.grid_search(list(env_ids)),
                  "algo": tune.grid_search(list(algos)), "seed": tune.grid_search(list(seeds))}
-        tune_config = tune.TuneConfig(max_concurrent_trials=None)
     elif search == "optuna":
         from ray.tune.search.optuna import OptunaSearch
         if len(env_ids) != 1 or len(algos) != 1:
             raise ValueError("--search optuna tunes one (task, algorithm) at a time: give one "
                              "--env and one --algo")
+        max_t = int(timesteps or get_hyperparams(env_ids[0], algos[0],
+                                                 hyperparams or {})["n_timesteps"])
+        milestones = search_milestones(max_t, prune_grace, prune_factor)
+        defining["pruning"] = [bool(prune), milestones]
+        spec.update({"searcher": "optuna", "samples": int(samples), "searcher_seed": int(seeds[0]),
+                     "timesteps": max_t, "space": _space_spec(algos[0]), "milestones": milestones,
+                     "pruning": {"scheduler": "ASHA", "time_attr": "num_timesteps",
+                                 "grace_period": milestones[0], "reduction_factor": prune_factor,
+                                 "max_t": max_t} if prune else None})
         space = {**base, "env_id": env_ids[0], "algo": algos[0], "seed": int(seeds[0]),
-                 "sampled": _search_space(algos[0])}
-        tune_config = tune.TuneConfig(search_alg=OptunaSearch(seed=int(seeds[0])),
-                                      metric="validation_cost", mode="min",
-                                      num_samples=int(samples))
+                 "milestones": milestones, "sampled": _search_space(algos[0])}
     else:
         raise ValueError(f"search = {search!r} is not one of None, 'optuna'")
+    name = _experiment_name(defining)
+    base["nice"] = os.getpriority(os.PRIO_PROCESS, 0)
+    space["nice"] = base["nice"]
+    if search is None:
+        tune_config = tune.TuneConfig(max_concurrent_trials=max_concurrent)
+    else:
+        if prune:
+            from .tune_scheduler import ResumableASHA
+            scheduler = ResumableASHA(out / name / "pruning_state.json", time_attr="num_timesteps",
+                                      max_t=max_t, grace_period=milestones[0],
+                                      reduction_factor=prune_factor)
+        tune_config = tune.TuneConfig(search_alg=OptunaSearch(seed=int(seeds[0])),
+                                      scheduler=scheduler, metric="validation_cost", mode="min",
+                                      num_samples=int(samples),
+                                      max_concurrent_trials=max_concurrent)
     if not ray.is_initialized():
         if address:
             ray.init(address=address, include_dashboard=False, log_to_driver=verbose > 1)
         else:
             ray.init(num_cpus=os.cpu_count(), include_dashboard=False, log_to_driver=verbose > 1)
     trainable = tune.with_resources(_tune_trainable, {"cpu": float(cpus_per_trial)})
-    if search is None and tune.Tuner.can_restore(str(out / name)):
+    if tune.Tuner.can_restore(str(out / name)):
+        # a search's restore brings back its searcher (Optuna's study: what it sampled and
+        # learnt) and its scheduler's rungs (tune_scheduler); finished trials are not rerun
         tuner = tune.Tuner.restore(str(out / name), trainable, resume_unfinished=True,
                                    resume_errored=True)
     else:
@@ -213,24 +192,10 @@ def sweep(env_ids, algos, seeds, out, timesteps: int | None = None, search: str 
                                                      verbose=verbose))
     t0 = time.time()
     grid = tuner.fit()
-    records = []
-    for result in grid:
-        rec = {"error": None if result.error is None else repr(result.error)}
-        cfg = result.config or {}
-        rec.update({k: cfg.get(k) for k in ("env_id", "algo", "seed", "sampled")})
-        rec.update(result.metrics or {})
-        records.append({k: v for k, v in rec.items() if not k.startswith(("time_", "config"))
-                        and k not in ("timestamp", "date", "hostname", "node_ip", "pid",
-                                      "training_iteration", "done", "trial_id", "experiment_tag",
-                                      "checkpoint_dir_name", "should_checkpoint",
-                                      "iterations_since_restore")})
-    records.sort(key=lambda r: (str(r.get("env_id")), str(r.get("algo")), r.get("seed") or 0,
-                                str(r.get("sampled"))))
-    merged = _merge_records(out / "sweep.json", records)
-    merged.sort(key=lambda r: (str(r.get("env_id")), str(r.get("algo")), r.get("seed") or 0,
-                               str(r.get("sampled"))))
-    (out / "sweep.json").write_text(json.dumps({"elapsed_s": round(time.time() - t0, 1),
-                                                "trials": merged}, indent=1, default=str))
+    records = sorted((trial_record(result, name) for result in grid),
+                     key=lambda r: (str(r.get("env_id")), str(r.get("algo")), r.get("seed") or 0,
+                                    str(r.get("sampled"))))
+    write_sweep_json(out, records, name, spec, time.time() - t0)
     return records
 
 
@@ -246,23 +211,45 @@ def main(argv=None) -> int:
     ap.add_argument("--search", choices=("optuna",), default=None,
                     help="hyperparameter search with Tune's Optuna searcher (one --env/--algo)")
     ap.add_argument("--samples", type=int, default=8, help="searched trials (--search)")
+    ap.add_argument("--prune", action=argparse.BooleanOptionalAction, default=True,
+                    help="--search: stop trials that are worse than the others at a milestone "
+                         "(Tune's ASHA; --no-prune trains every trial to its end)")
+    ap.add_argument("--prune-grace", type=int, default=None, metavar="STEPS",
+                    help="--search: the first milestone, env steps (default: timesteps / "
+                         "factor**2)")
+    ap.add_argument("--prune-factor", type=float, default=3,
+                    help="--search: the milestones' ratio, ASHA's reduction factor (keeps the "
+                         "best 1/factor at each)")
+    ap.add_argument("--max-concurrent", type=int, default=None,
+                    help="trials at once (default: as many as the CPUs allow)")
     ap.add_argument("--cpus-per-trial", type=float, default=1.0)
     ap.add_argument("--address", default=None, help="Ray cluster address (default: this machine)")
     ap.add_argument("--validation-episodes", type=int, default=DEFAULT_VALIDATION_EPISODES)
     ap.add_argument("--env-kwargs", nargs="*", default=[], metavar="KEY=VALUE")
     ap.add_argument("--hyperparams", nargs="*", default=[], metavar="KEY=VALUE",
                     help="overrides of every trial (on top of agents/rl/hyperparams.yaml)")
+    ap.add_argument("--export", default=None, metavar="FILE.json",
+                    help="write the compact summary of the sweep in --out to FILE.json and stop "
+                         "(nothing is trained; docs/data/tuning/ holds the committed ones)")
     args = ap.parse_args(argv)
+    if args.export:
+        print(f"wrote {export_summary(args.out, args.export)}")
+        return 0
     env_ids = args.env or sorted(tss_gym.ENV_IDS)
     records = sweep(env_ids, args.algo, args.seeds, args.out, args.timesteps, args.search,
                     args.samples, args.cpus_per_trial, args.address, args.validation_episodes,
-                    parse_kv(args.env_kwargs) or None, parse_kv(args.hyperparams) or None)
+                    parse_kv(args.env_kwargs) or None, parse_kv(args.hyperparams) or None,
+                    prune=args.prune, prune_grace=args.prune_grace,
+                    prune_factor=args.prune_factor, max_concurrent=args.max_concurrent)
     failed = [r for r in records if r.get("error")]
     for r in records:
-        print(f"{r.get('env_id')} {r.get('algo')} seed {r.get('seed')}: validation cost "
-              f"{r.get('validation_cost', float('nan')):.2f}"
-              + (f"  ERROR {r['error']}" if r.get("error") else ""))
-    print(f"{len(records)} trials, {len(failed)} failed; results in {Path(args.out) / 'sweep.json'}")
+        print(f"{r.get('env_id')} {r.get('algo')} seed {r.get('seed')} {r.get('sampled') or ''}: "
+              f"{r.get('status')} at {r.get('num_timesteps')} steps, validation cost "
+              f"{r.get('validation_cost', float('nan')):.2f}, {r.get('cpu_s', float('nan')):.0f} "
+              "CPU s" + (f"  ERROR {r['error']}" if r.get("error") else ""))
+    pruned = sum(r.get("status") == "pruned" for r in records)
+    print(f"{len(records)} trials, {pruned} pruned, {len(failed)} failed; results in "
+          f"{Path(args.out) / 'sweep.json'}")
     return 1 if failed else 0
 
 

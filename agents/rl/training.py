@@ -17,7 +17,7 @@ from .checkpoints import make_checkpoint_callback, read_checkpoint, write_checkp
 from .config import TrainConfig
 from .guided import residual_spec, warm_start, warmup_steps_of
 from .hyperparams import ALGOS, _merge, base_algo, get_hyperparams, guidance_of, sb3_kwargs
-from .monitor import LearningClock, make_eval_callback
+from .monitor import LearningClock, make_eval_callback, make_milestone_callback
 from .provenance import git_commit_or_reason
 from .residual import make_critic_warmup, make_residual_vec_env, zero_residual_head
 from .vec import make_vec
@@ -31,10 +31,11 @@ class Interrupted(Exception):
         self.num_timesteps = num_timesteps
 
 
-def train(config: TrainConfig, callbacks=None, printer=print):
+def train(config: TrainConfig, callbacks=None, printer=print, milestones=None):
     """Train (or resume) the run ``config`` describes; returns (model, run_info). Saves
     DIR/<algo>_<task>.zip. ``callbacks``: extra SB3 callbacks; ``printer``: where the progress
-    lines go.
+    lines go; ``milestones``: a :class:`~agents.rl.monitor.Milestones`, measurements at fixed
+    step counts whose time is booked as evaluation, like the held-out evaluations'.
 
     ``vec``, ``eval_freq`` and ``eval_episodes`` default to the hyperparameters' (else
     ``"dummy"``, 0 = no periodic evaluation, 20). With ``eval_freq > 0`` the held-out cost is
@@ -161,6 +162,8 @@ def train(config: TrainConfig, callbacks=None, printer=print):
         cb = [ckpt] + list(callbacks or [])
         if warmup_steps > 0:  # knows the steps done: a resumed run stays frozen only until then
             cb.insert(0, make_critic_warmup(warmup_steps))
+        if milestones is not None:  # before the checkpoint, as the held-out evaluations
+            cb.insert(0, make_milestone_callback(milestones, clock))
         if eval_freq > 0:  # before the checkpoint: it then holds the point at its own instant
             cb.insert(0, make_eval_callback(env_id, eval_freq, eval_episodes, timesteps, clock,
                                             task_env_kwargs, c.reference, curve, printer,

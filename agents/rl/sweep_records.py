@@ -1,0 +1,127 @@
+"""The records of :mod:`agents.rl.sweep`: one per trial in ``OUT/sweep.json``, and the compact
+summary of a sweep directory that can be committed (``python -m agents.sweep --out DIR --export
+FILE.json``; ``docs/_scripts/tuning.py`` renders the committed ones).
+
+A trial's ``status``: ``finished`` (trained to its step count and scored), ``pruned`` (stopped by
+the search's scheduler at ``num_timesteps`` steps; its ``validation_cost`` is the last milestone's),
+``error`` (``error`` holds the exception) or ``unfinished`` (no result: the sweep ended first).
+"""
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+from ..evaluation.seeds import VALIDATION
+
+#: Tune's bookkeeping in a result, left out of the records
+_TUNE_KEYS = ("timestamp", "date", "hostname", "node_ip", "pid", "training_iteration", "done",
+              "trial_id", "experiment_tag", "checkpoint_dir_name", "should_checkpoint",
+              "iterations_since_restore", "milestone", "finished")
+SUMMARY_FORMAT = "tss-gym tuning summary 1"
+
+
+def _sort_key(r: dict):
+    return (str(r.get("env_id")), str(r.get("algo")), r.get("seed") or 0, str(r.get("sampled")))
+
+
+def trial_record(result, experiment: str) -> dict:
+    """The ``sweep.json`` record of one Tune ``Result`` of the experiment ``experiment``."""
+    cfg = result.config or {}
+    metrics = dict(result.metrics or {})
+    rec = {"experiment": experiment,
+           "error": None if result.error is None else repr(result.error)}
+    rec.update({k: cfg.get(k) for k in ("env_id", "algo", "seed", "sampled")})
+    rec.update({k: v for k, v in metrics.items()
+                if not k.startswith(("time_", "config")) and k not in _TUNE_KEYS})
+    if rec["error"]:
+        rec["status"] = "error"
+    elif metrics.get("finished"):
+        rec["status"] = "finished"
+    elif "num_timesteps" in metrics:
+        rec["status"] = "pruned"
+    else:
+        rec["status"] = "unfinished"
+    rec["milestones"] = milestone_costs(rec)
+    return rec
+
+
+def milestone_costs(rec: dict) -> list[dict]:
+    """The validation costs of a trial at each milestone reached (``steps``, ``validation_cost``,
+    ``cpu_s``), then the finished run's: read from its run directory."""
+    run = Path(rec["run_dir"]) if rec.get("run_dir") else None
+    points = []
+    if run is not None and (run / "milestones.json").exists():
+        points = [{k: p[k] for k in ("steps", "validation_cost", "cpu_s")}
+                  for p in json.loads((run / "milestones.json").read_text())["points"]]
+    if rec.get("status") == "finished":
+        points.append({"steps": rec["num_timesteps"], "validation_cost": rec["validation_cost"],
+                       "cpu_s": rec.get("cpu_s")})
+    return points
+
+
+def merge_records(path: Path, records: list[dict]) -> list[dict]:
+    """This sweep's records plus the other grids' already in ``path``, one per run directory."""
+    mine = {r.get("run_dir") for r in records}
+    old = json.loads(path.read_text()).get("trials", []) if path.exists() else []
+    merged = [r for r in old if r.get("run_dir") not in mine or r.get("run_dir") is None]
+    return sorted(merged + records, key=_sort_key)
+
+
+def write_sweep_json(out: Path, records: list[dict], experiment: str, spec: dict,
+                     elapsed_s: float):
+    """Rewrite ``out/sweep.json`` with ``records`` (merged with the other experiments') and the
+    experiment's ``spec`` beside the others'."""
+    path = out / "sweep.json"
+    old = json.loads(path.read_text()) if path.exists() else {}
+    experiments = {**old.get("experiments", {}), experiment: spec}
+    path.write_text(json.dumps({"elapsed_s": round(elapsed_s, 1), "experiments": experiments,
+                                "trials": merge_records(path, records)}, indent=1, default=str))
+
+
+def _summary_trial(r: dict) -> dict:
+    return {"run": Path(r["run_dir"]).name if r.get("run_dir") else None,
+            "seed": r.get("seed"), "sampled": r.get("sampled"), "status": r.get("status"),
+            "steps": r.get("num_timesteps"), "cpu_s": r.get("cpu_s"),
+            "validation_cost": r.get("validation_cost"),
+            "milestones": [{"steps": p["steps"], "validation_cost": p["validation_cost"]}
+                           for p in r.get("milestones") or []],
+            "error": r.get("error")}
+
+
+def summary(out) -> dict:
+    """The committable summary of the sweep directory ``out`` (its ``sweep.json``): per
+    experiment its settings (search space, pruning, validation episodes), every trial's sampled
+    values, status, env steps, CPU core-seconds and validation cost at each milestone, and the
+    chosen trial (the finished one of lowest validation cost). No absolute paths."""
+    path = Path(out) / "sweep.json"
+    if not path.exists():
+        raise ValueError(f"--out {out}: no sweep.json there (run the sweep first)")
+    data = json.loads(path.read_text())
+    specs = data.get("experiments", {})
+    names = sorted({r.get("experiment") or "unrecorded" for r in data.get("trials", [])})
+    experiments = []
+    for name in names:
+        trials = [_summary_trial(r) for r in data["trials"]
+                  if (r.get("experiment") or "unrecorded") == name]
+        finished = [t for t in trials if t["status"] == "finished"
+                    and t["validation_cost"] is not None]
+        chosen = min(finished, key=lambda t: t["validation_cost"]) if finished else None
+        counts = {}
+        for t in trials:
+            counts[t["status"]] = counts.get(t["status"], 0) + 1
+        experiments.append({
+            "name": name, **{k: v for k, v in specs.get(name, {}).items() if k != "out"},
+            "trials": trials, "status_counts": counts,
+            "total_steps": sum(int(t["steps"] or 0) for t in trials),
+            "total_cpu_s": round(sum(float(t["cpu_s"] or 0) for t in trials), 1),
+            "chosen": None if chosen is None else chosen["run"]})
+    return {"format": SUMMARY_FORMAT, "validation_first_seed": VALIDATION.start,
+            "experiments": experiments}
+
+
+def export_summary(out, file) -> Path:
+    """Write :func:`summary` of ``out`` to ``file`` (JSON); returns its path."""
+    file = Path(file)
+    file.parent.mkdir(parents=True, exist_ok=True)
+    file.write_text(json.dumps(summary(out), indent=1) + "\n")
+    return file
