@@ -14,15 +14,33 @@ Grid mode (default): every task x algorithm x seed, with the yaml defaults
 (task, algorithm) drawn by Tune's Optuna searcher over :data:`SEARCH_SPACES`, minimising the
 validation cost.
 
-Resources: one trial per core by default (``--cpus-per-trial 1``, ``torch`` one thread); on a
-cluster pass ``--address`` (``ray.init(address=...)``), and the same command fans the trials
-out over its nodes.
+Pruning (search mode): a trial is also scored on the validation seeds at fixed env-step
+milestones of its training (:func:`search_milestones`: ``--prune-grace`` steps, times
+``--prune-factor`` again and again below the trial's steps), each score reported to Tune as it is
+measured; ASHA (:mod:`.tune_scheduler`, ``time_attr`` the env steps) stops a trial whose cost at
+a milestone is worse than all but the best ``1/factor`` of the trials scored there.
+``--no-prune`` trains every trial to its end (the milestones are still scored and recorded).
+The searcher learns from a pruned trial's last milestone cost.
 
-Results: ``OUT/sweep.json`` lists every trial's settings, validation cost, steps, learning wall
-time and run directory; it is rewritten at the end of each sweep, so it is complete however many
-times the sweep was interrupted. Several grids can share one OUT (say PPO first, SAC later): each
-grid is its own Tune experiment (``OUT/tune_<digest of the grid>``), and ``sweep.json`` keeps the
-other grids' trials beside this one's.
+Resuming: the same command started again restores the Tune experiment (``Tuner.restore``),
+grid or search: finished and pruned trials are not rerun, a search keeps its searcher's state
+(Optuna's study: the samples drawn and their results) and its scheduler's rungs, and a trial
+that was running resumes its run's checkpoint and reports its kept milestone scores again
+(:mod:`.sweep_trial`).
+
+Resources: one trial per core by default (``--cpus-per-trial 1``, ``torch`` one thread;
+``--max-concurrent`` caps the trials at once); on a cluster pass ``--address``
+(``ray.init(address=...)``), and the same command fans the trials out over its nodes.
+
+Results: ``OUT/sweep.json`` lists every trial's settings, ``status`` (finished, pruned, error),
+validation cost, env steps, CPU core-seconds (``cpu_s``: process CPU time, see
+:mod:`.sweep_trial`), validation cost at each milestone, learning wall time and run directory,
+and each experiment's settings; it is rewritten at the end of each sweep, so it is complete
+however many times the sweep was interrupted. Several grids can share one OUT (say PPO first,
+SAC later): each grid is its own Tune experiment (``OUT/tune_<digest of the grid>``), and
+``sweep.json`` keeps the other grids' trials beside this one's. ``--export FILE.json`` writes
+the committable summary of an OUT (:mod:`.sweep_records`; ``docs/_scripts/tuning.py`` renders
+the ones in ``docs/data/tuning/``) and trains nothing.
 
 Priority: Ray starts its workers at nice 15, so on a machine doing anything else a trial gets a
 fraction of a core and its recorded wall time means little. A trial runs at the niceness of the

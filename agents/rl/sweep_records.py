@@ -46,16 +46,18 @@ def trial_record(result, experiment: str) -> dict:
 
 
 def milestone_costs(rec: dict) -> list[dict]:
-    """The validation costs of a trial at each milestone reached (``steps``, ``validation_cost``,
-    ``cpu_s``), then the finished run's: read from its run directory."""
+    """The validation costs of a trial at each milestone reached (``milestone``, the ``steps``
+    it was measured at, ``validation_cost``, ``cpu_s``; read from its run directory), then the
+    finished run's (``final`` True)."""
     run = Path(rec["run_dir"]) if rec.get("run_dir") else None
     points = []
     if run is not None and (run / "milestones.json").exists():
-        points = [{k: p[k] for k in ("steps", "validation_cost", "cpu_s")}
+        points = [{k: p[k] for k in ("milestone", "steps", "validation_cost", "cpu_s")}
                   for p in json.loads((run / "milestones.json").read_text())["points"]]
     if rec.get("status") == "finished":
-        points.append({"steps": rec["num_timesteps"], "validation_cost": rec["validation_cost"],
-                       "cpu_s": rec.get("cpu_s")})
+        points.append({"milestone": rec["num_timesteps"], "steps": rec["num_timesteps"],
+                       "validation_cost": rec["validation_cost"], "cpu_s": rec.get("cpu_s"),
+                       "final": True})
     return points
 
 
@@ -83,8 +85,8 @@ def _summary_trial(r: dict) -> dict:
             "seed": r.get("seed"), "sampled": r.get("sampled"), "status": r.get("status"),
             "steps": r.get("num_timesteps"), "cpu_s": r.get("cpu_s"),
             "validation_cost": r.get("validation_cost"),
-            "milestones": [{"steps": p["steps"], "validation_cost": p["validation_cost"]}
-                           for p in r.get("milestones") or []],
+            "milestones": [{k: p[k] for k in ("milestone", "steps", "validation_cost", "final")
+                            if k in p} for p in r.get("milestones") or []],
             "error": r.get("error")}
 
 

@@ -43,6 +43,7 @@ BLOCKS = {
     "benchmark-curves": ("benchmark.md", "python docs/_scripts/curves.py"),
     "benchmark-compute": ("benchmark.md", "python docs/_scripts/curves.py"),
     "robustness": ("robustness.md", "python docs/_scripts/robustness.py"),
+    "tuning": ("tuning.md", "python docs/_scripts/tuning.py"),
 }
 
 

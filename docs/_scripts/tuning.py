@@ -1,0 +1,124 @@
+"""Writes the ``tuning`` block of ``docs/tuning.md``: ``python docs/_scripts/tuning.py``.
+
+Renders the committed summaries of hyperparameter searches, ``docs/data/tuning/*.json`` (each
+written by ``python -m agents.sweep --out DIR --export docs/data/tuning/<name>.json`` from a
+sweep directory): per search its space, pruning and validation settings, every trial's sampled
+values, status, env steps, CPU core-seconds and validation cost at each milestone, and the chosen
+trial. With no summary committed the block says so.
+"""
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+from blocks import ROOT, page_arguments, repository_root, write_blocks
+
+DATA = Path("docs") / "data" / "tuning"  # relative to the repository
+PAGE, BLOCK = "tuning.md", "tuning"
+FORMAT = "tss-gym tuning summary 1"  # agents.rl.sweep_records.SUMMARY_FORMAT
+EMPTY = ("No searches committed yet: `docs/data/tuning/` holds no summary. Run a search "
+         "(`python -m agents.sweep --search optuna --env ID --algo ALGO --out DIR`), export it "
+         "(`python -m agents.sweep --out DIR --export docs/data/tuning/<name>.json`), commit the "
+         "file and rerun `python docs/_scripts/tuning.py`.")
+
+
+def _num(x, digits: int = 4) -> str:
+    if x is None:
+        return "-"
+    if isinstance(x, bool) or not isinstance(x, (int, float)):
+        return str(x)
+    if isinstance(x, int) or float(x).is_integer() and abs(x) >= 1:
+        return f"{int(x):,}"
+    return f"{x:.{digits}g}"
+
+
+def _space_rows(space: dict) -> list[str]:
+    rows = ["| hyperparameter | distribution | range |", "| --- | --- | --- |"]
+    for key, (kind, *args) in sorted(space.items()):
+        what = {"log": "log-uniform", "uniform": "uniform", "int": "integer",
+                "choice": "choice"}.get(kind, kind)
+        rng = (", ".join(_num(v) for v in args[0]) if kind == "choice"
+               else f"[{_num(args[0])}, {_num(args[1])}]")
+        rows.append(f"| `{key}` | {what} | {rng} |")
+    return rows
+
+
+def experiment_text(exp: dict) -> str:
+    """The section of one experiment of a summary."""
+    space = exp.get("space") or {}
+    keys = sorted(space) or sorted({k for t in exp["trials"] for k in (t.get("sampled") or {})})
+    milestones = list(exp.get("milestones") or [])
+    envs, algos = exp.get("env_ids") or ["?"], exp.get("algos") or ["?"]
+    head = [f"**{', '.join(e.split('/')[-1] for e in envs)}, {', '.join(algos)}** "
+            f"(experiment `{exp['name']}`, {exp.get('mode', 'unrecorded mode')})", ""]
+    facts = []
+    if exp.get("mode") == "search":
+        facts.append(f"{exp.get('searcher')} searcher (seed {exp.get('searcher_seed')}), "
+                     f"{exp.get('samples')} samples of {_num(exp.get('timesteps'))} env steps")
+        prune = exp.get("pruning")
+        facts.append("pruning: none" if not prune else
+                     f"pruning: {prune['scheduler']} on `{prune['time_attr']}`, reduction factor "
+                     f"{_num(prune['reduction_factor'])}, milestones "
+                     f"{', '.join(_num(m) for m in milestones)} steps")
+    if exp.get("validation_episodes"):
+        facts.append(f"validation: {exp['validation_episodes']} episodes from reset seed "
+                     f"{_num(exp.get('validation_first_seed'))}")
+    if exp.get("hyperparams"):
+        facts.append("overrides of every trial: " + ", ".join(
+            f"`{k}={v}`" for k, v in sorted(exp["hyperparams"].items())))
+    if exp.get("env_kwargs"):
+        facts.append("task settings: " + ", ".join(
+            f"`{k}={v}`" for k, v in sorted(exp["env_kwargs"].items())))
+    lines = head + ([("; ".join(facts)) + ".", ""] if facts else [])
+    if space:
+        lines += _space_rows(space) + [""]
+    cols = (["trial"] + [f"`{k}`" for k in keys] + ["status", "env steps", "CPU core-s"]
+            + [f"cost at {_num(m)}" for m in milestones] + ["final cost"])
+    lines += ["| " + " | ".join(cols) + " |",
+              "| --- | " + " | ".join("---:" for _ in cols[1:]) + " |"]
+    for i, t in enumerate(exp["trials"], 1):
+        points = t.get("milestones") or []
+        at = {int(p["milestone"]): p["validation_cost"] for p in points if not p.get("final")}
+        final = [p["validation_cost"] for p in points if p.get("final")]
+        costs = [_num(at.get(int(m))) for m in milestones] + [_num(final[0] if final else None)]
+        mark = " (chosen)" if t.get("run") == exp.get("chosen") else ""
+        sampled = t.get("sampled") or {}
+        lines.append("| " + " | ".join([f"{i}{mark}"] + [_num(sampled.get(k)) for k in keys]
+                                       + [t["status"], _num(t.get("steps")), _num(t.get("cpu_s"), 3)]
+                                       + costs) + " |")
+    counts = ", ".join(f"{n} {s}" for s, n in sorted(exp.get("status_counts", {}).items()))
+    lines += ["", f"{len(exp['trials'])} trials ({counts}); {_num(exp.get('total_steps'))} env "
+              f"steps and {_num(exp.get('total_cpu_s'), 4)} CPU core-seconds in all."]
+    return "\n".join(lines)
+
+
+def render(root=ROOT) -> dict:
+    """{(page, block): content} from the committed summaries under ``root``."""
+    root = Path(root)
+    files = sorted((root / DATA).glob("*.json"))
+    parts = ["Generated by `python docs/_scripts/tuning.py` from `docs/data/tuning/*.json`."]
+    if not files:
+        return {(PAGE, BLOCK): "\n\n".join(parts + [EMPTY]) + "\n"}
+    for f in files:
+        data = json.loads(f.read_text())
+        if data.get("format") != FORMAT:
+            raise ValueError(f"{f}: format {data.get('format')!r}, expected {FORMAT!r}")
+        parts.append(f"### `{f.relative_to(root).as_posix()}`")
+        parts += [experiment_text(exp) for exp in data["experiments"]]
+    parts.append("Cost: the mean over the validation episodes of the deterministic policy (the "
+                 "trial's `validation_cost`); a milestone's cost is measured at the first "
+                 "rollout start at or past that step count. CPU core-s: the trial's process CPU time (training, "
+                 "its evaluations, the final validation; not wall time). A pruned trial stopped "
+                 "at its env steps; the chosen trial is the finished one of lowest final cost.")
+    return {(PAGE, BLOCK): "\n\n".join(parts) + "\n"}
+
+
+def main(argv=None) -> int:
+    args = page_arguments(__doc__.split("\n")[0]).parse_args(argv)
+    root = repository_root(args)
+    return write_blocks(render(root), root)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
