@@ -44,8 +44,10 @@ the ones in ``docs/data/tuning/``) and trains nothing.
 
 Priority: Ray starts its workers at nice 15, so on a machine doing anything else a trial gets a
 fraction of a core and its recorded wall time means little. A trial runs at the niceness of the
-command that started the sweep (``nice`` in its record); where the operating system refuses
-that (lowering niceness needs privileges), the trial keeps Ray's and its record says so.
+command that started the sweep (``nice`` in its record): the Ray this command starts on this
+machine starts its workers so (``RAY_worker_niceness``, unless set); on a cluster the trial sets
+it, and where the operating system refuses that (lowering niceness needs privileges), the trial
+keeps Ray's and its record says so.
 """
 from __future__ import annotations
 
@@ -197,6 +199,9 @@ def sweep(env_ids, algos, seeds, out, timesteps: int | None = None, search: str 
         if address:
             ray.init(address=address, include_dashboard=False, log_to_driver=verbose > 1)
         else:
+            # this machine's Ray starts its workers (the trials, imports included) at this
+            # command's niceness instead of its default 15
+            os.environ.setdefault("RAY_worker_niceness", str(base["nice"]))
             ray.init(num_cpus=os.cpu_count(), include_dashboard=False, log_to_driver=verbose > 1)
     trainable = tune.with_resources(_tune_trainable, {"cpu": float(cpus_per_trial)})
     if tune.Tuner.can_restore(str(out / name)):

@@ -1,0 +1,201 @@
+"""The sweep's search mode: pruning at milestones (ASHA on env steps), resuming after the driver
+is killed (no finished trial retrained, the searcher's state kept), the committable summary and
+its docs page."""
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+pytest.importorskip("ray.tune", reason="the sweep extra (ray[tune]) is not installed")
+
+from agents.evaluation import seeds  # noqa: E402
+from agents.rl.sweep import main as sweep_main, search_milestones  # noqa: E402
+from tests._docs_scripts import load_script  # noqa: E402
+
+ROOT = Path(__file__).resolve().parents[2]
+ENV = "tss_gym/Libration-A-v0"
+STEPS = 2048
+#: a tiny search: 3 trials of 2,048 steps (64 steps a rollout), milestones at 512 and 1,024 steps
+SEARCH = ["--env", ENV, "--algo", "ppo", "--seeds", "0", "--search", "optuna", "--samples", "3",
+          "--timesteps", str(STEPS), "--validation-episodes", "2", "--prune-grace", "512",
+          "--prune-factor", "2", "--max-concurrent", "2", "--env-kwargs", "episode_steps=12",
+          "--hyperparams", "n_envs=4", "n_steps=16", "batch_size=32", "n_epochs=1",
+          "eval_freq=0", "checkpoint_freq=256", "policy_kwargs.net_arch=[8]"]
+
+
+class _Trial:
+    def __init__(self, trial_id):
+        self.trial_id = trial_id
+
+
+def test_search_milestones_are_ashas_rungs_below_the_trial_steps():
+    assert search_milestones(2048, 512, 2) == [512, 1024]
+    assert search_milestones(9000, None, 3) == [1000, 3000]
+    assert search_milestones(1000, 300, 2) == [300, 600]
+    for bad in ({"grace": 0}, {"grace": 2048}, {"factor": 1}):
+        with pytest.raises(ValueError, match="prune_"):
+            search_milestones(2048, bad.get("grace", 512), bad.get("factor", 2))
+
+
+def test_the_pruning_scheduler_keeps_its_rungs_for_a_restored_driver(tmp_path):
+    from ray.tune.schedulers import ASHAScheduler, TrialScheduler
+
+    from agents.rl.tune_scheduler import ResumableASHA
+
+    def scheduler(cls, **kw):
+        s = cls(time_attr="num_timesteps", metric="validation_cost", mode="min", max_t=2048,
+                grace_period=512, reduction_factor=2, **kw)
+        return s
+
+    def result(steps, cost):
+        return {"num_timesteps": steps, "validation_cost": cost}
+
+    state = tmp_path / "state.json"
+    first = scheduler(ResumableASHA, state_path=state)
+    for t in ("a", "b"):
+        first.on_trial_add(None, _Trial(t))
+    assert first.on_trial_result(None, _Trial("a"), result(512, 10.0)) == TrialScheduler.CONTINUE
+    # worse than the only trial scored at the first milestone: stopped there
+    assert first.on_trial_result(None, _Trial("b"), result(512, 12.0)) == TrialScheduler.STOP
+    # a new driver (same state file): the rungs are back (cutoff: the median of 10 and 12), so
+    # a worse trial is stopped at once,
+    # a better one continues, and the pruned trial started again is stopped at its first result
+    second = scheduler(ResumableASHA, state_path=state)
+    for t in ("b", "c", "d"):
+        second.on_trial_add(None, _Trial(t))
+    assert second.on_trial_result(None, _Trial("c"), result(520, 11.5)) == TrialScheduler.STOP
+    assert second.on_trial_result(None, _Trial("d"), result(512, 9.0)) == TrialScheduler.CONTINUE
+    assert second.on_trial_result(None, _Trial("b"), result(512, 12.0)) == TrialScheduler.STOP
+    assert sorted(json.loads(state.read_text())["stopped"]) == ["b", "c"]
+    # what a plain ASHA of a restored driver does: it has forgotten the rungs and lets c run on
+    plain = scheduler(ASHAScheduler)
+    plain.on_trial_add(None, _Trial("c"))
+    assert plain.on_trial_result(None, _Trial("c"), result(520, 11.5)) == TrialScheduler.CONTINUE
+
+
+def _command(out: Path) -> list[str]:
+    return [sys.executable, "-m", "agents.sweep", *SEARCH, "--out", str(out)]
+
+
+def _env() -> dict:
+    return {**os.environ, "PYTHONPATH": str(ROOT), "RAY_DEDUP_LOGS": "0"}
+
+
+def _kill_group(proc: subprocess.Popen, timeout: float = 20.0):
+    """SIGKILL the process, then whatever of its session is left (Ray's processes it started)."""
+    try:
+        os.kill(proc.pid, signal.SIGKILL)
+    except ProcessLookupError:
+        pass
+    proc.wait(timeout=timeout)
+    deadline = time.time() + timeout
+    while time.time() < deadline:
+        try:
+            os.killpg(proc.pid, 0)
+        except ProcessLookupError:
+            return
+        time.sleep(0.5)
+        if time.time() > deadline - timeout / 2:
+            try:
+                os.killpg(proc.pid, signal.SIGKILL)
+            except ProcessLookupError:
+                return
+
+
+def test_a_killed_search_resumes_without_retraining_and_exports(tmp_path):
+    out = tmp_path / "sweep"
+    log = tmp_path / "first_driver.log"
+    with open(log, "w") as sink:
+        proc = subprocess.Popen(_command(out), cwd=ROOT, env=_env(), start_new_session=True,
+                                stdout=sink, stderr=subprocess.STDOUT)
+    try:
+        deadline, first = time.time() + 150, None
+        while first is None:
+            done = sorted((out / "runs").glob("*/validation.json")) if out.exists() else []
+            if done:
+                first = done[0].parent
+            elif proc.poll() is not None or time.time() > deadline:
+                pytest.fail("the search ended or stalled before a trial finished: "
+                            + log.read_text()[-3000:])
+            time.sleep(0.2)
+    finally:
+        _kill_group(proc)
+    stamp = (first / "run.json").stat().st_mtime_ns
+    assert not (out / "sweep.json").exists()  # killed mid-search: nothing recorded yet
+    again = subprocess.run(_command(out), cwd=ROOT, env=_env(), capture_output=True, text=True,
+                           timeout=240)
+    assert again.returncode == 0, again.stderr[-3000:]
+    trials = json.loads((out / "sweep.json").read_text())["trials"]
+    assert len(trials) == 3, trials
+    # the searcher went on from its saved state: three different samples (a fresh searcher with
+    # the same seed would draw the first one again, and its run would be reused)
+    assert len({json.dumps(t["sampled"], sort_keys=True) for t in trials}) == 3
+    assert (first / "run.json").stat().st_mtime_ns == stamp  # not trained again
+    by_dir = {Path(t["run_dir"]).name: t for t in trials}
+    assert by_dir[first.name]["status"] == "finished"
+    for t in trials:
+        assert t["status"] in ("finished", "pruned"), t
+        assert t["cpu_s"] > 0
+        milestones = [p for p in t["milestones"] if not p.get("final")]
+        assert [p["milestone"] for p in milestones] == [512, 1024][:len(milestones)]
+        assert all(p["steps"] >= p["milestone"] for p in milestones)
+        if t["status"] == "pruned":  # stopped at a milestone, its last one
+            assert t["num_timesteps"] < STEPS and t["num_timesteps"] == milestones[-1]["steps"]
+            assert t["validation_cost"] == milestones[-1]["validation_cost"]
+        else:
+            assert t["num_timesteps"] >= STEPS and len(milestones) == 2
+            val = json.loads((Path(t["run_dir"]) / "validation.json").read_text())
+            assert val["first_seed"] == seeds.VALIDATION.start and len(val["costs"]) == 2
+            assert t["milestones"][-1]["validation_cost"] == t["validation_cost"]
+    _export_and_render(out, tmp_path, trials)
+
+
+def _export_and_render(out: Path, tmp_path: Path, trials: list[dict]):
+    """The summary of the search directory, committed into a copy of the docs, rendered."""
+    repo = tmp_path / "repo"
+    summary_path = repo / "docs" / "data" / "tuning" / "libration_a_ppo.json"
+    assert sweep_main(["--out", str(out), "--export", str(summary_path)]) == 0
+    summary = json.loads(summary_path.read_text())
+    assert str(tmp_path) not in summary_path.read_text()  # committable: no local paths
+    (exp,) = summary["experiments"]
+    assert exp["mode"] == "search" and exp["samples"] == 3 and exp["timesteps"] == STEPS
+    assert exp["milestones"] == [512, 1024] and exp["pruning"]["reduction_factor"] == 2
+    assert set(exp["space"]) == {"learning_rate", "n_epochs", "gamma", "ent_coef"}
+    assert len(exp["trials"]) == 3
+    finished = [t for t in trials if t["status"] == "finished"]
+    best = min(finished, key=lambda t: t["validation_cost"])
+    assert exp["chosen"] == Path(best["run_dir"]).name
+    assert exp["total_steps"] == sum(t["num_timesteps"] for t in trials)
+    for t in exp["trials"]:
+        rec = next(r for r in trials if Path(r["run_dir"]).name == t["run"])
+        assert (t["status"], t["steps"], t["cpu_s"], t["sampled"]) == (
+            rec["status"], rec["num_timesteps"], rec["cpu_s"], rec["sampled"])
+        assert [p["validation_cost"] for p in t["milestones"]] == [
+            p["validation_cost"] for p in rec["milestones"]]
+    (repo / "docs" / "tuning.md").write_text("# t\n<!-- BEGIN tuning -->\n<!-- END tuning -->\n")
+    tuning = load_script("tuning")
+    assert tuning.FORMAT == summary["format"]
+    empty = tuning.render(tmp_path)[("tuning.md", "tuning")]
+    assert "No searches committed yet" in empty
+    tuning.main(["--root", str(repo)])
+    page = (repo / "docs" / "tuning.md").read_text()
+    assert "No searches committed yet" not in page
+    rows = [line for line in page.splitlines() if line[:3] in {f"| {i}" for i in range(1, 10)}]
+    assert len(rows) == 3
+    for row, t in zip(rows, exp["trials"]):
+        cells = [c.strip() for c in row.strip("|").split("|")]
+        assert cells[0].endswith("(chosen)") == (t["run"] == exp["chosen"])
+        assert cells[5] == t["status"] and cells[6] == f"{t['steps']:,}"
+        costs = cells[8:]
+        at = {p["milestone"]: p["validation_cost"] for p in t["milestones"] if not p.get("final")}
+        for cell, m in zip(costs[:2], (512, 1024)):
+            assert cell == ("-" if m not in at else f"{at[m]:.4g}")
+        final = [p["validation_cost"] for p in t["milestones"] if p.get("final")]
+        assert costs[2] == (f"{final[0]:.4g}" if final else "-")
