@@ -52,6 +52,7 @@ def _stop(proc: subprocess.Popen, timeout: float = 30.0):
     proc.wait(timeout=timeout)
 
 
+@pytest.mark.cluster
 def test_a_sweep_runs_on_a_ray_cluster_through_its_address(tmp_path):
     port, client_port, agent_port = _free_ports(3)
     temp = tempfile.mkdtemp(prefix="rayh", dir="/tmp")  # short: Ray's socket paths must fit
