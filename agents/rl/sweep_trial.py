@@ -121,7 +121,8 @@ def run_trial(config: dict, report=None) -> dict:
     record = {"validation_episodes": n_val, "first_seed": first_seed, "points": points,
               "missing_milestones": missing}
     run.mkdir(parents=True, exist_ok=True)
-    _write_json(run / "milestones.json", record)
+    if wanted or (run / "milestones.json").exists():  # a grid's trial has none
+        _write_json(run / "milestones.json", record)
 
     def metrics_of(point: dict) -> dict:
         return {"validation_cost": point["validation_cost"], "num_timesteps": point["steps"],
