@@ -2,7 +2,9 @@
 its own temporary directory and ports), one tiny trial run through it, the head always stopped.
 
 Only this test's head is stopped (its process group is killed): ``ray stop`` would stop every
-Ray on the machine."""
+Ray on the machine. It runs when ``TSS_GYM_TEST_CLUSTER=1`` (marker ``cluster``): starting a head,
+a driver and a worker took over a minute on a loaded two-core machine, more than a test of the
+default suite may."""
 from __future__ import annotations
 
 import json
@@ -53,6 +55,9 @@ def _stop(proc: subprocess.Popen, timeout: float = 30.0):
 
 
 @pytest.mark.cluster
+@pytest.mark.skipif(os.environ.get("TSS_GYM_TEST_CLUSTER") != "1",
+                    reason="starts a Ray head (over a minute on a loaded machine): "
+                           "TSS_GYM_TEST_CLUSTER=1 runs it")
 def test_a_sweep_runs_on_a_ray_cluster_through_its_address(tmp_path):
     port, client_port, agent_port = _free_ports(3)
     temp = tempfile.mkdtemp(prefix="rayh", dir="/tmp")  # short: Ray's socket paths must fit
