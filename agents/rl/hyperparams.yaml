@@ -217,12 +217,20 @@ tasks:
     sac: {}
   Suppression-A-v1:             # the -v0 task with the episode clock observed
     sdre_alpha: 3.646e-6
-    ppo: {}
-    sac: {}
+    ppo:                      # full 3,590-step episodes: the observed clock is the time
+      env_kwargs:             # over the episode's horizon, which a shortened training episode
+        episode_steps: null   # would rescale
+    sac:
+      env_kwargs:
+        episode_steps: null
   Suppression-C-v1:
     sdre_alpha: 3.646e-6
-    ppo: {}
-    sac: {}
+    ppo:                      # full 3,590-step episodes: the observed clock is the time
+      env_kwargs:             # over the episode's horizon, which a shortened training episode
+        episode_steps: null   # would rescale
+    sac:
+      env_kwargs:
+        episode_steps: null
   RobustLibration-A-v0:          # single envs only (per-episode truth, sensing): SB3's DummyVecEnv
     sdre_alpha: 0.0
     ppo: {vec: dummy}

@@ -72,7 +72,8 @@ from .sweep_trial import _finished, run_dir, run_trial, trial_dir  # noqa: F401 
 #: (kind, low, high) with kind 'log' (log-uniform), 'uniform', 'int' or 'choice'.
 SEARCH_SPACES = {
     "ppo": {"learning_rate": ("log", 1e-4, 3e-3), "n_epochs": ("int", 3, 15),
-            "gamma": ("uniform", 0.98, 0.999), "ent_coef": ("log", 1e-6, 1e-2)},
+            "gamma": ("uniform", 0.98, 0.9995), "gae_lambda": ("uniform", 0.9, 0.99),
+            "clip_range": ("uniform", 0.1, 0.3), "ent_coef": ("log", 1e-6, 1e-2)},
     "sac": {"learning_rate": ("log", 1e-4, 3e-3), "batch_size": ("choice", (256, 512, 1024)),
             "gamma": ("uniform", 0.98, 0.999), "tau": ("log", 1e-3, 5e-2)},
 }
