@@ -62,8 +62,9 @@ def residual_spec_of(path) -> ResidualSpec | None:
 def load_agent(path, env=None, allow_pickle: bool = False):
     """A policy with SB3's ``predict`` from the zip at ``path``.
 
-    - A shipped file (under ``agents/pretrained``) must match ``MANIFEST.sha256``
-      (:func:`agents.pretrained.manifest.verify`, ``ManifestError`` otherwise).
+    - A shipped file (under ``agents/pretrained``) and the record beside it (``<name>.json``)
+      must match ``MANIFEST.sha256`` (:func:`agents.pretrained.manifest.verify`,
+      ``ManifestError`` otherwise).
     - The zip is rebuilt for acting without unpickling anything
       (:func:`agents.pretrained.sb3_zip.load_for_acting`): loading an agent from elsewhere runs
       none of its code. ``allow_pickle=True`` uses SB3's own load instead, which **executes the
@@ -77,6 +78,8 @@ def load_agent(path, env=None, allow_pickle: bool = False):
         raise ValueError(f"path = {str(path)!r}: no such file")
     if is_shipped(path):
         verify(path)
+        if path.with_suffix(".json").is_file():  # the record can change how the agent acts
+            verify(path.with_suffix(".json"))
     cls = class_of_zip(path)
     model = cls.load(str(path), device="cpu") if allow_pickle else load_for_acting(path, cls, env)
     spec = residual_spec_of(path)

@@ -2,8 +2,9 @@
 
 One line per file, ``<sha256>  <path relative to agents/pretrained>``, the format of
 ``sha256sum``: ``cd agents/pretrained && sha256sum -c MANIFEST.sha256`` checks it without Python.
-Every zip under ``agents/pretrained`` (``seeds/`` included) is listed; :func:`verify` refuses a
-shipped file whose bytes differ from its line, or that has no line.
+Every zip under ``agents/pretrained`` (``seeds/`` included) is listed, and the record beside a
+zip (``<name>.json``, which can change how the agent acts: a residual agent's base) with it;
+:func:`verify` refuses a shipped file whose bytes differ from its line, or that has no line.
 """
 from __future__ import annotations
 
@@ -27,8 +28,10 @@ def sha256(path) -> str:
 
 
 def shipped_files(root=PRETRAINED) -> list[Path]:
-    """Every agent zip under ``root``, sorted."""
-    return sorted(Path(root).rglob("*.zip"))
+    """Every agent zip under ``root`` and the record beside each (``<name>.json``), sorted."""
+    zips = list(Path(root).rglob("*.zip"))
+    records = [z.with_suffix(".json") for z in zips if z.with_suffix(".json").is_file()]
+    return sorted(zips + records)
 
 
 def read_manifest(root=PRETRAINED) -> dict[str, str]:

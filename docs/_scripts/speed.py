@@ -55,7 +55,8 @@ def render_speed(res: dict) -> str:
            + ", ".join(f"`{rev}` ({res['against'][rev]['subject'][:60]}...)" for rev in res["against"])
            + f", each in its own subprocess with `PYTHONPATH` at its checkout (a temporary git "
            f"worktree), {res['rounds']} alternating rounds, best of {res['timings_per_process']} "
-           f"timings per process and of the rounds; {res['wall_s']:.0f} s in all. Rates are CPU "
+           f"timings per process; rate tables: the best of the rounds; {res['wall_s']:.0f} s in "
+           "all. Rates are CPU "
            "seconds of the process (`time.process_time`): the kernels run serially, and on "
            "shared cores wall-clock time would count the waits for a core. Do not edit by hand.",
            "",
@@ -68,10 +69,15 @@ def render_speed(res: dict) -> str:
            "under this load.", ""]
     goals = res.get("goals", [])
     if goals:
-        out += ["**Goals** (same machine, same session):", "",
-                "| goal | measured | target | met |", "| --- | ---: | ---: | :---: |"]
+        out += ["**Goals** (same machine, same session; the measured figure is the median of "
+                "paired ratios, each of two timings taken back to back: per alternating round for "
+                "the vector env, per process for the single env over Pendulum-v1, per interleaved "
+                "repeat for SDRE; the range is their lowest and highest):", "",
+                "| goal | measured (median) | range | pairs | target | met |",
+                "| --- | ---: | ---: | ---: | ---: | :---: |"]
         for g in goals:
             out.append(f"| {g['goal'].replace('tss_gym/', '')} | {g['value']:.2f}x | "
+                       f"{g['low']:.2f}x to {g['high']:.2f}x | {g['n']} | "
                        f"{'>=' if g['at_least'] else '<='} {g['threshold']:.1f}x | "
                        f"{'yes' if g['met'] else '**no**'} |")
         out.append("")

@@ -16,11 +16,12 @@ load. A subprocess times
    :data:`VECTOR_N`.
 
 Rates are CPU time of the process (``time.process_time``; the kernels run serially), best of
-several timings in a process and then best over the rounds: on a machine whose cores other
-processes share, wall-clock time counts the time the process waits for a core, CPU time does
-not (cache and core contention still show, in both sides of a ratio alike). The figures:
-single env / Pendulum-v1 in the same process, and the working tree / a revision (best over
-rounds of each, raw and per Pendulum-v1).
+several timings in a process: on a machine whose cores other processes share, wall-clock time
+counts the time the process waits for a core, CPU time does not (cache and core contention
+still show, in both sides of a ratio alike). The goals use **paired** figures (:func:`paired`):
+per round, the working tree's rate over a revision's (processes back to back) and a single env
+over Pendulum-v1 in the same process, as the median and range over the rounds; the rate tables
+show the best over the rounds of each checkout.
 
 Then, in this process, the SDRE goals (``studies.benchmarks.sdre_speed``): ``SDREPolicy.predict``
 against its compiled decision kernel on the same observation, and ``solve_care`` against scipy's
@@ -186,33 +187,53 @@ def summarize(rounds: dict, labels: list) -> dict:
                             for env_id in ours[kind] if env_id in ref[kind]}
                      for kind in ("single", "single_per_pendulum", "vector",
                                   "vector_per_pendulum")}
-    return {"best": best, "vs": vs}
+    return {"best": best, "vs": vs, "paired": paired(rounds, labels)}
+
+
+def paired(rounds: dict, labels: list) -> dict:
+    """Per-round ratios, the figures the goals use: in round k, the working tree's vector rate
+    over each revision's (processes run back to back, so a slow spell of the machine lands on
+    both or on a neighbour), and each single env over Pendulum-v1 in the same process; their
+    median and range over the rounds. A best over rounds would let one quiet spell decide."""
+    from studies.benchmarks.sdre_speed import spread  # not at the top: workers run this file
+
+    ours = rounds["working tree"]
+    out = {"single_per_pendulum": {
+        env_id: spread(r["single"][env_id] / r["pendulum"] for r in ours)
+        for env_id in ours[0]["single"]}, "vector": {}}
+    for label in labels[1:]:
+        out["vector"][label] = {
+            env_id: spread(o["vector"][env_id] / t["vector"][env_id]
+                           for o, t in zip(ours, rounds[label]))
+            for env_id in ours[0]["vector"] if env_id in rounds[label][0]["vector"]}
+    return out
 
 
 def goals(summary: dict, sdre: dict, reference: str | None) -> list:
     """The goals (module constants) with their figures and whether they hold."""
-    ours = summary["best"]["working tree"]
+    pairs = summary["paired"]
     out = []
-    if reference is not None and reference in summary["vs"]:
+
+    def goal(what, figure, threshold, at_least):
+        v = figure["median"]
+        out.append({"goal": what, "value": v, "low": figure["low"], "high": figure["high"],
+                    "n": figure["n"], "threshold": threshold, "at_least": at_least,
+                    "met": v >= threshold if at_least else v <= threshold})
+    if reference is not None and reference in pairs["vector"]:
         for env_id in GOAL_VECTOR_IDS:
-            v = summary["vs"][reference]["vector"].get(env_id)
-            if v is not None:
-                out.append({"goal": f"vector env, N = {VECTOR_N}, {env_id} / {reference}",
-                            "value": v, "threshold": GOAL_VECTOR, "at_least": True,
-                            "met": v >= GOAL_VECTOR})
+            if env_id in pairs["vector"][reference]:
+                goal(f"vector env, N = {VECTOR_N}, {env_id} / {reference}",
+                     pairs["vector"][reference][env_id], GOAL_VECTOR, True)
     lib = "tss_gym/Libration-A-v0"
-    if lib in ours["single_per_pendulum"]:
-        v = ours["single_per_pendulum"][lib]
-        out.append({"goal": f"single env, {lib} / Pendulum-v1", "value": v,
-                    "threshold": GOAL_SINGLE, "at_least": True, "met": v >= GOAL_SINGLE})
+    if lib in pairs["single_per_pendulum"]:
+        goal(f"single env, {lib} / Pendulum-v1", pairs["single_per_pendulum"][lib], GOAL_SINGLE,
+             True)
     if sdre.get("predict"):
-        v = sdre["predict"]["ratio"]
-        out.append({"goal": "SDREPolicy.predict / its decision kernel, Libration-A", "value": v,
-                    "threshold": GOAL_PREDICT, "at_least": False, "met": v <= GOAL_PREDICT})
+        goal("SDREPolicy.predict / its decision kernel, Libration-A", sdre["predict"]["paired"],
+             GOAL_PREDICT, False)
     if sdre.get("care"):
-        v = sdre["care"]["speedup"]
-        out.append({"goal": "scipy solve_continuous_are / solve_care, 4 states", "value": v,
-                    "threshold": GOAL_CARE, "at_least": True, "met": v >= GOAL_CARE})
+        goal("scipy solve_continuous_are / solve_care, 4 states", sdre["care"]["paired"],
+             GOAL_CARE, True)
     return out
 
 

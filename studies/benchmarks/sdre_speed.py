@@ -171,6 +171,9 @@ def goal_figures(env_id="Libration-A-v0", repeat=5, n_obs=50, seed=0) -> dict:
     """The SDRE goals' figures on ``env_id`` (a closed loop of ``n_obs`` decisions from the
     env's start), interleaved, best of ``repeat`` (CPU time, ``time.process_time``):
 
+    Each figure's ``paired``: the ratio of the two timings of each repeat (back to back), its
+    median and range over the repeats (what the goals use).
+
     - ``predict``: ``SDREPolicy.predict(obs)`` against the compiled decision kernel alone
       (``agents._sdc_fast._decide_kernel``, called with the very arguments ``predict`` passed
       it), per decision, us;
@@ -226,23 +229,34 @@ def goal_figures(env_id="Libration-A-v0", repeat=5, n_obs=50, seed=0) -> dict:
     def run_scipy():
         for k in range(len(A)):
             scipy.linalg.solve_continuous_are(A[k], B[k], ctrl.Q, ctrl.R)
-    best = dict.fromkeys(("predict", "kernel", "ours", "scipy"), np.inf)
     fns = {"predict": run_predict, "kernel": run_kernel, "ours": run_ours, "scipy": run_scipy}
+    times = {name: [] for name in fns}
     for fn in fns.values():
         fn()  # warm-up
     for _ in range(repeat):  # interleaved
         for name, fn in fns.items():
             t0 = time.process_time()
             fn()
-            best[name] = min(best[name], time.process_time() - t0)
+            times[name].append(time.process_time() - t0)
     n = len(observations)
-    us = {k: v / n * 1e6 for k, v in best.items()}
+    us = {k: min(v) / n * 1e6 for k, v in times.items()}
+    # the goals' figures: per repeat, the ratio of two timings taken back to back
+    predict_pairs = spread(p / k for p, k in zip(times["predict"], times["kernel"]))
+    care_pairs = spread(s / o for s, o in zip(times["scipy"], times["ours"]))
     return {"env": env_id, "decisions": n, "repeat": repeat, "clock": "process_time",
             "state_dim": int(ctrl.m),
             "predict": {"predict_us": us["predict"], "kernel_us": us["kernel"],
-                        "ratio": us["predict"] / us["kernel"]},
+                        "ratio": us["predict"] / us["kernel"], "paired": predict_pairs},
             "care": {"ours_us": us["ours"], "scipy_us": us["scipy"],
-                     "speedup": us["scipy"] / us["ours"]}}
+                     "speedup": us["scipy"] / us["ours"], "paired": care_pairs}}
+
+
+def spread(values) -> dict:
+    """Median, low and high of ``values`` (per-repeat ratios)."""
+    v = sorted(float(x) for x in values)
+    n = len(v)
+    median = v[n // 2] if n % 2 else 0.5 * (v[n // 2 - 1] + v[n // 2])
+    return {"median": median, "low": v[0], "high": v[-1], "n": n}
 
 
 def main(argv=None):

@@ -198,7 +198,8 @@ def test_a_residual_run_loads_as_its_policy(tmp_path):
 
 
 def test_shipping_writes_the_manifest(tmp_path):
-    """A shipped run's zip is listed with its bytes in the destination's manifest at once."""
+    """A shipped run's zip and its record are listed with their bytes in the destination's
+    manifest at once."""
     from agents.rl.ship import ship
 
     run = tmp_path / "run"
@@ -209,5 +210,30 @@ def test_shipping_writes_the_manifest(tmp_path):
     (run / "run.json").write_text(json.dumps(record))
     dest = tmp_path / "pretrained"
     shipped = ship(run, dest)
-    assert read_manifest(dest) == {shipped.name: sha256(shipped)}
+    record = shipped.with_suffix(".json")
+    assert read_manifest(dest) == {shipped.name: sha256(shipped), record.name: sha256(record)}
     verify(shipped, dest)
+    verify(record, dest)
+
+
+def test_load_agent_refuses_a_changed_shipped_record(tmp_path, monkeypatch):
+    """The record beside a shipped zip is in the manifest: changing it (a residual agent's base,
+    say) is refused as a changed zip is."""
+    from agents.evaluation import loading
+
+    root = tmp_path / "pretrained"
+    root.mkdir()
+    path = root / "ppo_Libration-A-v0.zip"
+    shutil.copy(ROOT / path.name, path)
+    record = path.with_suffix(".json")
+    shutil.copy(ROOT / record.name, record)
+    manifest.write_manifest(root)
+    assert set(read_manifest(root)) == {path.name, record.name}
+    monkeypatch.setattr(loading, "is_shipped", lambda p: manifest.is_shipped(p, root))
+    monkeypatch.setattr(loading, "verify", lambda p: verify(p, root))
+    assert loading.load_agent(path) is not None
+    info = json.loads(record.read_text())
+    info["residual"] = {"base": "sdre", "alpha": 1.0, "scale": 0.3}
+    record.write_text(json.dumps(info))
+    with pytest.raises(ManifestError, match="ppo_Libration-A-v0.json"):
+        loading.load_agent(path)
