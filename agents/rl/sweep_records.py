@@ -90,11 +90,33 @@ def _summary_trial(r: dict) -> dict:
             "error": r.get("error")}
 
 
-def summary(out) -> dict:
+def reference_costs(env_id: str, n_episodes: int, env_kwargs: dict | None = None) -> dict:
+    """The baselines on the trials' own validation episodes (``reset(seed=VALIDATION.start + i)``,
+    i < ``n_episodes``): SDRE-alpha at the task's alpha of ``hyperparams.yaml`` and the PD law
+    at its default gains, each's mean cost and its per-episode costs, so a search's trials read
+    against what the classical side gets on the same starts."""
+    from ..control.baselines import PDPolicy, make_sdre
+    from ..evaluation.envs import make_env
+    from ..evaluation.heldout import heldout_costs
+    from .hyperparams import sdre_alpha_for
+
+    env = make_env(env_id, env_kwargs)
+    alpha = float(sdre_alpha_for(env_id))
+    out = {}
+    for name, policy in (("sdre_alpha", make_sdre(env, alpha=alpha)), ("pd", PDPolicy(env))):
+        costs = heldout_costs(policy, env_id, n_episodes, VALIDATION.start, env_kwargs)
+        out[name] = {"mean_cost": float(costs.mean()), "costs": [float(c) for c in costs]}
+    out["sdre_alpha"]["alpha"] = alpha
+    return out
+
+
+def summary(out, references: bool = True) -> dict:
     """The committable summary of the sweep directory ``out`` (its ``sweep.json``): per
     experiment its settings (search space, pruning, validation episodes), every trial's sampled
-    values, status, env steps, CPU core-seconds and validation cost at each milestone, and the
-    chosen trial (the finished one of lowest validation cost). No absolute paths."""
+    values, status, env steps, CPU core-seconds and validation cost at each milestone, the
+    chosen trial (the finished one of lowest validation cost), and, for an experiment of one
+    task, the baselines' costs on the same validation episodes (:func:`reference_costs`;
+    ``references=False`` leaves them out). No absolute paths."""
     path = Path(out) / "sweep.json"
     if not path.exists():
         raise ValueError(f"--out {out}: no sweep.json there (run the sweep first)")
@@ -111,8 +133,16 @@ def summary(out) -> dict:
         counts = {}
         for t in trials:
             counts[t["status"]] = counts.get(t["status"], 0) + 1
+        spec = specs.get(name, {})
+        env_ids = sorted({t["env_id"] for t in data["trials"] if t.get("env_id")
+                          and (t.get("experiment") or "unrecorded") == name})
+        refs = None
+        if references and len(env_ids) == 1 and spec.get("validation_episodes"):
+            refs = reference_costs(env_ids[0], int(spec["validation_episodes"]),
+                                   spec.get("env_kwargs") or None)
         experiments.append({
-            "name": name, **{k: v for k, v in specs.get(name, {}).items() if k != "out"},
+            "name": name, **{k: v for k, v in spec.items() if k != "out"},
+            "references": refs,
             "trials": trials, "status_counts": counts,
             "total_steps": sum(int(t["steps"] or 0) for t in trials),
             "total_cpu_s": round(sum(float(t["cpu_s"] or 0) for t in trials), 1),

@@ -90,6 +90,15 @@ def experiment_text(exp: dict) -> str:
     counts = ", ".join(f"{n} {s}" for s, n in sorted(exp.get("status_counts", {}).items()))
     lines += ["", f"{len(exp['trials'])} trials ({counts}); {_num(exp.get('total_steps'))} env "
               f"steps and {_num(exp.get('total_cpu_s'), 4)} CPU core-seconds in all."]
+    refs = exp.get("references")
+    if refs:
+        sd, pd = refs["sdre_alpha"], refs["pd"]
+        chosen = [t for t in exp["trials"] if t.get("run") == exp.get("chosen")]
+        best = (f" The chosen trial's final cost is {chosen[0]['validation_cost'] / sd['mean_cost']:.2f}x "
+                "SDRE-alpha's." if chosen and chosen[0].get("validation_cost") is not None else "")
+        lines += ["", f"The baselines on the same {len(sd['costs'])} validation episodes: "
+                  f"SDRE-alpha (alpha = {_num(sd['alpha'])} 1/s) {_num(sd['mean_cost'])}, the PD "
+                  f"law at its default gains {_num(pd['mean_cost'])} (mean cost).{best}"]
     return "\n".join(lines)
 
 

@@ -199,3 +199,27 @@ def _export_and_render(out: Path, tmp_path: Path, trials: list[dict]):
             assert cell == ("-" if m not in at else f"{at[m]:.4g}")
         final = [p["validation_cost"] for p in t["milestones"] if p.get("final")]
         assert costs[2] == (f"{final[0]:.4g}" if final else "-")
+
+
+def test_reference_costs_are_the_baselines_on_the_validation_starts():
+    """A search summary's baselines: SDRE-alpha and PD on the trials' validation starts, the
+    same numbers as single-env rollouts from those reset seeds (the evaluation's own loop)."""
+    import numpy as np
+
+    from agents import PDPolicy, SDREPolicy
+    from agents.evaluation.envs import make_env
+    from agents.evaluation.rollout import evaluate_policy_on
+    from agents.evaluation.seeds import VALIDATION
+    from agents.rl.hyperparams import sdre_alpha_for
+    from agents.rl.sweep_records import reference_costs
+
+    env_id = "tss_gym/Libration-A-v0"
+    refs = reference_costs(env_id, 2)
+    alpha = sdre_alpha_for(env_id)
+    assert refs["sdre_alpha"]["alpha"] == alpha
+    env = make_env(env_id)
+    for name, policy in (("sdre_alpha", SDREPolicy(env, alpha=alpha)), ("pd", PDPolicy(env))):
+        single = evaluate_policy_on(policy, env_id, 2, VALIDATION.start)
+        want = [e["cost"] for e in single["episodes"]]
+        np.testing.assert_allclose(refs[name]["costs"], want, rtol=1e-9)
+        assert refs[name]["mean_cost"] == np.mean(refs[name]["costs"])
