@@ -220,18 +220,18 @@ tss_gym/FullOrbit-C-v1:
   vf_coef: 0.5
 tss_gym/Suppression-A-v1:
   batch_size: 2048
-  clip_range: 0.2
-  ent_coef: 0.0
+  clip_range: 0.18473
+  ent_coef: 0.0003833
   env_kwargs:
-    episode_steps: 180
-  gae_lambda: 0.95
-  gamma: 0.99
-  learning_rate: 0.001
+    episode_steps: null
+  gae_lambda: 0.94904
+  gamma: 0.99175
+  learning_rate: 0.0006466
   max_grad_norm: 0.5
   n_envs: 128
-  n_epochs: 5
+  n_epochs: 12
   n_steps: 64
-  n_timesteps: 900000.0
+  n_timesteps: 1500000.0
   normalize: dict(norm_obs=False, norm_reward=True)
   policy: MlpPolicy
   policy_kwargs: dict(net_arch=[64, 64], log_std_init=-0.5, activation_fn=nn.ReLU)
@@ -241,7 +241,7 @@ tss_gym/Suppression-C-v1:
   clip_range: 0.2
   ent_coef: 0.0
   env_kwargs:
-    episode_steps: 180
+    episode_steps: null
   gae_lambda: 0.95
   gamma: 0.99
   learning_rate: 0.001

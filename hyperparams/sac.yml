@@ -205,7 +205,7 @@ tss_gym/Suppression-A-v1:
   buffer_size: 300000
   ent_coef: auto
   env_kwargs:
-    episode_steps: 180
+    episode_steps: null
   gamma: 0.995
   gradient_steps: 2
   learning_rate: 0.001
@@ -223,7 +223,7 @@ tss_gym/Suppression-C-v1:
   buffer_size: 300000
   ent_coef: auto
   env_kwargs:
-    episode_steps: 180
+    episode_steps: null
   gamma: 0.995
   gradient_steps: 2
   learning_rate: 0.001

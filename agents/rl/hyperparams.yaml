@@ -220,6 +220,16 @@ tasks:
     ppo:                      # full 3,590-step episodes: the observed clock is the time
       env_kwargs:             # over the episode's horizon, which a shortened training episode
         episode_steps: null   # would rescale
+      # the Optuna search's choice (docs/tuning.md, docs/data/tuning/ppo_Suppression-A-v1.json:
+      # 12 trials, 10 pruned): validation cost 2,817 against SDRE-alpha's 299 on the same 20
+      # starts; the search did not reach SDRE
+      n_timesteps: 1500000
+      learning_rate: 6.466e-4
+      n_epochs: 12
+      gamma: 0.99175
+      gae_lambda: 0.94904
+      clip_range: 0.18473
+      ent_coef: 3.833e-4
     sac:
       env_kwargs:
         episode_steps: null

@@ -225,7 +225,7 @@ def test_report_on_small_csv(tmp_path):
     page.write_text("intro\n" + "".join(f"<!-- BEGIN {b} -->\n<!-- END {b} -->\n" for b in
                                         ("benchmark-tasks", "benchmark-same-episodes",
                                          "benchmark-aggregate", "benchmark-sdre",
-                                         "benchmark-solvers"))
+                                         "benchmark-solvers", "benchmark-mpc-protocol"))
                     + "outro\n")
     fig = tmp_path / "profile.png"
     rep = docs_bench.report(csv_path, n_boot=200, figure=fig)

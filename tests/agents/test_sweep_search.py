@@ -16,7 +16,7 @@ import pytest
 pytest.importorskip("ray.tune", reason="the sweep extra (ray[tune]) is not installed")
 
 from agents.evaluation import seeds  # noqa: E402
-from agents.rl.sweep import main as sweep_main, search_milestones  # noqa: E402
+from agents.rl.sweep import SEARCH_SPACES, main as sweep_main, search_milestones  # noqa: E402
 from tests._docs_scripts import load_script  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -167,7 +167,7 @@ def _export_and_render(out: Path, tmp_path: Path, trials: list[dict]):
     (exp,) = summary["experiments"]
     assert exp["mode"] == "search" and exp["samples"] == 3 and exp["timesteps"] == STEPS
     assert exp["milestones"] == [512, 1024] and exp["pruning"]["reduction_factor"] == 2
-    assert set(exp["space"]) == {"learning_rate", "n_epochs", "gamma", "ent_coef"}
+    assert set(exp["space"]) == set(SEARCH_SPACES["ppo"])
     assert len(exp["trials"]) == 3
     finished = [t for t in trials if t["status"] == "finished"]
     best = min(finished, key=lambda t: t["validation_cost"])
@@ -192,8 +192,9 @@ def _export_and_render(out: Path, tmp_path: Path, trials: list[dict]):
     for row, t in zip(rows, exp["trials"]):
         cells = [c.strip() for c in row.strip("|").split("|")]
         assert cells[0].endswith("(chosen)") == (t["run"] == exp["chosen"])
-        assert cells[5] == t["status"] and cells[6] == f"{t['steps']:,}"
-        costs = cells[8:]
+        k = 1 + len(exp["space"])  # trial, then one column per searched value
+        assert cells[k] == t["status"] and cells[k + 1] == f"{t['steps']:,}"
+        costs = cells[k + 3:]
         at = {p["milestone"]: p["validation_cost"] for p in t["milestones"] if not p.get("final")}
         for cell, m in zip(costs[:2], (512, 1024)):
             assert cell == ("-" if m not in at else f"{at[m]:.4g}")
