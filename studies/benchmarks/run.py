@@ -302,7 +302,7 @@ def main(argv=None):
     sdre = {}
     if not args.no_sdre:
         from studies.benchmarks import sdre_speed
-        sdre = sdre_speed.goal_figures(repeat=2 if args.quick else 5)
+        sdre = sdre_speed.goal_figures(repeat=3 if args.quick else 15)
         print(f"SDRE: predict {sdre['predict']['predict_us']:.1f} us, kernel "
               f"{sdre['predict']['kernel_us']:.1f} us ({sdre['predict']['ratio']:.2f}x); "
               f"solve_care {sdre['care']['ours_us']:.1f} us, scipy {sdre['care']['scipy_us']:.1f} us "
