@@ -36,8 +36,9 @@ Resources: one trial per core by default (``--cpus-per-trial 1``, ``torch`` one 
 Results: ``OUT/sweep.json`` lists every trial's settings, ``status`` (finished, pruned, error),
 validation cost, env steps, CPU core-seconds (``cpu_s``: process CPU time, see
 :mod:`.sweep_trial`), validation cost at each milestone, learning wall time and run directory,
-and each experiment's settings; it is rewritten at the end of each sweep, so it is complete
-however many times the sweep was interrupted. Several grids can share one OUT (say PPO first,
+and each experiment's settings; it is rewritten whenever a trial ends and at the end of each
+sweep, so it holds every ended trial however the sweep was interrupted (and is complete once the
+same command has run to its end), and an interrupted search can be exported. Several grids can share one OUT (say PPO first,
 SAC later): each grid is its own Tune experiment (``OUT/tune_<digest of the grid>``), and
 ``sweep.json`` keeps the other grids' trials beside this one's. ``--export FILE.json`` writes
 the committable summary of an OUT (:mod:`.sweep_records`; ``docs/_scripts/tuning.py`` renders
@@ -65,7 +66,7 @@ from ..evaluation import seeds as seed_ranges
 from ..evaluation.seeds import DEFAULT_VALIDATION_EPISODES
 from ..evaluation.envs import BENCHMARK_IDS
 from .hyperparams import ALGOS, base_algo, get_hyperparams, parse_kv
-from .sweep_records import export_summary, trial_record, write_sweep_json
+from .sweep_records import export_summary, live_records, trial_record, write_sweep_json
 from .sweep_trial import _finished, run_dir, run_trial, trial_dir  # noqa: F401  (the API)
 
 #: Tune search spaces per algorithm (names are agents/rl/hyperparams.yaml keys); the values are
@@ -207,22 +208,57 @@ def sweep(env_ids, algos, seeds, out, timesteps: int | None = None, search: str 
             os.environ.setdefault("RAY_worker_niceness", str(base["nice"]))
             ray.init(num_cpus=os.cpu_count(), include_dashboard=False, log_to_driver=verbose > 1)
     trainable = tune.with_resources(_tune_trainable, {"cpu": float(cpus_per_trial)})
+    t0 = time.time()
+    # sweep.json is written as trials end, so an interrupted sweep (a session's end) leaves
+    # every ended trial recorded and exportable; the end of the sweep rewrites it from Tune's
+    # results
+    write_sweep_json(out, [], name, spec, 0.0)
+    callback = _RecordsOnTrialEnd(out, name, spec, t0)
     if tune.Tuner.can_restore(str(out / name)):
         # a search's restore brings back its searcher (Optuna's study: what it sampled and
         # learnt) and its scheduler's rungs (tune_scheduler); finished trials are not rerun
         tuner = tune.Tuner.restore(str(out / name), trainable, resume_unfinished=True,
                                    resume_errored=True)
+        # the restored run config (and the callback pickled in it) is the stored one; this
+        # sweep's callback (its clock) replaces it where Tune's internals let it
+        local = getattr(tuner, "_local_tuner", None)
+        if getattr(local, "_run_config", None) is not None:
+            local._run_config.callbacks = [callback]
     else:
         tuner = tune.Tuner(trainable, param_space=space, tune_config=tune_config,
                            run_config=tune.RunConfig(name=name, storage_path=str(out),
-                                                     verbose=verbose))
-    t0 = time.time()
+                                                     verbose=verbose, callbacks=[callback]))
     grid = tuner.fit()
     records = sorted((trial_record(result, name) for result in grid),
                      key=lambda r: (str(r.get("env_id")), str(r.get("algo")), r.get("seed") or 0,
                                     str(r.get("sampled"))))
     write_sweep_json(out, records, name, spec, time.time() - t0)
     return records
+
+
+def _records_callback_class():
+    from ray import tune
+
+    class RecordsOnTrialEnd(tune.Callback):
+        """Rewrites ``OUT/sweep.json`` from the experiment's trials whenever one ends."""
+
+        def __init__(self, out, name, spec, t0):
+            self.out, self.name, self.spec, self.t0 = out, name, spec, t0
+
+        def _write(self, trials):
+            write_sweep_json(self.out, live_records(trials, self.name), self.name, self.spec,
+                             time.time() - self.t0)
+
+        def on_trial_complete(self, iteration, trials, trial, **info):
+            self._write(trials)
+
+        def on_trial_error(self, iteration, trials, trial, **info):
+            self._write(trials)
+    return RecordsOnTrialEnd
+
+
+def _RecordsOnTrialEnd(out, name, spec, t0):
+    return _records_callback_class()(out, name, spec, t0)
 
 
 def main(argv=None) -> int:

@@ -9,6 +9,7 @@ the search's scheduler at ``num_timesteps`` steps; its ``validation_cost`` is th
 from __future__ import annotations
 
 import json
+import os
 from pathlib import Path
 
 from ..evaluation.seeds import VALIDATION
@@ -45,6 +46,23 @@ def trial_record(result, experiment: str) -> dict:
     return rec
 
 
+class _TrialView:
+    """A running sweep's Tune ``Trial`` seen as the ``Result`` :func:`trial_record` reads: its
+    config, its last result where Tune has ended it (completed, stopped by the scheduler or
+    errored), else no metrics (``unfinished``)."""
+
+    def __init__(self, trial):
+        ended = trial.status in ("TERMINATED", "ERROR")
+        self.config = trial.config
+        self.metrics = dict(trial.last_result or {}) if ended else {}
+        self.error = (trial.error_file or "error") if trial.status == "ERROR" else None
+
+
+def live_records(trials, experiment: str) -> list[dict]:
+    """The ``sweep.json`` records of a running experiment's Tune trials (:class:`_TrialView`)."""
+    return sorted((trial_record(_TrialView(t), experiment) for t in trials), key=_sort_key)
+
+
 def milestone_costs(rec: dict) -> list[dict]:
     """The validation costs of a trial at each milestone reached (``milestone``, the ``steps``
     it was measured at, ``validation_cost``, ``cpu_s``; read from its run directory), then the
@@ -61,11 +79,13 @@ def milestone_costs(rec: dict) -> list[dict]:
     return points
 
 
-def merge_records(path: Path, records: list[dict]) -> list[dict]:
-    """This sweep's records plus the other grids' already in ``path``, one per run directory."""
+def merge_records(path: Path, records: list[dict], experiment: str | None = None) -> list[dict]:
+    """This sweep's records plus the other grids' already in ``path``, one per run directory;
+    the old records of ``experiment`` itself are replaced by ``records`` (what Tune holds now)."""
     mine = {r.get("run_dir") for r in records}
     old = json.loads(path.read_text()).get("trials", []) if path.exists() else []
-    merged = [r for r in old if r.get("run_dir") not in mine or r.get("run_dir") is None]
+    merged = [r for r in old if (r.get("run_dir") not in mine or r.get("run_dir") is None)
+              and (experiment is None or r.get("experiment") != experiment)]
     return sorted(merged + records, key=_sort_key)
 
 
@@ -76,8 +96,11 @@ def write_sweep_json(out: Path, records: list[dict], experiment: str, spec: dict
     path = out / "sweep.json"
     old = json.loads(path.read_text()) if path.exists() else {}
     experiments = {**old.get("experiments", {}), experiment: spec}
-    path.write_text(json.dumps({"elapsed_s": round(elapsed_s, 1), "experiments": experiments,
-                                "trials": merge_records(path, records)}, indent=1, default=str))
+    text = json.dumps({"elapsed_s": round(elapsed_s, 1), "experiments": experiments,
+                       "trials": merge_records(path, records, experiment)}, indent=1, default=str)
+    tmp = path.with_name(path.name + ".tmp")
+    tmp.write_text(text)
+    os.replace(tmp, path)  # a reader never sees half a file
 
 
 def _summary_trial(r: dict) -> dict:

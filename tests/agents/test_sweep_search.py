@@ -117,10 +117,10 @@ def test_a_killed_search_resumes_without_retraining_and_exports(tmp_path):
                                 stdout=sink, stderr=subprocess.STDOUT)
     try:
         deadline, first = time.time() + 150, None
-        while first is None:
-            done = sorted((out / "runs").glob("*/validation.json")) if out.exists() else []
+        while first is None:  # until sweep.json records a finished trial (written as they end)
+            done = [t for t in _recorded(out) if t["status"] == "finished"]
             if done:
-                first = done[0].parent
+                first = Path(done[0]["run_dir"])
             elif proc.poll() is not None or time.time() > deadline:
                 pytest.fail("the search ended or stalled before a trial finished: "
                             + log.read_text()[-3000:])
@@ -128,7 +128,12 @@ def test_a_killed_search_resumes_without_retraining_and_exports(tmp_path):
     finally:
         _kill_group(proc)
     stamp = (first / "run.json").stat().st_mtime_ns
-    assert not (out / "sweep.json").exists()  # killed mid-search: nothing recorded yet
+    # killed mid-search: the trials that ended are recorded, each once, the others not as ended
+    killed = _recorded(out)
+    assert sum(t["status"] in ("finished", "pruned") for t in killed) >= 1
+    assert {t["status"] for t in killed} <= {"finished", "pruned", "unfinished"}
+    assert len({t["run_dir"] for t in killed if t.get("run_dir")}) == len(
+        [t for t in killed if t.get("run_dir")])
     again = subprocess.run(_command(out), cwd=ROOT, env=_env(), capture_output=True, text=True,
                            timeout=240)
     assert again.returncode == 0, again.stderr[-3000:]
@@ -155,6 +160,14 @@ def test_a_killed_search_resumes_without_retraining_and_exports(tmp_path):
             assert val["first_seed"] == seeds.VALIDATION.start and len(val["costs"]) == 2
             assert t["milestones"][-1]["validation_cost"] == t["validation_cost"]
     _export_and_render(out, tmp_path, trials)
+
+
+def _recorded(out: Path) -> list[dict]:
+    """The trials ``out/sweep.json`` lists now ([] before it exists or while it is written)."""
+    try:
+        return json.loads((out / "sweep.json").read_text())["trials"]
+    except (FileNotFoundError, json.JSONDecodeError, KeyError):
+        return []
 
 
 def _export_and_render(out: Path, tmp_path: Path, trials: list[dict]):
