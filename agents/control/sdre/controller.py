@@ -440,7 +440,6 @@ class SDREController:
     def decide_row(self, X) -> np.ndarray:
         """:meth:`decide_one` for the state given as one row ``X`` (1, n), C-contiguous; the
         action (n_act,) is a view of the kernel's output, rewritten by the next call but one."""
-        x = X[0]
         one = self._one
         if one is None:  # built once: whether the path applies, its packed arguments
             one = self._one = (self._fused and self.check == "certificate" and self._static_ref
@@ -449,16 +448,17 @@ class SDREController:
             self._P_ref1 = np.ascontiguousarray(self.P_ref[None])
             # every state regulated: the factorization point is the constant reference itself
             self._xr_one = (self._xr0_S[None].copy() if len(self.O) == 0
-                            and list(self.S) == list(range(len(x))) else None)
+                            and list(self.S) == list(range(X.shape[1])) else None)
         if one:
             XR = self._xr_one
             if XR is None:
-                xr = x.copy()
+                xr = X[0].copy()
                 xr[self.S] = self._xr0_S
                 XR = xr[None]
             P0 = self._P_prev
-            if P0 is None or P0.shape[0] != 1 or not P0.flags.c_contiguous:
-                P0 = self._P_ref1
+            if P0 is not one.P_out[0] and P0 is not one.P_out[1] and (
+                    P0 is None or P0.shape[0] != 1 or not P0.flags.c_contiguous):
+                P0 = self._P_ref1  # the previous answer was no one-state P: start from P_ref
             out = one(X, XR, P0)
             if out[9][0] and out[7][0] < one.tol:  # certified: decide's route, one increment
                 self.fallback_counts[ROUTES[min(int(out[11][0]), 2)]] += 1
