@@ -230,6 +230,16 @@ tasks:
       gae_lambda: 0.94904
       clip_range: 0.18473
       ent_coef: 3.833e-4
+    ppo_residual:             # the Optuna search's choice (docs/data/tuning/ppo_residual_
+      # Suppression-A-v1.json: 12 trials, 6 pruned): validation cost 365.3 against SDRE-alpha's
+      # 299.2 on the same 20 starts; every trial's cost rose from SDRE's at step 0
+      n_timesteps: 1500000
+      learning_rate: 1.411e-3
+      n_epochs: 14
+      gamma: 0.99908
+      gae_lambda: 0.97192
+      clip_range: 0.19230
+      ent_coef: 1.325e-3
     sac:
       env_kwargs:
         episode_steps: null
