@@ -240,6 +240,16 @@ tasks:
       gae_lambda: 0.97192
       clip_range: 0.19230
       ent_coef: 1.325e-3
+    ppo_bc:                   # the Optuna search's choice (docs/data/tuning/ppo_bc_
+      # Suppression-A-v1.json: 10 trials, 7 pruned): validation cost 696.5 against SDRE-alpha's
+      # 299.2 on the same 20 starts (its best early point: 378.9 at 172k steps)
+      n_timesteps: 1500000
+      learning_rate: 1.073e-3
+      n_epochs: 3
+      gamma: 0.99300
+      gae_lambda: 0.96036
+      clip_range: 0.14208
+      ent_coef: 3.279e-6
     sac:
       env_kwargs:
         episode_steps: null
