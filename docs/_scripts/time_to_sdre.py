@@ -46,6 +46,10 @@ def _spread(values, fmt) -> str:
     return fmt(median) if n == 1 else f"{fmt(median)} [{fmt(v[0])}, {fmt(v[-1])}]"
 
 
+def _ratio(v: float) -> str:
+    return f"{v:.3f}x" if v < 100 else f"{v:.3g}x"
+
+
 def seeds_table(data: dict) -> str:
     """Per (task, algorithm), over its training seeds: the final cost over SDRE's, how many seeds
     reached SDRE's cost, and the learning time and env steps to reach it (median [min, max] over
@@ -61,17 +65,20 @@ def seeds_table(data: dict) -> str:
         for r in data["runs"].values():
             if r["env_id"] == env_id:
                 groups.setdefault(r["algo_class"], []).append(r)
-        for algo, runs in sorted(groups.items()):
+        for algo, every in sorted(groups.items()):
             sd = ref["cost"]
+            runs = [r for r in every if not r.get("failed")]
+            failed = sorted(r["seed"] for r in every if r.get("failed"))
             reach = [first_reach(r["curve"], sd) for r in runs]
             hit = [p for p in reach if p is not None]
+            seeds = ", ".join(str(r["seed"]) for r in sorted(every, key=lambda r: r["seed"]))
             rows.append(
-                f"| {env_id.split('/')[-1]} | {algo} | "
-                f"{', '.join(str(r['seed']) for r in sorted(runs, key=lambda r: r['seed']))} | "
-                f"{sd:.4g} | {_spread([r['curve'][-1]['cost'] / sd for r in runs], '{:.3f}x'.format)} | "
-                f"{len(hit)} of {len(runs)} | {_spread([p['learn_s'] for p in hit], '{:.0f}'.format)} | "
+                f"| {env_id.split('/')[-1]} | {algo} | {seeds}"
+                + (f" (failed: {', '.join(map(str, failed))})" if failed else "") + " | "
+                f"{sd:.4g} | {_spread([r['curve'][-1]['cost'] / sd for r in runs], _ratio)} | "
+                f"{len(hit)} of {len(every)} | {_spread([p['learn_s'] for p in hit], '{:.0f}'.format)} | "
                 f"{_spread([p['learn_cpu_s'] for p in hit if 'learn_cpu_s' in p], '{:.0f}'.format)} | "
-                f"{_spread([p['steps'] for p in hit], '{:,}'.format)} |")
+                f"{_spread([p['steps'] for p in hit], lambda v: f'{round(v):,}')} |")
     return "\n".join(rows)
 
 
@@ -87,6 +94,10 @@ def table(data: dict) -> str:
         ref = data["sdre"].get(env_id)
         for key, r in sorted(data["runs"].items()):
             if r["env_id"] != env_id or ref is None:
+                continue
+            if r.get("failed"):
+                rows.append(f"| {env_id.split('/')[-1]} | {r['algo_class']} (seed {r['seed']}) | "
+                            f"{ref['cost']:.4g} | failed: {r['failed']} | | | | | |")
                 continue
             c, sd = r["curve"], ref["cost"]
             reach, near = first_reach(c, sd), first_reach(c, (1 + WITHIN) * sd)

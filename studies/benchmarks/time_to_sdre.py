@@ -95,8 +95,14 @@ def train_run(env_id: str, algo: str, seed: int, n_episodes: int, eval_freq: int
     before, t = loadavg(), time.time()
     print("$ " + " ".join(cmd[1:]), flush=True)
     proc = subprocess.run(cmd, cwd=ROOT)
-    if proc.returncode != 0:
-        raise RuntimeError(f"train.py exited with {proc.returncode}: {' '.join(cmd)}")
+    if proc.returncode != 0:  # a run that fails is a result: recorded, shown in the tables
+        from agents.rl.hyperparams import get_hyperparams
+        return {"env_id": env_id, "algo": algo, "seed": int(seed),
+                "algo_class": get_hyperparams(env_id, algo).get("algo_class") or algo.upper(),
+                "failed": f"train.py exited with {proc.returncode} (its output above)",
+                "process_s": round(time.time() - t, 1),
+                "command": "python train.py " + " ".join(cmd[2:]),
+                "loadavg_before": before, "loadavg_after": loadavg()}
     info = json.loads((out / "run.json").read_text())
     return {**_entry(info, env_id, algo, seed), "process_s": round(time.time() - t, 1),
             "command": "python train.py " + " ".join(cmd[2:]),
@@ -140,7 +146,7 @@ def plot(data: dict, path: Path, x: str):
     for ax, env_id in zip(axes.flat, ids):
         sd = data["sdre"][env_id]["cost"]
         for r in data["runs"].values():
-            if r["env_id"] != env_id:
+            if r["env_id"] != env_id or r.get("failed"):
                 continue
             xs = [p["learn_s"] if x == "time" else p["steps"] for p in r["curve"]]
             ax.plot(xs, [p["cost"] for p in r["curve"]], marker=".", lw=1,
@@ -218,6 +224,9 @@ def main(argv=None):
                                                       EVAL_FREQ[algo], a.train_args)
                     write_json(data, a.json)
                     r, sd = data["runs"][key], data["sdre"][env_id]["cost"]
+                    if r.get("failed"):
+                        print(f"{key}: FAILED, {r['failed']}", flush=True)
+                        continue
                     print(f"{key}: learning {r['wall_s']:.0f} s, process "
                           f"{r.get('process_s', float('nan')):.0f} s, "
                           f"final cost {r['curve'][-1]['cost']:.4g} (SDRE {sd:.4g}), best "

@@ -43,3 +43,27 @@ def test_a_sweep_run_is_imported_with_its_class_and_marked(tmp_path):
     assert "| TQC (seed 0) |" in row and "60 s / 40 s CPU (20,000 steps)" in row
     assert row.count("60 s / 40 s CPU (20,000 steps)") == 2 and "| 61 s / 41 s CPU (20,000) |" in row
     assert row.endswith("| sweep / sweep |")
+
+
+def test_the_seeds_table_counts_failed_runs_and_spreads_the_others():
+    """Per (task, algorithm): a failed seed is named and counted among the seeds, the others'
+    figures are their median [lowest, highest]."""
+    def run(seed, costs):
+        curve = [{"steps": 1000 * (i + 1), "learn_s": 10.0 * (i + 1), "cost": c}
+                 for i, c in enumerate(costs)]
+        return {"env_id": ENV, "algo": "ppo", "algo_class": "PPO", "seed": seed, "curve": curve}
+    data = {"sdre": {ENV: {"cost": 100.0}},
+            "runs": {"a": run(0, [300.0, 90.0]), "b": run(1, [300.0, 200.0, 80.0]),
+                     "c": run(2, [150.0, 120.0]),
+                     "d": {"env_id": ENV, "algo": "ppo", "algo_class": "PPO", "seed": 3,
+                           "failed": "train.py exited with 1"}}}
+    rows = [r for r in tts_docs.seeds_table(data).splitlines() if r.startswith("| Libration-C")]
+    assert len(rows) == 1
+    cells = [c.strip() for c in rows[0].strip("|").split("|")]
+    assert cells[2] == "0, 1, 2, 3 (failed: 3)"
+    assert cells[4] == "0.900x [0.800x, 1.200x]"  # final costs 90, 80, 120 over 100
+    assert cells[5] == "2 of 4"
+    # reached at the 2nd point (20 s, 2,000 steps) and the 3rd (30 s, 3,000 steps)
+    assert cells[6] == "25 [20, 30]" and cells[8] == "2,500 [2,000, 3,000]"
+    every = tts_docs.table(data)
+    assert "failed: train.py exited with 1" in every
