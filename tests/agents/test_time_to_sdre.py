@@ -51,8 +51,11 @@ def test_the_seeds_table_counts_failed_runs_and_spreads_the_others():
     def run(seed, costs):
         curve = [{"steps": 1000 * (i + 1), "learn_s": 10.0 * (i + 1), "cost": c}
                  for i, c in enumerate(costs)]
-        return {"env_id": ENV, "algo": "ppo", "algo_class": "PPO", "seed": seed, "curve": curve}
+        return {"env_id": ENV, "algo": "ppo", "algo_class": "PPO", "seed": seed, "curve": curve,
+                "wall_s": curve[-1]["learn_s"], "cpu_s": curve[-1]["learn_s"],
+                "num_timesteps": curve[-1]["steps"]}
     data = {"sdre": {ENV: {"cost": 100.0}},
+            "settings": {"within": 0.02, "eval_freq": {"ppo": 1000, "sac": 1000}},
             "runs": {"a": run(0, [300.0, 90.0]), "b": run(1, [300.0, 200.0, 80.0]),
                      "c": run(2, [150.0, 120.0]),
                      "d": {"env_id": ENV, "algo": "ppo", "algo_class": "PPO", "seed": 3,
