@@ -390,13 +390,19 @@ def _rinv_bt_py(R, B, RBt, S, Mr, rr):
             return False
         for i in range(na):
             RBt[i, c] = rr[i]
-    for i in range(n):
-        for j in range(n):
-            s = 0.0
-            for k in range(na):
-                s += B[i, k] * RBt[k, j]
-            S[i, j] = s
+    _matmul_into(B, RBt, S, n, na, n)
     return True
+
+
+def _matmul_into_py(X, Y, out, rows, inner, cols):
+    """``out[:rows, :cols] = X[:rows, :inner] @ Y[:inner, :cols]``, each entry summed over k in
+    order from 0.0 (the loops the kernels wrote out)."""
+    for i in range(rows):
+        for j in range(cols):
+            s = 0.0
+            for k in range(inner):
+                s += X[i, k] * Y[k, j]
+            out[i, j] = s
 
 
 def _certify_py(P, Q, S, r, Tc, T2):
@@ -405,12 +411,7 @@ def _certify_py(P, Q, S, r, Tc, T2):
     if not r < 1e-10:
         return False
     n = P.shape[0]
-    for i in range(n):
-        for j in range(n):
-            s = 0.0
-            for k in range(n):
-                s += S[i, k] * P[k, j]
-            T2[i, j] = s
+    _matmul_into(S, P, T2, n, n, n)
     for i in range(n):
         for j in range(n):
             s = Q[i, j]
@@ -530,6 +531,7 @@ _householder_ls = _compiled(_householder_ls_py, inline="always")
 _sign_care = _compiled(_sign_care_py)
 _vech_index = _compiled(_vech_index_py)
 _newton_polish = _compiled(_newton_polish_py)
+_matmul_into = _compiled(_matmul_into_py, inline="always")
 _rinv_bt = _compiled(_rinv_bt_py)
 _certify = _compiled(_certify_py)
 _care_kernel = _compiled(_care_kernel_py)
