@@ -15,6 +15,7 @@ import pytest
 pytest.importorskip("stable_baselines3")
 import torch  # noqa: E402
 from stable_baselines3.common.callbacks import BaseCallback  # noqa: E402
+from tests._interrupt import Interrupt, InterruptAt  # noqa: E402
 
 import tss_gym  # noqa: F401,E402
 from agents import SDREPolicy  # noqa: E402
@@ -49,19 +50,6 @@ def train(*args, callbacks=None, **kwargs):
                              printer=lambda *a, **k: None)
 
 
-class Interrupt(Exception):
-    pass
-
-
-class InterruptAt(BaseCallback):
-    def __init__(self, n):
-        super().__init__()
-        self.n = n
-
-    def _on_step(self):
-        if self.num_timesteps >= self.n:
-            raise Interrupt
-        return True
 
 
 class FirstObservations(BaseCallback):

@@ -17,6 +17,7 @@ if str(ROOT) not in sys.path:  # train.py lives at the repository root
 
 from stable_baselines3 import PPO, SAC  # noqa: E402
 from stable_baselines3.common.callbacks import BaseCallback  # noqa: E402
+from tests._interrupt import Interrupt, InterruptAt  # noqa: E402
 
 from agents.control.baselines import ZeroPolicy  # noqa: E402
 from agents.evaluation import evaluate_policy_on, make_env  # noqa: E402
@@ -62,21 +63,6 @@ def test_smoke_train_save_reload_evaluate(tmp_path, algo):
     assert run["env_kwargs"] == SHORT
 
 
-class Interrupt(Exception):
-    pass
-
-
-class InterruptAt(BaseCallback):
-    """Raise (as a crash or Ctrl-C would) once the run has passed ``n`` steps."""
-
-    def __init__(self, n):
-        super().__init__()
-        self.n = n
-
-    def _on_step(self):
-        if self.num_timesteps >= self.n:
-            raise Interrupt
-        return True
 
 
 @pytest.mark.parametrize("algo", ["sac", "ppo"])
