@@ -7,8 +7,9 @@ from .params import TSSParams
 
 __version__ = "0.1.0"
 
-#: Registered ID -> (entry point, formulation): the ten ``-v0`` IDs, then the ``-v1`` IDs of
-#: :data:`V1_KWARGS` (their registrations add those kwargs, :data:`ID_KWARGS`).
+#: Registered ID -> (entry point, formulation): the ten ``-v0`` IDs, then the later versions of
+#: :data:`VERSION_KWARGS`, every ``-v1`` before the ``-v2`` (their registrations add those
+#: kwargs, :data:`ID_KWARGS`).
 ENV_IDS = {
     f"tss_gym/{task}-{f}-v0": (f"tss_gym.envs.{module}:{cls}", f)
     for task, module, cls in (("Libration", "libration", "LibrationEnv"),
@@ -19,20 +20,31 @@ ENV_IDS = {
     for f in ("A", "C")
 }
 
-#: What a task's ``-v1`` changes over its ``-v0`` (kwargs of the same env class; dynamics, cost
-#: and start unchanged, ``docs/envs.md``, "Versions"): Suppression observes the episode clock
-#: (its cost weight exp(2 alpha t) makes the cost to come depend on t); FullOrbit ends at the
-#: circular tasks' angle bound, 60 deg (``tss_gym.envs.task.DEFAULT_ANGLE_BOUND``, kept here so
-#: that registering imports no env module; ``tests/envs/test_v1.py`` checks it).
-V1_KWARGS = {"FullOrbit": {"angle_bound": 1.0471975511965976},
-             "Suppression": {"observe_clock": True}}
+#: What each later version of a task changes over the version before it: ``VERSION_KWARGS[task]
+#: [n - 1]`` are the kwargs that ``-v<n>`` adds to ``-v<n-1>``'s (the same env class; the older
+#: IDs stay registered and unchanged, ``docs/envs.md``, "Versions"). ``-v1``: Suppression observes
+#: the episode clock (its cost weight exp(2 alpha t) makes the cost to come depend on t);
+#: FullOrbit ends at the circular tasks' angle bound, 60 deg
+#: (``tss_gym.envs.task.DEFAULT_ANGLE_BOUND``, kept here so that registering imports no env
+#: module; ``tests/envs/test_v1.py`` checks it). ClimberTransfer ``-v1`` and FullOrbit ``-v2``:
+#: a step whose free climber is outside the tether at an RK4 stage fails on every route
+#: (``EpisodeRules.climber_stage_check``; ``tests/envs/test_climber_limit_routes.py``).
+VERSION_KWARGS = {"FullOrbit": ({"angle_bound": 1.0471975511965976},
+                                {"climber_stage_check": True}),
+                  "Suppression": ({"observe_clock": True},),
+                  "ClimberTransfer": ({"climber_stage_check": True},)}
+#: What a task's ``-v1`` changes over its ``-v0`` (the first entry of :data:`VERSION_KWARGS`).
+V1_KWARGS = {task: dict(versions[0]) for task, versions in VERSION_KWARGS.items()}
 
 #: Registered ID -> its registration's kwargs beyond the formulation (empty for the ``-v0`` IDs).
 ID_KWARGS = {env_id: {} for env_id in ENV_IDS}
-for _task, _kw in V1_KWARGS.items():
-    for _f in ("A", "C"):
-        ENV_IDS[f"tss_gym/{_task}-{_f}-v1"] = ENV_IDS[f"tss_gym/{_task}-{_f}-v0"]
-        ID_KWARGS[f"tss_gym/{_task}-{_f}-v1"] = dict(_kw)
+for _n in range(1, 1 + max(len(v) for v in VERSION_KWARGS.values())):
+    for _task, _versions in VERSION_KWARGS.items():
+        if _n <= len(_versions):
+            for _f in ("A", "C"):
+                ENV_IDS[f"tss_gym/{_task}-{_f}-v{_n}"] = ENV_IDS[f"tss_gym/{_task}-{_f}-v0"]
+                ID_KWARGS[f"tss_gym/{_task}-{_f}-v{_n}"] = {
+                    **ID_KWARGS[f"tss_gym/{_task}-{_f}-v{_n - 1}"], **_versions[_n - 1]}
 
 #: Robust variant ID -> (entry point, formulation, extra kwargs): each task of :data:`ENV_IDS`
 #: with the truth drawn anew at each reset, sensor noise, a one-step action delay, actuator lag,
@@ -73,7 +85,7 @@ _OBS_NAMES.update(Suppression=_OBS_NAMES["Libration"], ClimberTransfer=_OBS_NAME
 
 def robust_kwargs(task: str) -> dict:
     """The robust options of ``tss_gym/Robust<task>-<F>-v<n>`` (``task``: e.g. ``'Libration'``;
-    the variant of a ``-v1`` ID also has that ID's :data:`ID_KWARGS`)."""
+    the variant of a later version also has that ID's :data:`ID_KWARGS`)."""
     names = _OBS_NAMES[task]
     noise = {n: v for n, v in ROBUST_OBS_NOISE.items() if n in names}
     return {**ROBUST_OPTIONS, "randomize": dict(ROBUST_OPTIONS["randomize"]), "obs_noise": noise}
@@ -125,4 +137,5 @@ def register_envs() -> None:
 
 register_envs()
 
-__all__ = ["TSSParams", "ENV_IDS", "ID_KWARGS", "V1_KWARGS", "ROBUST_IDS", "register_envs"]
+__all__ = ["TSSParams", "ENV_IDS", "ID_KWARGS", "VERSION_KWARGS", "V1_KWARGS", "ROBUST_IDS",
+           "register_envs"]

@@ -261,6 +261,22 @@ tasks:
     sac:
       env_kwargs:
         episode_steps: null
+  ClimberTransfer-A-v1:         # the -v0 task with the climber checked at every RK4 stage: -v0's entry
+    sdre_alpha: 0.0
+    ppo: {}
+    sac: {}
+  ClimberTransfer-C-v1:         # -v0's entry
+    sdre_alpha: 0.0
+    ppo: {}
+    sac: {}
+  FullOrbit-A-v2:               # the -v1 task with the climber checked at every RK4 stage: -v1's entry
+    sdre_alpha: 0.0
+    ppo: {}
+    sac: {}
+  FullOrbit-C-v2:               # -v1's entry
+    sdre_alpha: 0.0
+    ppo: {}
+    sac: {}
   RobustLibration-A-v0:          # single envs only (per-episode truth, sensing): SB3's DummyVecEnv
     sdre_alpha: 0.0
     ppo: {vec: dummy}
@@ -315,5 +331,21 @@ tasks:
     sac: {vec: dummy}
   RobustSuppression-C-v1:          # single envs only (per-episode truth, sensing): SB3's DummyVecEnv
     sdre_alpha: 3.646e-6
+    ppo: {vec: dummy}
+    sac: {vec: dummy}
+  RobustClimberTransfer-A-v1:          # RobustClimberTransfer-A-v0's entry (single envs only: SB3's DummyVecEnv)
+    sdre_alpha: 0.0
+    ppo: {vec: dummy}
+    sac: {vec: dummy}
+  RobustClimberTransfer-C-v1:          # RobustClimberTransfer-C-v0's entry (single envs only: SB3's DummyVecEnv)
+    sdre_alpha: 0.0
+    ppo: {vec: dummy}
+    sac: {vec: dummy}
+  RobustFullOrbit-A-v2:          # RobustFullOrbit-A-v1's entry (single envs only: SB3's DummyVecEnv)
+    sdre_alpha: 0.0
+    ppo: {vec: dummy}
+    sac: {vec: dummy}
+  RobustFullOrbit-C-v2:          # RobustFullOrbit-C-v1's entry (single envs only: SB3's DummyVecEnv)
+    sdre_alpha: 0.0
     ppo: {vec: dummy}
     sac: {vec: dummy}

@@ -114,13 +114,33 @@ def _reduced_deriv(terms, x, Q, l1, l1d, l1dd, free, pars, out):
 
 
 @_ijit
-def _reduced_rk4_state(terms, t1, t2, w1, w2, l, ld, q0, q1, q2, prof, h, substeps, free, k):
+def _outside(l1, L):
+    """Whether a climber position l1 (m) is outside the open tether (0, L) (NaN: outside)."""
+    return not (0.0 < l1 < L)
+
+
+#: the result of a step with a stage outside the valid configurations: the callers' failed row
+_NAN6 = (np.nan, np.nan, np.nan, np.nan, np.nan, np.nan)
+_NAN10 = _NAN6 + (np.nan, np.nan, np.nan, np.nan)
+
+
+@_ijit
+def _reduced_rk4_state(terms, t1, t2, w1, w2, l, ld, q0, q1, q2, prof, h, substeps, free,
+                       stage_check, k, L):
     """RK4 of one reduced state given as scalars (l, ld, q2 used only if ``free``); prof
     (substeps, 3, 3). Returns the new (theta1, theta2, theta1_dot, theta2_dot,
     l1, l1_dot). The stages live in scalars, each the arithmetic of :func:`_reduced_deriv`
-    and ``x + h/2 k`` etc., so every caller gets the same numbers."""
+    and ``x + h/2 k`` etc., so every caller gets the same numbers.
+
+    ``stage_check`` (a task's ``EpisodeRules.climber_stage_check``): a free climber outside
+    (0, L) (m, the tether length) at a stage fails the step (all NaN), as the numpy route's
+    derivative refuses that stage (``check_configuration``): past a tether end the equations
+    describe no configuration. Off, the stages are integrated through (the callers check only
+    the step's end)."""
     for s in range(substeps):
         if free:
+            if stage_check and _outside(l, L):
+                return _NAN6
             l_1, ld_1, ldd_1 = l, ld, 0.0
         else:
             l_1, ld_1, ldd_1 = prof[s, 0, 0], prof[s, 0, 1], prof[s, 0, 2]
@@ -129,6 +149,8 @@ def _reduced_rk4_state(terms, t1, t2, w1, w2, l, ld, q0, q1, q2, prof, h, subste
         W1_2, W2_2 = w1 + h / 2 * a_1, w2 + h / 2 * b_1
         if free:
             l_2, ld_2, ldd_2 = l + h / 2 * ld, ld + h / 2 * c_1, 0.0
+            if stage_check and _outside(l_2, L):
+                return _NAN6
         else:
             l_2, ld_2, ldd_2 = prof[s, 1, 0], prof[s, 1, 1], prof[s, 1, 2]
         a_2, b_2, c_2 = _reduced_acc(terms, T1, T2, W1_2, W2_2, l_2, ld_2, ldd_2, q0, q1, q2, free, k)
@@ -136,6 +158,8 @@ def _reduced_rk4_state(terms, t1, t2, w1, w2, l, ld, q0, q1, q2, prof, h, subste
         W1_3, W2_3 = w1 + h / 2 * a_2, w2 + h / 2 * b_2
         if free:
             l_3, ld_3 = l + h / 2 * ld_2, ld + h / 2 * c_2
+            if stage_check and _outside(l_3, L):
+                return _NAN6
         else:
             l_3, ld_3 = l_2, ld_2
         a_3, b_3, c_3 = _reduced_acc(terms, T1, T2, W1_3, W2_3, l_3, ld_3, ldd_2, q0, q1, q2, free, k)
@@ -143,6 +167,8 @@ def _reduced_rk4_state(terms, t1, t2, w1, w2, l, ld, q0, q1, q2, prof, h, subste
         W1_4, W2_4 = w1 + h * a_3, w2 + h * b_3
         if free:
             l_4, ld_4, ldd_4 = l + h * ld_3, ld + h * c_3, 0.0
+            if stage_check and _outside(l_4, L):
+                return _NAN6
         else:
             l_4, ld_4, ldd_4 = prof[s, 2, 0], prof[s, 2, 1], prof[s, 2, 2]
         a_4, b_4, c_4 = _reduced_acc(terms, T1, T2, W1_4, W2_4, l_4, ld_4, ldd_4, q0, q1, q2, free, k)
@@ -157,54 +183,58 @@ def _reduced_rk4_state(terms, t1, t2, w1, w2, l, ld, q0, q1, q2, prof, h, subste
 
 
 @_jit
-def _reduced_row(terms, x, Q, prof, h, substeps, free, pars, k1, k2, k3, k4, xs):
-    """RK4 of one reduced state ``x`` (n,), in place; prof (substeps, 3, 3). k1..k4, xs:
-    workspaces (n,) of the former array form, unused (the stages live in scalars)."""
+def _reduced_row(terms, x, Q, prof, h, substeps, free, stage_check, pars, k1, k2, k3, k4, xs):
+    """RK4 of one reduced state ``x`` (n,), in place; prof (substeps, 3, 3); ``stage_check``
+    as in :func:`_reduced_rk4_state`. k1..k4, xs: workspaces (n,) of the former array form,
+    unused (the stages live in scalars)."""
     q2, l, ld = 0.0, 0.0, 0.0
     if free:
         q2, l, ld = Q[2], x[4], x[5]
     r = _reduced_rk4_state(terms, x[0], x[1], x[2], x[3], l, ld, Q[0], Q[1], q2, prof,
-                           h, substeps, free, pars[9])
+                           h, substeps, free, stage_check, pars[9], pars[5])
     x[0], x[1], x[2], x[3] = r[0], r[1], r[2], r[3]
     if free:
         x[4], x[5] = r[4], r[5]
 
 
 @_jit
-def _reduced_rows(terms, X, Qs, prof, h, substeps, free, pars, lo, hi, out):
-    """RK4 of rows lo..hi-1 of X into out (the body of the batch kernels)."""
-    k = pars[9]
+def _reduced_rows(terms, X, Qs, prof, h, substeps, free, stage_check, pars, lo, hi, out):
+    """RK4 of rows lo..hi-1 of X into out (the body of the batch kernels); ``stage_check`` as
+    in :func:`_reduced_rk4_state`."""
+    k, L = pars[9], pars[5]  # CircularModel.kernel_pars: (r0, omega0, m_A, m_B, m_D, L, ...)
     ps = 1 if prof.shape[0] > 1 else 0  # row stride into prof
     for i in range(lo, hi):
         q2, l, ld = 0.0, 0.0, 0.0
         if free:
             q2, l, ld = Qs[i, 2], X[i, 4], X[i, 5]
         r = _reduced_rk4_state(terms, X[i, 0], X[i, 1], X[i, 2], X[i, 3], l, ld, Qs[i, 0],
-                               Qs[i, 1], q2, prof[i * ps], h, substeps, free, k)
+                               Qs[i, 1], q2, prof[i * ps], h, substeps, free, stage_check,
+                               k, L)
         out[i, 0], out[i, 1], out[i, 2], out[i, 3] = r[0], r[1], r[2], r[3]
         if free:
             out[i, 4], out[i, 5] = r[4], r[5]
 
 
 @_jit
-def reduced_rk4(terms, X, Qs, prof, h, substeps, free, pars):
+def reduced_rk4(terms, X, Qs, prof, h, substeps, free, stage_check, pars):
     """RK4 of the reduced model for each row of X (N, n) under forces Qs (N, k).
 
     prof: (P, substeps, 3, 3) climber (l1, l1_dot, l1_ddot) at each substep's t, t + h/2,
-    t + h (ignored when the climber is free); P = 1 (shared) or N (one per row)."""
+    t + h (ignored when the climber is free); P = 1 (shared) or N (one per row).
+    ``stage_check``: a free climber outside (0, L) at an RK4 stage fails its row (all NaN)."""
     out = np.empty_like(X)
-    _reduced_rows(terms, X, Qs, prof, h, substeps, free, pars, 0, X.shape[0], out)
+    _reduced_rows(terms, X, Qs, prof, h, substeps, free, stage_check, pars, 0, X.shape[0], out)
     return out
 
 
 @_pjit
-def reduced_rk4_parallel(terms, X, Qs, prof, h, substeps, free, pars):
+def reduced_rk4_parallel(terms, X, Qs, prof, h, substeps, free, stage_check, pars):
     """:func:`reduced_rk4` with the rows shared among numba's threads (same arithmetic)."""
     N = X.shape[0]
     out = np.empty_like(X)
     nchunks = (N + 63) // 64
     for c in _switch.prange(nchunks):
-        _reduced_rows(terms, X, Qs, prof, h, substeps, free, pars, c * 64,
+        _reduced_rows(terms, X, Qs, prof, h, substeps, free, stage_check, pars, c * 64,
                       min(N, c * 64 + 64), out)
     return out
 
@@ -297,18 +327,29 @@ def _axpy10(x, c, d):
 
 
 @_ijit
-def _full_rk4_state(terms, x, q, prof, h, substeps, prescribed, k):
+def _full_rk4_state(terms, x, q, prof, h, substeps, prescribed, stage_check, k, L):
     """RK4 of one full state given as a 10-tuple ``x`` under forces ``q`` (5-tuple); prof
     (substeps, 3, 3). Returns the new state (10-tuple). The stages live in scalars (tuples),
-    each the arithmetic of :func:`_full_deriv` and ``x + h/2 k`` etc."""
+    each the arithmetic of :func:`_full_deriv` and ``x + h/2 k`` etc. ``stage_check``: a free
+    climber outside (0, L) (m) at a stage fails the step (all NaN), as in
+    :func:`_reduced_rk4_state`."""
+    check = bool(stage_check) and not prescribed
     for s in range(substeps):
+        if check and _outside(x[4], L):
+            return _NAN10
         k1 = _full_k(terms, x, q, prof[s, 0, 0], prof[s, 0, 1], prof[s, 0, 2], prescribed, k)
-        k2 = _full_k(terms, _axpy10(x, h / 2, k1), q, prof[s, 1, 0], prof[s, 1, 1],
-                     prof[s, 1, 2], prescribed, k)
-        k3 = _full_k(terms, _axpy10(x, h / 2, k2), q, prof[s, 1, 0], prof[s, 1, 1],
-                     prof[s, 1, 2], prescribed, k)
-        k4 = _full_k(terms, _axpy10(x, h, k3), q, prof[s, 2, 0], prof[s, 2, 1],
-                     prof[s, 2, 2], prescribed, k)
+        y = _axpy10(x, h / 2, k1)
+        if check and _outside(y[4], L):
+            return _NAN10
+        k2 = _full_k(terms, y, q, prof[s, 1, 0], prof[s, 1, 1], prof[s, 1, 2], prescribed, k)
+        y = _axpy10(x, h / 2, k2)
+        if check and _outside(y[4], L):
+            return _NAN10
+        k3 = _full_k(terms, y, q, prof[s, 1, 0], prof[s, 1, 1], prof[s, 1, 2], prescribed, k)
+        y = _axpy10(x, h, k3)
+        if check and _outside(y[4], L):
+            return _NAN10
+        k4 = _full_k(terms, y, q, prof[s, 2, 0], prof[s, 2, 1], prof[s, 2, 2], prescribed, k)
         c = h / 6
         x = (x[0] + c * (k1[0] + 2 * k2[0] + 2 * k3[0] + k4[0]),
              x[1] + c * (k1[1] + 2 * k2[1] + 2 * k3[1] + k4[1]),
@@ -337,46 +378,51 @@ def _full_deriv(terms, x, Q, l1, l1d, l1dd, prescribed, pars, out):
 
 
 @_jit
-def _full_row(terms, x, Q, prof, h, substeps, prescribed, pars, k1, k2, k3, k4, xs):
-    """RK4 of one full state ``x`` (10,), in place; prof (substeps, 3, 3). k1..k4, xs:
-    workspaces (10,) of the former array form, unused (the stages live in scalars)."""
+def _full_row(terms, x, Q, prof, h, substeps, prescribed, stage_check, pars, k1, k2, k3, k4,
+              xs):
+    """RK4 of one full state ``x`` (10,), in place; prof (substeps, 3, 3); ``stage_check`` as
+    in :func:`_full_rk4_state`. k1..k4, xs: workspaces (10,) of the former array form, unused
+    (the stages live in scalars)."""
     r = _full_rk4_state(terms, (x[0], x[1], x[2], x[3], x[4], x[5], x[6], x[7], x[8], x[9]),
                         (Q[0], Q[1], Q[2], Q[3], Q[4]), prof, h, substeps, prescribed,
-                        pars[7])
+                        stage_check, pars[7], pars[3])
     x[0], x[1], x[2], x[3], x[4] = r[0], r[1], r[2], r[3], r[4]
     x[5], x[6], x[7], x[8], x[9] = r[5], r[6], r[7], r[8], r[9]
 
 
 @_jit
-def _full_rows(terms, X, Qs, prof, h, substeps, prescribed, pars, lo, hi, out):
-    """RK4 of rows lo..hi-1 of X (N, 10) into out (the body of the batch kernels)."""
-    k = pars[7]
+def _full_rows(terms, X, Qs, prof, h, substeps, prescribed, stage_check, pars, lo, hi, out):
+    """RK4 of rows lo..hi-1 of X (N, 10) into out (the body of the batch kernels);
+    ``stage_check`` as in :func:`_full_rk4_state`."""
+    k, L = pars[7], pars[3]  # FullModel.kernel_pars: (m_A, m_B, m_D, L, ...)
     ps = 1 if prof.shape[0] > 1 else 0  # row stride into prof
     for i in range(lo, hi):
         r = _full_rk4_state(terms, (X[i, 0], X[i, 1], X[i, 2], X[i, 3], X[i, 4], X[i, 5],
                                     X[i, 6], X[i, 7], X[i, 8], X[i, 9]),
                             (Qs[i, 0], Qs[i, 1], Qs[i, 2], Qs[i, 3], Qs[i, 4]),
-                            prof[i * ps], h, substeps, prescribed, k)
+                            prof[i * ps], h, substeps, prescribed, stage_check, k, L)
         out[i, 0], out[i, 1], out[i, 2], out[i, 3], out[i, 4] = r[0], r[1], r[2], r[3], r[4]
         out[i, 5], out[i, 6], out[i, 7], out[i, 8], out[i, 9] = r[5], r[6], r[7], r[8], r[9]
 
 
 @_jit
-def full_rk4(terms, X, Qs, prof, h, substeps, prescribed, pars):
-    """RK4 of the full model for each row of X (N, 10); prof as in :func:`reduced_rk4`."""
+def full_rk4(terms, X, Qs, prof, h, substeps, prescribed, stage_check, pars):
+    """RK4 of the full model for each row of X (N, 10); prof and ``stage_check`` as in
+    :func:`reduced_rk4`."""
     out = np.empty_like(X)
-    _full_rows(terms, X, Qs, prof, h, substeps, prescribed, pars, 0, X.shape[0], out)
+    _full_rows(terms, X, Qs, prof, h, substeps, prescribed, stage_check, pars, 0, X.shape[0],
+               out)
     return out
 
 
 @_pjit
-def full_rk4_parallel(terms, X, Qs, prof, h, substeps, prescribed, pars):
+def full_rk4_parallel(terms, X, Qs, prof, h, substeps, prescribed, stage_check, pars):
     """:func:`full_rk4` with the rows shared among numba's threads (same arithmetic)."""
     N = X.shape[0]
     out = np.empty_like(X)
     nchunks = (N + 63) // 64
     for c in _switch.prange(nchunks):
-        _full_rows(terms, X, Qs, prof, h, substeps, prescribed, pars, c * 64,
+        _full_rows(terms, X, Qs, prof, h, substeps, prescribed, stage_check, pars, c * 64,
                    min(N, c * 64 + 64), out)
     return out
 

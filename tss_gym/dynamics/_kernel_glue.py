@@ -19,11 +19,13 @@ def climber_samples(profile_fn, t, dt: float, substeps: int) -> np.ndarray:
 
 
 def run_kernel(kernel, terms, x, Q, force_dim, prof, dt, substeps, flag, pars, l1_index, params,
-               on_failure: str = "raise"):
+               on_failure: str = "raise", climber_stage_check: bool = False):
     """Flatten the batch, call ``kernel`` (its threaded twin for large batches) and check the
     result (never return NaN silently): a row that is not finite, or whose climber left
     ``(0, L)``, raises :class:`SingularConfigurationError` (``on_failure='raise'``) or comes back
-    all NaN (``on_failure='nan'``, for batches whose rows fail independently)."""
+    all NaN (``on_failure='nan'``, for batches whose rows fail independently).
+    ``climber_stage_check``: the kernel also fails a row whose free climber is outside (0, L) at
+    an RK4 stage (``_fast._reduced_rk4_state``)."""
     if not _jit.ENABLED:
         raise RuntimeError("compiled kernels need numba (pip install numba) and TSS_GYM_NUMBA != 0")
     x = np.asarray(x, dtype=float)
@@ -44,7 +46,8 @@ def run_kernel(kernel, terms, x, Q, force_dim, prof, dt, substeps, flag, pars, l
         raise ValueError(f"t has {prof.shape[0]} entries for a batch of {X.shape[0]} states")
     if _jit.PARALLEL_MIN_ROWS is not None and X.shape[0] >= _jit.PARALLEL_MIN_ROWS:
         kernel = _fast.PARALLEL[kernel]
-    out = kernel(terms, X, Qb, prof, dt / substeps, substeps, flag, pars)
+    out = kernel(terms, X, Qb, prof, dt / substeps, substeps, flag, bool(climber_stage_check),
+                 pars)
     bad = None
     finite = np.isfinite(out)
     if not finite.all():

@@ -73,9 +73,10 @@ class FullModel:
             xdot[..., 9] = acc[..., 0]
         return xdot
 
-    def compiled_rk4(self, t, x, Q, dt, substeps=1, on_failure="raise"):
+    def compiled_rk4(self, t, x, Q, dt, substeps=1, on_failure="raise",
+                     climber_stage_check=False):
         """RK4 step by the numba kernel of the same equations (see ``_fast``); ``t`` a scalar or
-        one start time per state."""
+        one start time per state; ``climber_stage_check`` as in ``rk4_step``."""
         if self.climber is not None:
             prof = climber_samples(self.climber, t, dt, substeps)
         else:
@@ -85,7 +86,7 @@ class FullModel:
         check_configuration(np.asarray(x)[..., 4], self.params)
         out = run_kernel(_fast.full_rk4, _fast.FULL_TERMS[self.formulation] if _jit.ENABLED else None,
                          x, Q, 5, prof, dt, substeps, self.climber is not None,
-                         self.kernel_pars, 4, self.params, on_failure)
+                         self.kernel_pars, 4, self.params, on_failure, climber_stage_check)
         if self.climber is not None:
             t1 = np.asarray(t, dtype=float) + dt
             return self.constrain(t1 if t1.ndim == 0 else t1.reshape(np.shape(out)[:-1]), out)

@@ -12,11 +12,11 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 from .. import _jit
-from .equations import SingularConfigurationError
+from .equations import SingularConfigurationError, check_configuration
 
 
 def rk4_step(model, t, x, Q, dt: float, substeps: int = 1, compiled: bool | None = None,
-             on_failure: str = "raise"):
+             on_failure: str = "raise", *, climber_stage_check: bool = False):
     """Advance states ``x`` (..., n) by ``dt`` seconds under forces ``Q`` held constant,
     in ``substeps`` classical Runge-Kutta steps.
 
@@ -28,16 +28,23 @@ def rk4_step(model, t, x, Q, dt: float, substeps: int = 1, compiled: bool | None
     :class:`SingularConfigurationError` (numpy floating-point errors propagate as the caller's
     ``np.errstate`` says); ``'nan'``: the rows of a batch whose step failed so come back all NaN
     and the others are unaffected (the numpy path then retries a failing batch row by row).
+    ``climber_stage_check`` (a task's ``EpisodeRules.climber_stage_check``): a climber that is
+    a state (the full model, the reduced model's free climber) outside (0, L) at any RK4 stage
+    or at the step's end fails the step on both paths. False (default; the behaviour before the
+    option, which the earlier env IDs keep): the compiled kernel checks only the step's end and
+    integrates through a stage past a tether end, the numpy path only the stages (its derivative
+    refuses them) and not the end.
     """
     if on_failure not in ("raise", "nan"):
         raise ValueError(f"on_failure = {on_failure!r} is not one of 'raise', 'nan'")
     if compiled is None:
         compiled = _jit.ENABLED
     if compiled:
-        return model.compiled_rk4(t, x, Q, dt, substeps, on_failure)
+        return model.compiled_rk4(t, x, Q, dt, substeps, on_failure, climber_stage_check)
+    check_end = climber_stage_check and _climber_is_state(model)
     if on_failure == "nan":
         try:
-            return _rk4_numpy(model, t, x, Q, dt, substeps, check=True)
+            return _rk4_numpy(model, t, x, Q, dt, substeps, check=True, check_end=check_end)
         except (SingularConfigurationError, FloatingPointError):
             x = np.asarray(x, dtype=float)
             if x.ndim == 1:
@@ -50,12 +57,14 @@ def rk4_step(model, t, x, Q, dt: float, substeps: int = 1, compiled: bool | None
             out = np.empty_like(X)
             for i in range(len(X)):
                 out[i] = rk4_step(model, T[i], X[i], None if Qb is None else Qb[i], dt, substeps,
-                                  False, "nan")
+                                  False, "nan", climber_stage_check=climber_stage_check)
             return out.reshape(shape)
-    return _rk4_numpy(model, t, x, Q, dt, substeps)
+    return _rk4_numpy(model, t, x, Q, dt, substeps, check_end=check_end)
 
 
-def _rk4_numpy(model, t, x, Q, dt, substeps, check=False):
+def _rk4_numpy(model, t, x, Q, dt, substeps, check=False, check_end=False):
+    """The numpy RK4; ``check``: a non-finite result raises; ``check_end``: so does a climber
+    (state component 4) outside (0, L) at the step's end, as the compiled glue checks it."""
     h = dt / substeps
     f = model.derivative
     t = np.asarray(t, dtype=float) if np.ndim(t) else t
@@ -67,11 +76,19 @@ def _rk4_numpy(model, t, x, Q, dt, substeps, check=False):
         x = x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
         t = t + h
     x = model.constrain(t, x)
+    if check_end:
+        check_configuration(x[..., 4], model.params)
     if check and not np.isfinite(x).all():
         bad = ~np.isfinite(x).all(axis=-1)
         raise SingularConfigurationError("the RK4 step left the valid configurations (non-finite "
                                          f"state in {int(np.sum(bad))} of the batch)")
     return x
+
+
+def _climber_is_state(model) -> bool:
+    """Whether state component 4 is the climber position l1 (the full model, the reduced model
+    with a free climber)."""
+    return getattr(model, "full_state", False) or model.state_dim == 6
 
 
 def state_scale(model) -> np.ndarray:
@@ -144,7 +161,7 @@ def simulate(model, x0, t_end: float, dt: float, forces: ForceLaw | np.ndarray |
     atol = rtol * state_scale(model)
     ts, xs, qs = [0.0], [x], []
     status = "ok"
-    check = stop_at_limit and (getattr(model, "full_state", False) or model.state_dim == 6)
+    check = stop_at_limit and _climber_is_state(model)
     for k in range(n):
         t0 = k * dt
         Q = law(t0, x)

@@ -97,9 +97,10 @@ class CircularModel:
             xdot[..., 2:4] = solve_accelerations(M, rhs, [0, 1], [2], pa)
         return xdot
 
-    def compiled_rk4(self, t, x, Q, dt, substeps=1, on_failure="raise"):
+    def compiled_rk4(self, t, x, Q, dt, substeps=1, on_failure="raise",
+                     climber_stage_check=False):
         """RK4 step by the numba kernel of the same equations (see ``_fast``); ``t`` a scalar or
-        one start time per state."""
+        one start time per state; ``climber_stage_check`` as in ``rk4_step``."""
         p = self.params
         if self.climber == "prescribed":
             if isinstance(t, (float, int, np.generic)) or np.ndim(t) == 0:  # one start time: cached
@@ -120,7 +121,8 @@ class CircularModel:
         return run_kernel(_fast.reduced_rk4, _fast.REDUCED_TERMS[self.formulation] if _jit.ENABLED
                           else None, x, Q, self.force_dim, prof, dt, substeps,
                           self.climber == "free", self.kernel_pars,
-                          4 if self.climber == "free" else None, p, on_failure)
+                          4 if self.climber == "free" else None, p, on_failure,
+                          climber_stage_check)
 
     def climber_samples(self, t: float, dt: float, substeps: int) -> np.ndarray:
         """Climber samples (1, substeps, 3, 3) of one start time (cached, read-only)."""

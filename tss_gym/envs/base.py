@@ -395,7 +395,8 @@ class TSSEnv(gym.Env):
         failed = False
         try:
             with np.errstate(over="raise", invalid="raise", divide="raise", under="ignore"):
-                x1 = rk4_step(self.model, t0, x0, Qf, self.dt, task.substeps)
+                x1 = rk4_step(self.model, t0, x0, Qf, self.dt, task.substeps,
+                              climber_stage_check=self.rules.climber_stage_check)
             if not np.isfinite(x1).all():
                 raise FloatingPointError("non-finite state")
         except (SingularConfigurationError, ArithmeticError):  # FloatingPoint/ZeroDivision/Overflow

@@ -87,9 +87,16 @@ class ClimberTransferEnv(TSSEnv):
     leaves ``+-angle_bound`` (60 deg), or the integration fails; truncated after ``episode_steps``
     (718: two orbits at 240 s).
 
+    ``ClimberTransfer-<F>-v1`` is this env with ``climber_stage_check=True``: a step one of whose
+    RK4 stages puts the climber past a tether end fails on every route (the env keeps the step's
+    start state and ends with ``'climber_limit'``), where ``-v0``'s compiled route integrates
+    through that stage and returns the end state it reaches. Dynamics, cost, start and
+    observation are those of ``-v0``.
+
     ## Arguments
     As :class:`~tss_gym.envs.libration.LibrationEnv` plus ``climber_force_limit`` (N, 50),
-    ``target_range`` (fractions of L, (0.2, 0.8)) and ``init_l1`` (m, L/2).
+    ``target_range`` (fractions of L, (0.2, 0.8)), ``init_l1`` (m, L/2) and
+    ``climber_stage_check`` (default False: :class:`~tss_gym.envs.task.EpisodeRules`).
 
     ``info``: as LibrationEnv plus ``target`` (m); ``forces`` is ``(Q_theta1, Q_theta2, Q_l1)``.
     """
@@ -106,7 +113,8 @@ def climber_transfer_contract(formulation: str = "A", params=None,
                               target_range=(0.2, 0.8),
                               init_l1: float | None = None,
                               stability_alpha: float = 0.0,
-                              slack_terminates: bool = False, **sensing) -> TaskContract:
+                              slack_terminates: bool = False,
+                              climber_stage_check: bool = False, **sensing) -> TaskContract:
     """The contract of :class:`ClimberTransferEnv` (its kwargs, validated)."""
     (formulation, params, dt, substeps, torque_limit, episode_steps, angle_bound, init_angle,
      init_rate) = validate_common(dt=dt, substeps=substeps, torque_limit=torque_limit,
@@ -139,6 +147,7 @@ def climber_transfer_contract(formulation: str = "A", params=None,
                               base_state=model.initial_state(), init_angle=init_angle,
                               init_rate=init_rate, target_range=target_range,
                               slack_terminates=slack_terminates,
+                              climber_stage_check=climber_stage_check,
                               sensing=sensing)
 
 

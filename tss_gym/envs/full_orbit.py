@@ -85,13 +85,15 @@ class FullOrbitEnv(TSSEnv):
     is the same as without a bound) instead of running on with rates, and so a cost, that grow
     without limit; within the bound the angle features stay in ``+-10.5`` and do not wrap, as on
     the circular tasks. Dynamics, cost, start and observation are those of ``-v0``.
+    ``FullOrbit-<F>-v2`` is ``-v1`` with ``climber_stage_check=True``, as ``ClimberTransfer-<F>-v1``
+    (:class:`~tss_gym.envs.climber_transfer.ClimberTransferEnv`).
 
     ## Arguments
     As :class:`~tss_gym.envs.climber_transfer.ClimberTransferEnv` (``formulation``, ``params``,
     ``torque_limit``, ``climber_force_limit``, ``dt``, ``substeps``, ``episode_steps``,
     ``init_angle``, ``init_rate``, ``angle_bound`` (default None), ``Q`` (10x10), ``R``,
-    ``target_range`` (default (0.5, 0.5)), ``stability_alpha``, ``slack_terminates``, the
-    sensing options, ``randomize``, ``render_mode``).
+    ``target_range`` (default (0.5, 0.5)), ``stability_alpha``, ``slack_terminates``,
+    ``climber_stage_check``, the sensing options, ``randomize``, ``render_mode``).
 
     ``info``: as LibrationEnv plus ``target``; ``forces`` is the full 5-vector
     ``(Q_r, Q_nu, Q_theta1, Q_theta2, Q_l1)`` (N, N*m, N*m, N*m, N) with ``Q_r = Q_nu = 0``.
@@ -106,7 +108,8 @@ def full_orbit_contract(formulation: str = "A", params=None,
                         init_rate: float = DEFAULT_INIT_RATE, angle_bound: float | None = None,
                         Q=None, R=None, target_range=(0.5, 0.5),
                         stability_alpha: float = 0.0,
-                        slack_terminates: bool = False, **sensing) -> TaskContract:
+                        slack_terminates: bool = False,
+                        climber_stage_check: bool = False, **sensing) -> TaskContract:
     """The contract of :class:`FullOrbitEnv` (its kwargs, validated)."""
     (formulation, params, dt, substeps, torque_limit, episode_steps, angle_bound, init_angle,
      init_rate) = validate_common(dt=dt, substeps=substeps, torque_limit=torque_limit,
@@ -144,6 +147,7 @@ def full_orbit_contract(formulation: str = "A", params=None,
                               base_state=model.initial_state(), init_angle=init_angle,
                               init_rate=init_rate, target_range=target_range,
                               slack_terminates=slack_terminates,
+                              climber_stage_check=climber_stage_check,
                               sensing=sensing)
 
 

@@ -4,7 +4,11 @@ A step from ``(t0, x0)`` under action ``a`` (clipped to [-1, 1], held over the i
 
 1. **forces** ``Q[force_index] = force_limits * a``; the model is advanced by ``substeps`` RK4
    steps of ``dt / substeps``. A step whose result is not finite (or whose climber left
-   ``(0, L)``) has *failed*: the env keeps the last finite state, time stays at ``t0``.
+   ``(0, L)``) has *failed*: the env keeps the last finite state, time stays at ``t0``. With
+   ``EpisodeRules.climber_stage_check`` a climber that is a state outside ``(0, L)`` at any RK4
+   stage or at the step's end fails it on every route (no configuration lies past a tether
+   end); without it (the earlier IDs, kept for reproduction) the compiled RK4 checks the step's
+   end only and the numpy RK4 the stages only.
 2. **termination** (:func:`termination_code`): ``'climber_limit'`` (a climber that is a state
    leaves ``[l_min, L - l_min]``; also a failed step whose climber, moving on at its speed, would
    leave it within the step), ``'angle_bound'`` (``|theta1|`` or ``|theta2|`` > ``angle_bound``),
@@ -179,7 +183,8 @@ I_TARGET_OBS = 10  # 1: the observation ends with the climber target
 I_NU = 11  # state index of the orbit angle whose reference is omega0 t (-1: none)
 I_TARGET = 12  # state index whose reference is the climber target (-1: none)
 I_CLOCK_OBS = 13  # 1: the feature after the state features is the clock t / F_TIME_HORIZON
-N_INTS = 14
+I_CLIMBER_STAGE_CHECK = 14  # 1: a climber state outside (0, L) at an RK4 stage fails the step
+N_INTS = 15
 # ``floats``:
 F_DT = 0  # s, control interval
 F_H = 1  # s, RK4 step dt / substeps
@@ -357,7 +362,7 @@ def reduced_batch(ints, floats, force_index, obs_index, vecs, Q, R, pars, kin_pa
         CODE[:] = -1
         return
     _reduced_rows(ints[I_TERMS], X0, F, prof, floats[F_H], ints[I_SUBSTEPS], ints[I_CLIMBER_MODE],
-                  pars, 0, N, X1)
+                  ints[I_CLIMBER_STAGE_CHECK], pars, 0, N, X1)
     _finish_rows(ints, floats, obs_index, vecs, Q, R, X0, T0, CS0, STEPS, TARGET, CLIM1, AC,
                  X1, OBS, CODE, FAILED, OUT)
     if want_kin:  # each row's reduced state in the full 10-coordinate form
@@ -388,7 +393,7 @@ def full_batch(ints, floats, force_index, obs_index, vecs, Q, R, pars, kin_pars,
         CODE[:] = -1
         return
     _full_rows(ints[I_TERMS], X0, F, prof, floats[F_H], ints[I_SUBSTEPS], ints[I_CLIMBER_MODE],
-               pars, 0, N, X1)
+               ints[I_CLIMBER_STAGE_CHECK], pars, 0, N, X1)
     _finish_rows(ints, floats, obs_index, vecs, Q, R, X0, T0, CS0, STEPS, TARGET, CLIM1, AC,
                  X1, OBS, CODE, FAILED, OUT)
     if want_kin:
@@ -515,6 +520,7 @@ class CompiledStep:
         ints[I_NU] = -1 if task.nu_index is None else task.nu_index
         ints[I_TARGET] = -1 if task.target_index is None else task.target_index
         ints[I_CLOCK_OBS] = int(task.clock is not None)
+        ints[I_CLIMBER_STAGE_CHECK] = int(rules.climber_stage_check)
         self.ints = ints
         floats = np.zeros(N_FLOATS)
         floats[F_DT], floats[F_H], floats[F_OMEGA0] = task.dt, task.dt / task.substeps, task.omega0

@@ -375,6 +375,12 @@ class EpisodeRules:
         slack_terminates: a step after which a tether segment's tension is below zero
             (``tension.tether_tensions``) ends the episode as ``'tether_slack'``; False: such
             steps are only counted (``info['slack_steps']``).
+        climber_stage_check: a step whose climber (a state) is outside the tether ``(0, L)``
+            at any of its RK4 stages or at its end fails on every route (the env keeps the
+            step's start state; ``rules``, rule 1): past a tether end the equations describe
+            no configuration. False (the IDs registered before it, kept for reproduction):
+            the compiled RK4 checks only the step's end and integrates through such a stage,
+            the numpy RK4 checks only the stages (``rk4_step``'s ``climber_stage_check``).
     """
 
     episode_steps: int
@@ -387,12 +393,17 @@ class EpisodeRules:
     success_angle: float | None = None
     success_steps: int = 0
     slack_terminates: bool = False
+    climber_stage_check: bool = False
 
     @classmethod
     def for_task(cls, task: "TaskSpec", episode_steps: int, angle_bound: float | None,
                  success_angle: float | None = None, success_steps: int = 0,
-                 slack_terminates: bool = False) -> "EpisodeRules":
+                 slack_terminates: bool = False,
+                 climber_stage_check: bool = False) -> "EpisodeRules":
         """The rules of ``task`` with this horizon and angle bound (computes ``c_bound``)."""
+        if check_bool("climber_stage_check", climber_stage_check) and task.climber_index is None:
+            raise ValueError("climber_stage_check = True needs a task whose climber is a state "
+                             "(ClimberTransfer, FullOrbit); this task's climber is not")
         nominal = DEFAULT_ANGLE_BOUND if angle_bound is None else angle_bound
         e = np.zeros(task.state_dim)
         e[list(task.angle_index)] = nominal / task.scale[list(task.angle_index)]
@@ -402,7 +413,7 @@ class EpisodeRules:
         return cls(int(episode_steps), angle_bound, c_bound, p.l_min, p.tether_length - p.l_min,
                    task.angle_index, task.climber_index, success_angle,
                    min(int(success_steps), int(episode_steps)),
-                   check_bool("slack_terminates", slack_terminates))
+                   check_bool("slack_terminates", slack_terminates), bool(climber_stage_check))
 
     def angles_ok(self, x):
         """Whether both angles lie in ``+-angle_bound`` (batched: (..., n) -> bool (...))."""
@@ -487,12 +498,13 @@ class TaskContract:
     def build(cls, task: TaskSpec, *, episode_steps: int, angle_bound: float | None, base_state,
               init_angle: float, init_rate: float, target_range=None,
               success_angle: float | None = None, success_steps: int = 0,
-              slack_terminates: bool = False, sensing: dict | None = None) -> "TaskContract":
+              slack_terminates: bool = False, climber_stage_check: bool = False,
+              sensing: dict | None = None) -> "TaskContract":
         """The contract of ``task`` (``init_rate`` times omega0; ``target_range`` fractions of L;
-        ``success_angle`` rad over the last ``success_steps`` steps, see :class:`EpisodeRules`;
-        ``sensing``: the :class:`Sensing` kwargs)."""
+        ``success_angle`` rad over the last ``success_steps`` steps, ``climber_stage_check``:
+        see :class:`EpisodeRules`; ``sensing``: the :class:`Sensing` kwargs)."""
         rules = EpisodeRules.for_task(task, episode_steps, angle_bound, success_angle, success_steps,
-                                      slack_terminates)
+                                      slack_terminates, climber_stage_check)
         starts = StartDistribution(np.asarray(base_state, dtype=float), init_angle,
                                    init_rate * task.omega0, task.angle_index, task.rate_index,
                                    None if target_range is None else tuple(target_range),

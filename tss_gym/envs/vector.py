@@ -403,7 +403,8 @@ class TSSVectorEnv(VectorEnv):
         t0, x0, tg = self._t, self._x, self._target
         t1 = t0 + self.dt
         with np.errstate(over="raise", invalid="raise", divide="raise", under="ignore"):
-            x1 = rk4_step(self.model, t0, x0, Qf, self.dt, task.substeps, self.compiled, "nan")
+            x1 = rk4_step(self.model, t0, x0, Qf, self.dt, task.substeps, self.compiled, "nan",
+                          climber_stage_check=rules.climber_stage_check)
         failed = ~np.isfinite(x1).all(axis=-1)
         any_failed = failed.any()
         if any_failed:
