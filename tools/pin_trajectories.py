@@ -12,10 +12,11 @@ sensing, reward, start or termination rule changes. For every ID of ``tss_gym.EN
 - ``terminations``: how an episode from the same reset ends under a constant action, for each
   of :data:`ENDINGS`: the step index of its end, ``info['termination']`` (None when truncated),
   the return, the last reward (with its early-end penalty) and the observation before the last
-  step (the end state of a step that crosses the climber limit is not pinned: the compiled step
-  integrates through the tether end where the numpy step stops at a singular configuration and
-  keeps the step's start, so the two routes return different end observations there, with the
-  same termination and reward).
+  step (the end state of a step that crosses the climber limit is not pinned: on the IDs without
+  ``climber_stage_check`` the compiled step integrates through the tether end where the numpy
+  step stops at a singular configuration and keeps the step's start, so the two routes return
+  different end observations there, with the same termination and reward; with it, every route
+  keeps the step's start: ``tests/envs/test_climber_limit_routes.py``).
 
 Regenerate only together with a version bump of the IDs whose behaviour changes on purpose
 (``docs/CONTRIBUTING.md``, "Versioned contract")::
