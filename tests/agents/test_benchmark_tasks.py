@@ -1,6 +1,6 @@
 """The benchmark's default task set: every task and formulation at its newest version (the -v1
-Suppression and FullOrbit in place of their -v0s), what ``python -m agents.sweep`` trains when no
-``--env`` is given; a -v0 still runs when named."""
+Suppression and ClimberTransfer and the -v2 FullOrbit in place of their earlier versions), what
+``python -m agents.sweep`` trains when no ``--env`` is given; a -v0 still runs when named."""
 from __future__ import annotations
 
 import pytest
@@ -14,11 +14,12 @@ def test_benchmark_ids_are_the_newest_version_of_every_task():
     tasks = {i.split("/")[1].rsplit("-", 1)[0] for i in tss_gym.ENV_IDS}  # 'FullOrbit-A', ...
     assert len(BENCHMARK_IDS) == len(tasks) == 10
     assert {i.split("/")[1].rsplit("-", 1)[0] for i in BENCHMARK_IDS} == tasks
-    for task in ("Suppression", "FullOrbit"):
+    for task, newest in (("Suppression", 1), ("ClimberTransfer", 1), ("FullOrbit", 2)):
         for f in ("A", "C"):
-            assert f"tss_gym/{task}-{f}-v1" in BENCHMARK_IDS
-            assert f"tss_gym/{task}-{f}-v0" not in BENCHMARK_IDS
-    for task in ("Libration", "ClimberTransit", "ClimberTransfer"):
+            assert f"tss_gym/{task}-{f}-v{newest}" in BENCHMARK_IDS
+            for older in range(newest):
+                assert f"tss_gym/{task}-{f}-v{older}" not in BENCHMARK_IDS
+    for task in ("Libration", "ClimberTransit"):
         assert {f"tss_gym/{task}-A-v0", f"tss_gym/{task}-C-v0"} <= set(BENCHMARK_IDS)
     assert list(BENCHMARK_IDS) == sorted(BENCHMARK_IDS)
 

@@ -72,9 +72,10 @@ def test_registration_is_idempotent_and_complete():
     robust = {f"tss_gym/Robust{t}-{f}-v0" for t in ("Libration", "ClimberTransit",
                                                      "ClimberTransfer", "FullOrbit",
                                                      "Suppression") for f in "AC"}
-    v1 = {f"tss_gym/{t}-{f}-v1" for t in ("FullOrbit", "Suppression") for f in "AC"}
-    expected |= v1
-    robust |= {f"tss_gym/Robust{i.split('/')[1]}" for i in v1}
+    later = {f"tss_gym/{t}-{f}-v1" for t in ("FullOrbit", "Suppression", "ClimberTransfer")
+             for f in "AC"} | {f"tss_gym/FullOrbit-{f}-v2" for f in "AC"}
+    expected |= later
+    robust |= {f"tss_gym/Robust{i.split('/')[1]}" for i in later}
     assert ids == expected | robust
     assert set(tss_gym.ENV_IDS) == expected and set(tss_gym.ROBUST_IDS) == robust
     for i in expected:

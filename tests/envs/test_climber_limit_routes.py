@@ -15,9 +15,10 @@ import gymnasium as gym
 import numpy as np
 import pytest
 
+import tss_gym
 from tss_gym import _jit
 
-pytestmark = pytest.mark.skipif(not _jit.ENABLED, reason="the compiled routes need numba")
+needs_numba = pytest.mark.skipif(not _jit.ENABLED, reason="the compiled routes need numba")
 
 #: the routes to the same episode; "pure numpy" also turns the compiled RK4 off
 ROUTES = ("compiled", "numpy rules", "pure numpy")
@@ -113,6 +114,37 @@ def _kept_the_start(steps) -> bool:
             and info["time"] == before[4]["time"] and np.array_equal(obs, before[0]))
 
 
+def test_the_checked_ids_are_their_predecessors_with_the_check():
+    """Registration: each new ID is the ID it succeeds plus ``climber_stage_check=True`` (and so
+    is its robust variant); the predecessors' registrations are untouched."""
+    successions = [(f"{t}-{f}-v{n}", f"{t}-{f}-v{n - 1}") for t, n in (("ClimberTransfer", 1),
+                                                                      ("FullOrbit", 2))
+                   for f in "AC"]
+    for new, old in successions:
+        for prefix in ("tss_gym/", "tss_gym/Robust"):
+            kw_new, kw_old = gym.spec(prefix + new).kwargs, gym.spec(prefix + old).kwargs
+            assert kw_new == {**kw_old, "climber_stage_check": True}, prefix + new
+            assert "climber_stage_check" not in kw_old, prefix + old
+            assert gym.make(prefix + new).unwrapped.rules.climber_stage_check
+            assert not gym.make(prefix + old).unwrapped.rules.climber_stage_check
+    checked = {i for i in (*tss_gym.ENV_IDS, *tss_gym.ROBUST_IDS)
+               if gym.spec(i).kwargs.get("climber_stage_check")}
+    assert checked == {p + new for new, _ in successions for p in ("tss_gym/", "tss_gym/Robust")}
+
+
+def test_the_check_needs_a_climber_that_is_a_state():
+    from tss_gym.envs.task import EpisodeRules
+
+    with pytest.raises(ValueError, match="unknown keyword.*'climber_stage_check'"):
+        gym.make("tss_gym/Libration-A-v0", climber_stage_check=True)
+    task = gym.make("tss_gym/Libration-A-v0").unwrapped.task
+    with pytest.raises(ValueError, match="climber_stage_check = True needs a task whose climber"):
+        EpisodeRules.for_task(task, 10, None, climber_stage_check=True)
+    with pytest.raises(ValueError, match="climber_stage_check = 1 must be True or False"):
+        gym.make("tss_gym/ClimberTransfer-A-v0", climber_stage_check=1)
+
+
+@needs_numba
 @pytest.mark.parametrize("case", sorted(CASES))
 def test_with_the_check_the_routes_end_a_step_past_the_tether_end_alike(case, monkeypatch):
     env_id, _, seed, torque = CASES[case]
@@ -131,6 +163,7 @@ def test_with_the_check_the_routes_end_a_step_past_the_tether_end_alike(case, mo
     assert all(_kept_the_start(steps) for _, steps in runs.values())
 
 
+@needs_numba
 @pytest.mark.parametrize("case", sorted(CASES))
 def test_without_the_check_the_compiled_rk4_integrates_through(case, monkeypatch):
     new_id, old_id, seed, torque = CASES[case]
