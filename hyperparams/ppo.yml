@@ -254,6 +254,78 @@ tss_gym/Suppression-C-v1:
   policy: MlpPolicy
   policy_kwargs: dict(net_arch=[64, 64], log_std_init=-0.5, activation_fn=nn.ReLU)
   vf_coef: 0.5
+tss_gym/ClimberTransfer-A-v1:
+  batch_size: 2048
+  clip_range: 0.2
+  ent_coef: 0.0
+  env_kwargs:
+    episode_steps: 180
+  gae_lambda: 0.95
+  gamma: 0.99
+  learning_rate: 0.001
+  max_grad_norm: 0.5
+  n_envs: 128
+  n_epochs: 5
+  n_steps: 64
+  n_timesteps: 900000.0
+  normalize: dict(norm_obs=False, norm_reward=True)
+  policy: MlpPolicy
+  policy_kwargs: dict(net_arch=[64, 64], log_std_init=-0.5, activation_fn=nn.ReLU)
+  vf_coef: 0.5
+tss_gym/ClimberTransfer-C-v1:
+  batch_size: 2048
+  clip_range: 0.2
+  ent_coef: 0.0
+  env_kwargs:
+    episode_steps: 180
+  gae_lambda: 0.95
+  gamma: 0.99
+  learning_rate: 0.001
+  max_grad_norm: 0.5
+  n_envs: 128
+  n_epochs: 5
+  n_steps: 64
+  n_timesteps: 900000.0
+  normalize: dict(norm_obs=False, norm_reward=True)
+  policy: MlpPolicy
+  policy_kwargs: dict(net_arch=[64, 64], log_std_init=-0.5, activation_fn=nn.ReLU)
+  vf_coef: 0.5
+tss_gym/FullOrbit-A-v2:
+  batch_size: 2048
+  clip_range: 0.2
+  ent_coef: 0.0
+  env_kwargs:
+    episode_steps: 180
+  gae_lambda: 0.95
+  gamma: 0.99
+  learning_rate: 0.001
+  max_grad_norm: 0.5
+  n_envs: 128
+  n_epochs: 5
+  n_steps: 64
+  n_timesteps: 900000.0
+  normalize: dict(norm_obs=False, norm_reward=True)
+  policy: MlpPolicy
+  policy_kwargs: dict(net_arch=[64, 64], log_std_init=-0.5, activation_fn=nn.ReLU)
+  vf_coef: 0.5
+tss_gym/FullOrbit-C-v2:
+  batch_size: 2048
+  clip_range: 0.2
+  ent_coef: 0.0
+  env_kwargs:
+    episode_steps: 180
+  gae_lambda: 0.95
+  gamma: 0.99
+  learning_rate: 0.001
+  max_grad_norm: 0.5
+  n_envs: 128
+  n_epochs: 5
+  n_steps: 64
+  n_timesteps: 900000.0
+  normalize: dict(norm_obs=False, norm_reward=True)
+  policy: MlpPolicy
+  policy_kwargs: dict(net_arch=[64, 64], log_std_init=-0.5, activation_fn=nn.ReLU)
+  vf_coef: 0.5
 tss_gym/RobustLibration-A-v0:
   batch_size: 2048
   clip_range: 0.2
@@ -489,6 +561,78 @@ tss_gym/RobustSuppression-A-v1:
   policy_kwargs: dict(net_arch=[64, 64], log_std_init=-0.5, activation_fn=nn.ReLU)
   vf_coef: 0.5
 tss_gym/RobustSuppression-C-v1:
+  batch_size: 2048
+  clip_range: 0.2
+  ent_coef: 0.0
+  env_kwargs:
+    episode_steps: 180
+  gae_lambda: 0.95
+  gamma: 0.99
+  learning_rate: 0.001
+  max_grad_norm: 0.5
+  n_envs: 128
+  n_epochs: 5
+  n_steps: 64
+  n_timesteps: 900000.0
+  normalize: dict(norm_obs=False, norm_reward=True)
+  policy: MlpPolicy
+  policy_kwargs: dict(net_arch=[64, 64], log_std_init=-0.5, activation_fn=nn.ReLU)
+  vf_coef: 0.5
+tss_gym/RobustClimberTransfer-A-v1:
+  batch_size: 2048
+  clip_range: 0.2
+  ent_coef: 0.0
+  env_kwargs:
+    episode_steps: 180
+  gae_lambda: 0.95
+  gamma: 0.99
+  learning_rate: 0.001
+  max_grad_norm: 0.5
+  n_envs: 128
+  n_epochs: 5
+  n_steps: 64
+  n_timesteps: 900000.0
+  normalize: dict(norm_obs=False, norm_reward=True)
+  policy: MlpPolicy
+  policy_kwargs: dict(net_arch=[64, 64], log_std_init=-0.5, activation_fn=nn.ReLU)
+  vf_coef: 0.5
+tss_gym/RobustClimberTransfer-C-v1:
+  batch_size: 2048
+  clip_range: 0.2
+  ent_coef: 0.0
+  env_kwargs:
+    episode_steps: 180
+  gae_lambda: 0.95
+  gamma: 0.99
+  learning_rate: 0.001
+  max_grad_norm: 0.5
+  n_envs: 128
+  n_epochs: 5
+  n_steps: 64
+  n_timesteps: 900000.0
+  normalize: dict(norm_obs=False, norm_reward=True)
+  policy: MlpPolicy
+  policy_kwargs: dict(net_arch=[64, 64], log_std_init=-0.5, activation_fn=nn.ReLU)
+  vf_coef: 0.5
+tss_gym/RobustFullOrbit-A-v2:
+  batch_size: 2048
+  clip_range: 0.2
+  ent_coef: 0.0
+  env_kwargs:
+    episode_steps: 180
+  gae_lambda: 0.95
+  gamma: 0.99
+  learning_rate: 0.001
+  max_grad_norm: 0.5
+  n_envs: 128
+  n_epochs: 5
+  n_steps: 64
+  n_timesteps: 900000.0
+  normalize: dict(norm_obs=False, norm_reward=True)
+  policy: MlpPolicy
+  policy_kwargs: dict(net_arch=[64, 64], log_std_init=-0.5, activation_fn=nn.ReLU)
+  vf_coef: 0.5
+tss_gym/RobustFullOrbit-C-v2:
   batch_size: 2048
   clip_range: 0.2
   ent_coef: 0.0

@@ -236,6 +236,78 @@ tss_gym/Suppression-C-v1:
   target_entropy: -6.0
   tau: 0.01
   train_freq: 1
+tss_gym/ClimberTransfer-A-v1:
+  batch_size: 256
+  buffer_size: 300000
+  ent_coef: auto
+  env_kwargs:
+    episode_steps: 180
+  gamma: 0.995
+  gradient_steps: 2
+  learning_rate: 0.001
+  learning_starts: 5000
+  n_envs: 8
+  n_steps: 3
+  n_timesteps: 150000.0
+  policy: MlpPolicy
+  policy_kwargs: dict(net_arch=[64, 64])
+  target_entropy: -6.0
+  tau: 0.01
+  train_freq: 1
+tss_gym/ClimberTransfer-C-v1:
+  batch_size: 256
+  buffer_size: 300000
+  ent_coef: auto
+  env_kwargs:
+    episode_steps: 180
+  gamma: 0.995
+  gradient_steps: 2
+  learning_rate: 0.001
+  learning_starts: 5000
+  n_envs: 8
+  n_steps: 3
+  n_timesteps: 150000.0
+  policy: MlpPolicy
+  policy_kwargs: dict(net_arch=[64, 64])
+  target_entropy: -6.0
+  tau: 0.01
+  train_freq: 1
+tss_gym/FullOrbit-A-v2:
+  batch_size: 256
+  buffer_size: 300000
+  ent_coef: auto
+  env_kwargs:
+    episode_steps: 180
+  gamma: 0.995
+  gradient_steps: 2
+  learning_rate: 0.001
+  learning_starts: 5000
+  n_envs: 8
+  n_steps: 3
+  n_timesteps: 150000.0
+  policy: MlpPolicy
+  policy_kwargs: dict(net_arch=[64, 64])
+  target_entropy: -6.0
+  tau: 0.01
+  train_freq: 1
+tss_gym/FullOrbit-C-v2:
+  batch_size: 256
+  buffer_size: 300000
+  ent_coef: auto
+  env_kwargs:
+    episode_steps: 180
+  gamma: 0.995
+  gradient_steps: 2
+  learning_rate: 0.001
+  learning_starts: 5000
+  n_envs: 8
+  n_steps: 3
+  n_timesteps: 150000.0
+  policy: MlpPolicy
+  policy_kwargs: dict(net_arch=[64, 64])
+  target_entropy: -6.0
+  tau: 0.01
+  train_freq: 1
 tss_gym/RobustLibration-A-v0:
   batch_size: 256
   buffer_size: 300000
@@ -471,6 +543,78 @@ tss_gym/RobustSuppression-A-v1:
   tau: 0.01
   train_freq: 1
 tss_gym/RobustSuppression-C-v1:
+  batch_size: 256
+  buffer_size: 300000
+  ent_coef: auto
+  env_kwargs:
+    episode_steps: 180
+  gamma: 0.995
+  gradient_steps: 2
+  learning_rate: 0.001
+  learning_starts: 5000
+  n_envs: 8
+  n_steps: 3
+  n_timesteps: 150000.0
+  policy: MlpPolicy
+  policy_kwargs: dict(net_arch=[64, 64])
+  target_entropy: -6.0
+  tau: 0.01
+  train_freq: 1
+tss_gym/RobustClimberTransfer-A-v1:
+  batch_size: 256
+  buffer_size: 300000
+  ent_coef: auto
+  env_kwargs:
+    episode_steps: 180
+  gamma: 0.995
+  gradient_steps: 2
+  learning_rate: 0.001
+  learning_starts: 5000
+  n_envs: 8
+  n_steps: 3
+  n_timesteps: 150000.0
+  policy: MlpPolicy
+  policy_kwargs: dict(net_arch=[64, 64])
+  target_entropy: -6.0
+  tau: 0.01
+  train_freq: 1
+tss_gym/RobustClimberTransfer-C-v1:
+  batch_size: 256
+  buffer_size: 300000
+  ent_coef: auto
+  env_kwargs:
+    episode_steps: 180
+  gamma: 0.995
+  gradient_steps: 2
+  learning_rate: 0.001
+  learning_starts: 5000
+  n_envs: 8
+  n_steps: 3
+  n_timesteps: 150000.0
+  policy: MlpPolicy
+  policy_kwargs: dict(net_arch=[64, 64])
+  target_entropy: -6.0
+  tau: 0.01
+  train_freq: 1
+tss_gym/RobustFullOrbit-A-v2:
+  batch_size: 256
+  buffer_size: 300000
+  ent_coef: auto
+  env_kwargs:
+    episode_steps: 180
+  gamma: 0.995
+  gradient_steps: 2
+  learning_rate: 0.001
+  learning_starts: 5000
+  n_envs: 8
+  n_steps: 3
+  n_timesteps: 150000.0
+  policy: MlpPolicy
+  policy_kwargs: dict(net_arch=[64, 64])
+  target_entropy: -6.0
+  tau: 0.01
+  train_freq: 1
+tss_gym/RobustFullOrbit-C-v2:
   batch_size: 256
   buffer_size: 300000
   ent_coef: auto
