@@ -551,6 +551,11 @@ class CompiledStep:
         if not full and model.climber == "fixed":
             self._constant_prof[..., 0] = self._constant_clim[0] = model.l1_fixed
         self._kin_placeholder = None
+        # the per-call prefix of the single-state kernel's arguments (the constants above) and the
+        # output shapes: one tuple, not ten attribute reads per step
+        self._head = (self.ints, self.floats, self.force_index, self.obs_index, self.vecs, self.Q,
+                      self.R, self.pars, self.kin_pars)
+        self._out_dims = (task.state_dim, task.force_dim, task.obs_dim)
 
     def batch(self, t0, x0, cs0, steps, target, actions, want_kin: bool, threaded: bool = False):
         """The step of a batch of copies (the vector env): ``t0`` (N,), ``x0`` (N, n), ``cs0``
@@ -603,14 +608,14 @@ class CompiledStep:
     def __call__(self, x0, t0, cs0, steps, target, action):
         """One state's step: ``(code, failed, cs1, cost_state, cost_action, penalty, x1,
         forces, obs, kin)``."""
-        task = self.task
-        prof, clim1 = self._climber_inputs(t0)
-        x1 = np.empty(task.state_dim)
-        forces = np.empty(task.force_dim)
-        obs = np.empty(task.obs_dim, dtype=np.float32)
-        kin = np.empty((2, 3, 2))
-        res = self._kernel(self.ints, self.floats, self.force_index, self.obs_index, self.vecs,
-                           self.Q, self.R, self.pars, self.kin_pars, prof, x0, t0, cs0,
-                           float(steps), math.nan if target is None else target, clim1, action,
+        if self.prescribed:
+            prof, clim1 = self._climber_inputs(t0)
+        else:
+            prof, clim1 = self._constant_prof, self._constant_clim
+        n, f, k = self._out_dims
+        x1, forces = np.empty(n), np.empty(f)
+        obs, kin = np.empty(k, dtype=np.float32), np.empty((2, 3, 2))
+        res = self._kernel(*self._head, prof, x0, t0, cs0, float(steps),
+                           math.nan if target is None else target, clim1, action,
                            x1, forces, obs, kin)
         return res + (x1, forces, obs, kin)
