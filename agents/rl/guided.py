@@ -10,7 +10,10 @@
   the replay buffer); ``warmup_steps`` may freeze the actor afterwards as for a residual. The
   teacher plays through the run's reward normalization (PPO's ``normalize: reward``), so the
   critic is fitted to the returns PPO goes on to learn, and those statistics start from the
-  teacher's episodes. The held-out cost at step 0 is the clone's.
+  teacher's episodes. The held-out cost at step 0 is the clone's;
+- ``ppo_shaped`` / ``sac_shaped``: the trainer's reward plus ``gamma Phi(s') - Phi(s)`` with
+  ``Phi`` minus the cost-to-go of SDRE-alpha's LQR at the reference (:mod:`.shaping`; the optimal
+  policies are unchanged); the agent acts on the observations alone.
 """
 from __future__ import annotations
 
@@ -27,6 +30,19 @@ def residual_spec(env_id: str, algo: str, hp: dict) -> ResidualSpec | None:
         return None
     return ResidualSpec(base="sdre", alpha=sdre_alpha_for(env_id),
                         scale=float(hp.get("residual_scale", DEFAULT_SCALE)))
+
+
+def shaping_spec(env_id: str, algo: str, hp: dict):
+    """The reward shaping of a shaped learner (None for the others): the potential of SDRE at
+    the task's ``sdre_alpha`` (1/s), at the learner's ``gamma``, times the entry's
+    ``shaping_scale`` (default 1)."""
+    from .shaping import ShapingSpec
+
+    if guidance_of(algo) != "shaped":
+        return None
+    return ShapingSpec(potential="sdre_lqr", alpha=sdre_alpha_for(env_id),
+                       gamma=float(hp.get("gamma", 0.99)),
+                       scale=float(hp.get("shaping_scale", 1.0)))
 
 
 def warmup_steps_of(hp: dict) -> int:

@@ -12,9 +12,11 @@ import yaml
 HYPERPARAMS = Path(__file__).with_name("hyperparams.yaml")
 
 
-#: the learners a run can train: plain PPO / SAC, residuals on SDRE-alpha (``*_residual``) and
-#: warm starts from SDRE-alpha's rollouts (``*_bc``)
-ALGOS = ("ppo", "sac", "ppo_residual", "sac_residual", "ppo_bc", "sac_bc")
+#: the learners a run can train: plain PPO / SAC, residuals on SDRE-alpha (``*_residual``),
+#: warm starts from SDRE-alpha's rollouts (``*_bc``) and rewards shaped by SDRE-alpha's value
+#: (``*_shaped``, :mod:`agents.rl.shaping`)
+ALGOS = ("ppo", "sac", "ppo_residual", "sac_residual", "ppo_bc", "sac_bc", "ppo_shaped",
+         "sac_shaped")
 
 
 def base_algo(algo: str) -> str:
@@ -25,17 +27,19 @@ def base_algo(algo: str) -> str:
 
 
 def guidance_of(algo: str) -> str | None:
-    """None (plain RL), ``'residual'`` (a bounded correction to SDRE-alpha) or ``'bc'`` (behaviour
-    cloning of SDRE-alpha before RL continues)."""
+    """None (plain RL), ``'residual'`` (a bounded correction to SDRE-alpha), ``'bc'`` (behaviour
+    cloning of SDRE-alpha before RL continues) or ``'shaped'`` (the reward shaped by a potential
+    from SDRE-alpha's Riccati solution)."""
     if algo not in ALGOS:
         raise ValueError(f"algo = {algo!r} is not one of {ALGOS}")
     return algo.partition("_")[2] or None
 
 
 #: keys of a hyperparams.yaml entry that are not SB3 constructor arguments (the guided learners':
-#: residual_scale, warmup_steps, bc_steps, bc_epochs, bc_batch_size, bc_learning_rate)
+#: residual_scale, warmup_steps, bc_steps, bc_epochs, bc_batch_size, bc_learning_rate,
+#: shaping_scale)
 GUIDED_KEYS = ("residual_scale", "warmup_steps", "bc_steps", "bc_epochs", "bc_batch_size",
-               "bc_learning_rate")
+               "bc_learning_rate", "shaping_scale")
 META_KEYS = ("n_envs", "n_timesteps", "normalize", "policy", "sdre_alpha", "env_kwargs",
              "checkpoint_freq", "vec", "eval_freq", "eval_episodes", "algo_class") + GUIDED_KEYS
 

@@ -150,6 +150,11 @@ defaults:
     bc_learning_rate: 1.0e-3
     learning_starts: 0        # the buffer holds the teacher's transitions: learn from the start
     warmup_steps: 0
+  ppo_shaped:                 # reward + gamma Phi(s') - Phi(s), Phi = -w(t) e'P e of SDRE-alpha's
+    shaping_scale: 1.0        # LQR (agents/rl/shaping.py): the same optimal policies, with the
+                              # credit of a damping torque given at its step
+  sac_shaped:
+    shaping_scale: 1.0
 
 tasks:
   Libration-A-v0:

@@ -15,7 +15,7 @@ from ..evaluation.loading import algo_class
 from ..evaluation.seeds import check_training_run, training_reset_seeds
 from .checkpoints import make_checkpoint_callback, read_checkpoint, write_checkpoint
 from .config import TrainConfig
-from .guided import residual_spec, warm_start, warmup_steps_of
+from .guided import residual_spec, shaping_spec, warm_start, warmup_steps_of
 from .hyperparams import ALGOS, _merge, base_algo, get_hyperparams, guidance_of, sb3_kwargs
 from .monitor import LearningClock, make_eval_callback, make_milestone_callback
 from .provenance import git_commit_or_reason
@@ -79,6 +79,7 @@ def train(config: TrainConfig, callbacks=None, printer=print, milestones=None):
     cls = algo_class(base_algo(algo), hp.get("algo_class"))
     guidance = guidance_of(algo)
     spec = residual_spec(env_id, algo, hp)
+    shaping = shaping_spec(env_id, algo, hp)
     warmup_steps = warmup_steps_of(hp) if guidance else 0
     state = read_checkpoint(out_dir) if resume else None
     if resume and state is None:
@@ -107,6 +108,9 @@ def train(config: TrainConfig, callbacks=None, printer=print, milestones=None):
     base_env = make_env(env_id, env_kwargs) if guidance else None  # the base's / teacher's task
     if spec is not None:
         venv = make_residual_vec_env(venv, spec, base_env)
+    if shaping is not None:
+        from .shaping import make_shaped_vec_env
+        venv = make_shaped_vec_env(venv, shaping, base_env)
     if normalize == "reward":
         if state and state.get("vecnormalize"):
             venv = VecNormalize.load(state["vecnormalize"], venv)
@@ -151,6 +155,8 @@ def train(config: TrainConfig, callbacks=None, printer=print, milestones=None):
                 "reset_seeds": seed_ranges_used}
     if spec is not None:
         settings["residual"] = spec.as_dict()
+    if shaping is not None:
+        settings["shaping"] = shaping.as_dict()
     if guidance:
         settings["warmup_steps"] = warmup_steps
     if warm is not None:

@@ -72,8 +72,9 @@ def _sdre_cost(n):
 
 # --------------------------------------------------------------------------- the algorithms
 def test_guided_names_resolve_to_their_base_and_its_task_settings():
-    assert [base_algo(a) for a in ALGOS] == ["ppo", "sac", "ppo", "sac", "ppo", "sac"]
-    assert [guidance_of(a) for a in ALGOS] == [None, None, "residual", "residual", "bc", "bc"]
+    assert [base_algo(a) for a in ALGOS] == ["ppo", "sac"] * 4
+    assert [guidance_of(a) for a in ALGOS] == [None, None, "residual", "residual", "bc", "bc",
+                                               "shaped", "shaped"]
     table = load_hyperparams_file()
     for algo in ALGOS[2:]:
         assert algo in table["defaults"], algo  # each has its documented defaults block

@@ -280,6 +280,17 @@ class SDREController:
         from it where the dynamics depend on time (a prescribed climber)."""
         return self._lqr_at(t)[0]
 
+    def reference_value(self, t, x, target=None) -> np.ndarray:
+        """``e' P_ref e`` of states ``x`` (N, n) at times ``t`` (N,) s: the cost-to-go of the LQR at
+        the reference (:attr:`P_ref`, with this controller's alpha) from each state, in the task's
+        scaled units (the cost's ``d tau = omega0 dt``), unweighted; ``e`` are the regulated
+        states' scaled errors from the reference at ``t`` (``target``: (N,) climber targets, m,
+        or None). Exact for the linearization without saturation; a quadratic estimate elsewhere."""
+        x = np.atleast_2d(np.asarray(x, dtype=float))
+        t = np.broadcast_to(np.asarray(t, dtype=float), x.shape[:1])
+        e = (x[:, self.S] - self._reference(t, target)[:, self.S]) / self.scale_S
+        return np.einsum("ni,ij,nj->n", e, self.P_ref, e)
+
     def _reference(self, t, target):
         t = np.asarray(t, dtype=float)
         if t.shape == (1,) and (target is None or np.size(target) == 1):
