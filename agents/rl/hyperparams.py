@@ -45,6 +45,26 @@ META_KEYS = ("n_envs", "n_timesteps", "normalize", "policy", "sdre_alpha", "env_
 
 
 
+#: prefix of a searched key that samples ``1 - value`` (a discount or GAE factor near 1, searched
+#: log-uniformly in its distance to 1: ``1-gamma`` = 1e-3 is gamma = 0.999)
+ONE_MINUS = "1-"
+
+
+def hyperparams_of_sample(sampled: dict) -> dict:
+    """A search's sample as hyperparameters: ``{"1-gamma": 0.001}`` -> ``{"gamma": 0.999}``
+    (:data:`ONE_MINUS`), every other key as it is."""
+    out = {}
+    for key, value in (sampled or {}).items():
+        if key.startswith(ONE_MINUS):
+            name = key[len(ONE_MINUS):]
+            if name in sampled:
+                raise ValueError(f"the sample holds both {key!r} and {name!r}")
+            out[name] = 1.0 - float(value)
+        else:
+            out[key] = value
+    return out
+
+
 def parse_value(text: str):
     """'3' -> 3, '1e-3' -> 0.001, 'true' -> True, '[64, 64]' -> [64, 64], else the string."""
     if not isinstance(text, str):

@@ -69,11 +69,15 @@ from .hyperparams import ALGOS, base_algo, get_hyperparams, parse_kv
 from .sweep_records import export_summary, live_records, trial_record, write_sweep_json
 from .sweep_trial import _finished, run_dir, run_trial, trial_dir  # noqa: F401  (the API)
 
-#: Tune search spaces per algorithm (names are agents/rl/hyperparams.yaml keys); the values are
-#: (kind, low, high) with kind 'log' (log-uniform), 'uniform', 'int' or 'choice'.
+#: Tune search spaces per algorithm (names are agents/rl/hyperparams.yaml keys; ``1-<key>``
+#: samples one minus the key, ``agents.rl.hyperparams.hyperparams_of_sample``); the values are
+#: (kind, low, high) with kind 'log' (log-uniform), 'uniform', 'int' or 'choice'. PPO's discount
+#: and GAE factors are searched log-uniformly in their distance to 1: gamma in [0.98, 0.9999]
+#: (horizons of 50 to 10,000 steps: Suppression's episodes are 3,590 steps and damp a mode over
+#: ~1,500) and lambda in [0.9, 0.999].
 SEARCH_SPACES = {
     "ppo": {"learning_rate": ("log", 1e-4, 3e-3), "n_epochs": ("int", 3, 15),
-            "gamma": ("uniform", 0.98, 0.9995), "gae_lambda": ("uniform", 0.9, 0.99),
+            "1-gamma": ("log", 1e-4, 2e-2), "1-gae_lambda": ("log", 1e-3, 1e-1),
             "clip_range": ("uniform", 0.1, 0.3), "ent_coef": ("log", 1e-6, 1e-2)},
     "sac": {"learning_rate": ("log", 1e-4, 3e-3), "batch_size": ("choice", (256, 512, 1024)),
             "gamma": ("uniform", 0.98, 0.999), "tau": ("log", 1e-3, 5e-2)},

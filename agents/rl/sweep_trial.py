@@ -32,7 +32,7 @@ from ..evaluation.seeds import DEFAULT_VALIDATION_EPISODES
 from .checkpoints import read_checkpoint
 from .config import TrainConfig
 from .guided import residual_spec
-from .hyperparams import base_algo, get_hyperparams
+from .hyperparams import base_algo, get_hyperparams, hyperparams_of_sample
 from .monitor import Milestones
 from .training import train
 
@@ -101,7 +101,8 @@ def run_trial(config: dict, report=None) -> dict:
     torch.set_num_threads(1)
     nice = _set_niceness(config.get("nice"))
     env_id, algo, seed = config["env_id"], config["algo"], int(config["seed"])
-    overrides = {**dict(config.get("hyperparams") or {}), **dict(config.get("sampled") or {})}
+    overrides = {**dict(config.get("hyperparams") or {}),
+                 **hyperparams_of_sample(config.get("sampled") or {})}
     run = trial_dir(config)
     hp = get_hyperparams(env_id, algo, overrides)
     timesteps = int(config.get("timesteps") or hp.get("n_timesteps"))

@@ -156,6 +156,12 @@ def test_a_killed_search_resumes_without_retraining_and_exports(tmp_path):
             assert t["validation_cost"] == milestones[-1]["validation_cost"]
         else:
             assert t["num_timesteps"] >= STEPS and len(milestones) == 2
+            # a "1-" key trains its complement: the run's own hyperparameters say so
+            hp = json.loads((Path(t["run_dir"]) / "run.json").read_text())["hyperparams"]
+            assert hp["gamma"] == pytest.approx(1.0 - t["sampled"]["1-gamma"], rel=1e-12)
+            assert hp["gae_lambda"] == pytest.approx(1.0 - t["sampled"]["1-gae_lambda"],
+                                                     rel=1e-12)
+            assert 0.98 <= hp["gamma"] <= 0.9999
             val = json.loads((Path(t["run_dir"]) / "validation.json").read_text())
             assert val["first_seed"] == seeds.VALIDATION.start and len(val["costs"]) == 2
             assert t["milestones"][-1]["validation_cost"] == t["validation_cost"]
@@ -237,3 +243,11 @@ def test_reference_costs_are_the_baselines_on_the_validation_starts():
         want = [e["cost"] for e in single["episodes"]]
         np.testing.assert_allclose(refs[name]["costs"], want, rtol=1e-9)
         assert refs[name]["mean_cost"] == np.mean(refs[name]["costs"])
+
+
+def test_a_searched_complement_becomes_its_key():
+    from agents.rl.hyperparams import hyperparams_of_sample
+    assert hyperparams_of_sample({"1-gamma": 0.001, "n_epochs": 5}) == {
+        "gamma": pytest.approx(0.999, rel=1e-15), "n_epochs": 5}
+    with pytest.raises(ValueError, match="1-gamma"):
+        hyperparams_of_sample({"1-gamma": 0.01, "gamma": 0.9})
