@@ -4,16 +4,16 @@
 # (train.py's vec: native is the same env batched: same episodes, faster).
 tss_gym/Libration-A-v0:
   batch_size: 2048
-  clip_range: 0.2
-  ent_coef: 0.0
+  clip_range: 0.26432
+  ent_coef: 0.0002052
   env_kwargs:
     episode_steps: 180
-  gae_lambda: 0.95
-  gamma: 0.99
-  learning_rate: 0.001
+  gae_lambda: 0.937
+  gamma: 0.99164
+  learning_rate: 0.0003488
   max_grad_norm: 0.5
   n_envs: 128
-  n_epochs: 5
+  n_epochs: 14
   n_steps: 64
   n_timesteps: 900000.0
   normalize: dict(norm_obs=False, norm_reward=True)

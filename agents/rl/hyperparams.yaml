@@ -159,7 +159,15 @@ defaults:
 tasks:
   Libration-A-v0:
     sdre_alpha: 0.0
-    ppo: {}
+    ppo:                      # the Optuna search's choice (docs/tuning.md, docs/data/tuning/
+      # ppo_Libration-A-v0.json: 12 trials, 10 pruned): validation cost 531.9 against
+      # SDRE-alpha's 565.2 and PD's 543.5 on the same 20 starts (the other finished trial: 538.9)
+      learning_rate: 3.488e-4
+      n_epochs: 14
+      gamma: 0.99164
+      gae_lambda: 0.93700
+      clip_range: 0.26432
+      ent_coef: 2.052e-4
     sac: {}
   Libration-C-v0:
     sdre_alpha: 0.0
