@@ -45,6 +45,7 @@ BLOCKS = {
     "benchmark-compute": ("benchmark.md", "python docs/_scripts/curves.py"),
     "robustness": ("robustness.md", "python docs/_scripts/robustness.py"),
     "tuning": ("tuning.md", "python docs/_scripts/tuning.py"),
+    "tuning-budget": ("tuning.md", "python docs/_scripts/tuning.py"),
 }
 
 

@@ -1,0 +1,43 @@
+"""The ``tuning-budget`` block of docs/tuning.md (``docs/_scripts/tuning.py``) against its records:
+each search's env steps and CPU time are its trials' sums, MPC's IPOPT time and env steps are its
+points' sums, and every task's SDRE alpha grid is listed with its size."""
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+
+from tests._docs_scripts import load_script
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+@pytest.fixture(scope="module")
+def rows():
+    return load_script("tuning").budget_rows(ROOT)
+
+
+def test_every_search_is_its_trials_sums(rows):
+    files = sorted((ROOT / "docs" / "data" / "tuning").glob("*.json"))
+    assert files
+    for f in files:
+        for exp in json.loads(f.read_text())["experiments"]:
+            task = exp["env_ids"][0].split("/")[-1]
+            (row,) = [r for r in rows if r[0] == task and r[1].startswith(
+                f"{', '.join(exp['algos'])} search")]
+            assert row[2] == len(exp["trials"])
+            assert row[4] == sum(t["steps"] for t in exp["trials"])
+            assert row[5] == pytest.approx(sum(t["cpu_s"] for t in exp["trials"]), rel=1e-6)
+
+
+def test_baseline_grids_are_listed_with_their_sizes(rows):
+    sdre = json.loads((ROOT / "agents" / "pretrained" / "sdre_tuning.json").read_text())
+    for task, t in sdre.items():
+        (row,) = [r for r in rows if r[0] == task and r[1].startswith("SDRE-alpha")]
+        assert row[2] == len(t["grid_omega0"]) and row[3] == t["validation_episodes"]
+    mpc = json.loads((ROOT / "agents" / "pretrained" / "mpc_tuning.json").read_text())
+    for task, t in mpc.items():
+        (row,) = [r for r in rows if r[0] == task and r[1].startswith("MPC")]
+        assert row[5] == pytest.approx(sum(p["solve_s"] for p in t["points"]))
+        assert row[4] == sum(p["decisions"] for p in t["points"])
