@@ -171,7 +171,15 @@ tasks:
     sac: {}
   Libration-C-v0:
     sdre_alpha: 0.0
-    ppo: {}
+    ppo:                      # the Optuna search's choice (docs/tuning.md, docs/data/tuning/
+      # ppo_Libration-C-v0.json: 12 trials, 9 pruned): validation cost 198.8 against
+      # SDRE-alpha's 204.9 and PD's 206.4 on the same 20 starts (the other finished: 200.2, 200.9)
+      learning_rate: 4.430e-4
+      n_epochs: 14
+      gamma: 0.99879
+      gae_lambda: 0.93451
+      clip_range: 0.25835
+      ent_coef: 1.305e-4
     sac:                      # SAC plateaus at ~1.08 x SDRE here (seed 0, held-out cost at
                               # 150k steps: 221 with these defaults; target_entropy -10: 229;
                               # gamma 0.99: 223; learning_rate 5e-4: 225; SDRE 204.9).
