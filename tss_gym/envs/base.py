@@ -340,6 +340,11 @@ class TSSEnv(gym.Env):
         if self._compiled is None:
             self._compiled = (CompiledStep(self.task, self.rules)
                               if self.fused_step and compiled_step_supported(self.model) else False)
+            # the info of _step_compiled's short return: no tension, success, rendering, drawn
+            # truth or climber target to add (the keys and values :meth:`_end_step` gives then)
+            self._plain_step = (not self._want_tension and not self._tracks_success
+                                and self.render_mode is None and self._param_dist is None
+                                and self.task.target_index is None and self.task.target is None)
         if self._sensing_on:
             return self._step_sensed(action)
         if self._compiled:
@@ -378,6 +383,14 @@ class TSSEnv(gym.Env):
             return self._end_step(None, forces, cost_state, cost_action, penalty, termination,
                                   None, (t0, cs0, a))
         self._x, self._t, self._cs = x1, self._t + self.dt, cs1
+        if self._plain_step:  # _end_step's result without its branches (tests/envs/test_fused_step.py)
+            info = {"state": x1.copy(), "time": self._t, "positions": kin[0],
+                    "velocities": kin[1], "forces": forces, "cost_state": cost_state,
+                    "cost_action": cost_action, "penalty": penalty, "termination": termination,
+                    "step": self._steps}
+            self._last_info = info
+            return (obs, -(cost_state + cost_action + penalty), termination is not None,
+                    termination is None and self._steps >= self.episode_steps, info)
         return self._end_step(obs, forces, cost_state, cost_action, penalty, termination,
                               (kin[0], kin[1]), (t0, cs0, a))
 
