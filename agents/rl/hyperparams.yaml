@@ -307,7 +307,15 @@ tasks:
     sac: {}
   FullOrbit-A-v2:               # the -v1 task with the climber checked at every RK4 stage: -v1's entry
     sdre_alpha: 0.0
-    ppo: {}
+    ppo:                      # the Optuna search's choice (docs/tuning.md, docs/data/tuning/
+      # ppo_FullOrbit-A-v2.json: 12 trials, 9 pruned): validation cost 1,374 against
+      # SDRE-alpha's 1,073 and PD's 969 on the same 20 starts; the search did not reach SDRE
+      learning_rate: 8.019e-4
+      n_epochs: 11
+      gamma: 0.99840
+      gae_lambda: 0.96136
+      clip_range: 0.17190
+      ent_coef: 5.599e-5
     sac: {}
   FullOrbit-C-v2:               # -v1's entry
     sdre_alpha: 0.0
