@@ -272,8 +272,9 @@ tasks:
       clip_range: 0.14208
       ent_coef: 3.279e-6
     ppo_shaped:               # the reward shaped by SDRE-alpha's LQR value, a long horizon:
-      # one run of these settings (seed 0, 20 validation starts; not yet the search's choice,
-      # docs/tuning.md): validation cost 2,088 / 858 / 416 / 345 / 330 / 339 at 1.5M / 3M /
+      # one run of these settings (`python train.py --env tss_gym/Suppression-A-v1 --algo
+      # ppo_shaped --seed 0`, its held-out cost on the 20 validation starts; not yet a search's
+      # choice, docs/tuning.md): validation cost 2,088 / 858 / 416 / 345 / 330 / 339 at 1.5M / 3M /
       # 4.5M / 6M / 10.5M / 15M steps against SDRE-alpha's 299.2, success 20 of 20 (SDRE-alpha
       # 20 of 20); plain PPO with the same settings: 2,835 / 2,071 / 1,219 / 1,188 at 1.5M-6M,
       # with the search's gamma 0.992 (above): 2,817. The run's CPU time: 413 core-s of
