@@ -144,12 +144,19 @@ def test_the_check_needs_a_climber_that_is_a_state():
         gym.make("tss_gym/ClimberTransfer-A-v0", climber_stage_check=1)
 
 
+def _on_every_route(env_id, seed, torque, monkeypatch):
+    """The episode on every route of :data:`ROUTES`: ``(runs, env, steps)``, the last two the
+    compiled route's."""
+    runs = {route: _episode(env_id, seed, torque, route, monkeypatch) for route in ROUTES}
+    env, ref = runs["compiled"]
+    return runs, env, ref
+
+
 @needs_numba
 @pytest.mark.parametrize("case", sorted(CASES))
 def test_with_the_check_the_routes_end_a_step_past_the_tether_end_alike(case, monkeypatch):
     env_id, _, seed, torque = CASES[case]
-    runs = {route: _episode(env_id, seed, torque, route, monkeypatch) for route in ROUTES}
-    env, ref = runs["compiled"]
+    runs, env, ref = _on_every_route(env_id, seed, torque, monkeypatch)
     assert env.rules.climber_stage_check
     for route in ROUTES[1:]:
         steps = runs[route][1]
@@ -167,8 +174,7 @@ def test_with_the_check_the_routes_end_a_step_past_the_tether_end_alike(case, mo
 @pytest.mark.parametrize("case", sorted(CASES))
 def test_without_the_check_the_compiled_rk4_integrates_through(case, monkeypatch):
     new_id, old_id, seed, torque = CASES[case]
-    runs = {route: _episode(old_id, seed, torque, route, monkeypatch) for route in ROUTES}
-    env, ref = runs["compiled"]
+    runs, env, ref = _on_every_route(old_id, seed, torque, monkeypatch)
     assert not env.rules.climber_stage_check
     before = _last_step_is_the_case(env, ref, torque)
     for route in ("compiled", "numpy rules"):  # the compiled RK4 under both
