@@ -40,16 +40,16 @@ tss_gym/Libration-C-v0:
   vf_coef: 0.5
 tss_gym/ClimberTransit-A-v0:
   batch_size: 2048
-  clip_range: 0.2
-  ent_coef: 0.0
+  clip_range: 0.22968
+  ent_coef: 0.001766
   env_kwargs:
     episode_steps: 180
-  gae_lambda: 0.95
-  gamma: 0.99
-  learning_rate: 0.001
+  gae_lambda: 0.93239
+  gamma: 0.99019
+  learning_rate: 0.0003607
   max_grad_norm: 0.5
   n_envs: 128
-  n_epochs: 5
+  n_epochs: 13
   n_steps: 64
   n_timesteps: 900000.0
   normalize: dict(norm_obs=False, norm_reward=True)

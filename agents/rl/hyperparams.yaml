@@ -192,7 +192,15 @@ tasks:
       n_timesteps: 60000      # within 2% of SDRE from 30k steps on
   ClimberTransit-A-v0:
     sdre_alpha: 0.0
-    ppo: {}
+    ppo:                      # the Optuna search's choice (docs/tuning.md, docs/data/tuning/
+      # ppo_ClimberTransit-A-v0.json: 12 trials, 8 pruned): validation cost 125.0 against
+      # SDRE-alpha's 124.9 and PD's 123.2 on the same 20 starts
+      learning_rate: 3.607e-4
+      n_epochs: 13
+      gamma: 0.99019
+      gae_lambda: 0.93239
+      clip_range: 0.22968
+      ent_coef: 1.766e-3
     sac: {}
   ClimberTransit-C-v0:
     sdre_alpha: 0.0
