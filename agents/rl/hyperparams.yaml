@@ -303,6 +303,18 @@ tasks:
     ppo:                      # full 3,590-step episodes: the observed clock is the time
       env_kwargs:             # over the episode's horizon, which a shortened training episode
         episode_steps: null   # would rescale
+    ppo_shaped:               # Suppression-A-v1's settings; one run (`python train.py --env
+      # tss_gym/Suppression-C-v1 --algo ppo_shaped --seed 0 --timesteps 6000000`, held-out cost on
+      # the 20 validation starts): 380 / 190 / 132 / 97 at 1.5M / 3M / 4.5M / 6M steps against
+      # SDRE-alpha's 58.7 (PD 585), success 20 of 20 (SDRE-alpha 20 of 20)
+      n_timesteps: 15000000
+      gamma: 0.9995
+      gae_lambda: 0.99
+      n_steps: 256
+      batch_size: 8192
+      learning_rate: 3.0e-4
+      n_epochs: 5
+      ent_coef: 0.0
     sac:
       env_kwargs:
         episode_steps: null
