@@ -198,7 +198,9 @@ def _export_and_render(out: Path, tmp_path: Path, trials: list[dict]):
             rec["status"], rec["num_timesteps"], rec["cpu_s"], rec["sampled"])
         assert [p["validation_cost"] for p in t["milestones"]] == [
             p["validation_cost"] for p in rec["milestones"]]
-    (repo / "docs" / "tuning.md").write_text("# t\n<!-- BEGIN tuning -->\n<!-- END tuning -->\n")
+    (repo / "docs" / "tuning.md").write_text(
+        "# t\n<!-- BEGIN tuning-budget -->\n<!-- END tuning-budget -->\n"
+        "<!-- BEGIN tuning -->\n<!-- END tuning -->\n")
     tuning = load_script("tuning")
     assert tuning.FORMAT == summary["format"]
     empty = tuning.render(tmp_path)[("tuning.md", "tuning")]
@@ -206,6 +208,8 @@ def _export_and_render(out: Path, tmp_path: Path, trials: list[dict]):
     tuning.main(["--root", str(repo)])
     page = (repo / "docs" / "tuning.md").read_text()
     assert "No searches committed yet" not in page
+    budget = [line for line in page.splitlines() if line.startswith("| Libration-A-v0 | ppo search")]
+    assert len(budget) == 1 and f"| 3 | 2 | {exp['total_steps']:,} |" in budget[0]
     rows = [line for line in page.splitlines() if line[:3] in {f"| {i}" for i in range(1, 10)}]
     assert len(rows) == 3
     for row, t in zip(rows, exp["trials"]):
