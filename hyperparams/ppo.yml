@@ -58,16 +58,16 @@ tss_gym/ClimberTransit-A-v0:
   vf_coef: 0.5
 tss_gym/ClimberTransit-C-v0:
   batch_size: 2048
-  clip_range: 0.2
-  ent_coef: 0.0
+  clip_range: 0.18473
+  ent_coef: 0.0003833
   env_kwargs:
     episode_steps: 180
-  gae_lambda: 0.95
-  gamma: 0.99
-  learning_rate: 0.001
+  gae_lambda: 0.94904
+  gamma: 0.99175
+  learning_rate: 0.0006466
   max_grad_norm: 0.5
   n_envs: 128
-  n_epochs: 5
+  n_epochs: 12
   n_steps: 64
   n_timesteps: 900000.0
   normalize: dict(norm_obs=False, norm_reward=True)
@@ -256,16 +256,16 @@ tss_gym/Suppression-C-v1:
   vf_coef: 0.5
 tss_gym/ClimberTransfer-A-v1:
   batch_size: 2048
-  clip_range: 0.2
-  ent_coef: 0.0
+  clip_range: 0.29529
+  ent_coef: 7.492e-05
   env_kwargs:
     episode_steps: 180
-  gae_lambda: 0.95
-  gamma: 0.99
-  learning_rate: 0.001
+  gae_lambda: 0.998443
+  gamma: 0.991525
+  learning_rate: 0.001632
   max_grad_norm: 0.5
   n_envs: 128
-  n_epochs: 5
+  n_epochs: 4
   n_steps: 64
   n_timesteps: 900000.0
   normalize: dict(norm_obs=False, norm_reward=True)

@@ -27,8 +27,10 @@ def test_every_search_is_its_trials_sums(rows):
             (row,) = [r for r in rows if r[0] == task and r[1].startswith(
                 f"{', '.join(exp['algos'])} search")]
             assert row[2] == len(exp["trials"])
-            assert row[4] == sum(t["steps"] for t in exp["trials"])
-            assert row[5] == pytest.approx(sum(t["cpu_s"] for t in exp["trials"]), rel=1e-6)
+            # an errored trial records no steps or CPU time: it adds nothing
+            assert row[4] == sum(t["steps"] or 0 for t in exp["trials"])
+            assert row[5] == pytest.approx(sum(t["cpu_s"] or 0.0 for t in exp["trials"]),
+                                           rel=1e-6)
 
 
 def test_baseline_grids_are_listed_with_their_sizes(rows):

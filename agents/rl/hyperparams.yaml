@@ -204,7 +204,15 @@ tasks:
     sac: {}
   ClimberTransit-C-v0:
     sdre_alpha: 0.0
-    ppo: {}
+    ppo:                      # the Optuna search's choice (docs/tuning.md, docs/data/tuning/
+      # ppo_ClimberTransit-C-v0.json: 12 trials, 10 pruned, 1 errored): validation cost 67.4
+      # against SDRE-alpha's 66.5 and PD's 63.1 on the same 20 starts; the search did not reach SDRE
+      learning_rate: 6.466e-4
+      n_epochs: 12
+      gamma: 0.99175
+      gae_lambda: 0.94904
+      clip_range: 0.18473
+      ent_coef: 3.833e-4
     sac: {}
   ClimberTransfer-A-v0:
     sdre_alpha: 0.0
@@ -320,7 +328,15 @@ tasks:
         episode_steps: null
   ClimberTransfer-A-v1:         # the -v0 task with the climber checked at every RK4 stage: -v0's entry
     sdre_alpha: 0.0
-    ppo: {}
+    ppo:                      # the Optuna search's choice (docs/tuning.md, docs/data/tuning/
+      # ppo_ClimberTransfer-A-v1.json: 12 trials, 6 pruned, 2 errored): validation cost 98.8
+      # against SDRE-alpha's 321.9 and PD's 451.8 on the same 20 starts
+      learning_rate: 1.632e-3
+      n_epochs: 4
+      gamma: 0.991525         # the sampled 1-gamma 8.475e-3
+      gae_lambda: 0.998443    # the sampled 1-gae_lambda 1.557e-3
+      clip_range: 0.29529
+      ent_coef: 7.492e-5
     sac: {}
   ClimberTransfer-C-v1:         # -v0's entry
     sdre_alpha: 0.0
