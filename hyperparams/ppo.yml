@@ -58,16 +58,16 @@ tss_gym/ClimberTransit-A-v0:
   vf_coef: 0.5
 tss_gym/ClimberTransit-C-v0:
   batch_size: 2048
-  clip_range: 0.18473
-  ent_coef: 0.0003833
+  clip_range: 0.25835
+  ent_coef: 0.0001305
   env_kwargs:
     episode_steps: 180
-  gae_lambda: 0.94904
-  gamma: 0.99175
-  learning_rate: 0.0006466
+  gae_lambda: 0.93451
+  gamma: 0.99879
+  learning_rate: 0.000443
   max_grad_norm: 0.5
   n_envs: 128
-  n_epochs: 12
+  n_epochs: 14
   n_steps: 64
   n_timesteps: 900000.0
   normalize: dict(norm_obs=False, norm_reward=True)

@@ -205,14 +205,14 @@ tasks:
   ClimberTransit-C-v0:
     sdre_alpha: 0.0
     ppo:                      # the Optuna search's choice (docs/tuning.md, docs/data/tuning/
-      # ppo_ClimberTransit-C-v0.json: 12 trials, 10 pruned, 1 errored): validation cost 67.4
-      # against SDRE-alpha's 66.5 and PD's 63.1 on the same 20 starts; the search did not reach SDRE
-      learning_rate: 6.466e-4
-      n_epochs: 12
-      gamma: 0.99175
-      gae_lambda: 0.94904
-      clip_range: 0.18473
-      ent_coef: 3.833e-4
+      # ppo_ClimberTransit-C-v0.json: 12 trials, 10 pruned; one errored trial rerun): validation
+      # cost 65.6 against SDRE-alpha's 66.5 and PD's 63.1 on the same 20 starts
+      learning_rate: 0.000443
+      n_epochs: 14
+      gamma: 0.99879
+      gae_lambda: 0.93451
+      clip_range: 0.25835
+      ent_coef: 0.0001305
     sac: {}
   ClimberTransfer-A-v0:
     sdre_alpha: 0.0
