@@ -384,10 +384,8 @@ class TSSEnv(gym.Env):
                                   None, (t0, cs0, a))
         self._x, self._t, self._cs = x1, self._t + self.dt, cs1
         if self._plain_step:  # _end_step's result without its branches (tests/envs/test_fused_step.py)
-            info = {"state": x1.copy(), "time": self._t, "positions": kin[0],
-                    "velocities": kin[1], "forces": forces, "cost_state": cost_state,
-                    "cost_action": cost_action, "penalty": penalty, "termination": termination,
-                    "step": self._steps}
+            info = self._info(forces, cost_state, cost_action, termination, penalty,
+                              (kin[0], kin[1]))
             self._last_info = info
             return (obs, -(cost_state + cost_action + penalty), termination is not None,
                     termination is None and self._steps >= self.episode_steps, info)
