@@ -329,7 +329,7 @@ tasks:
   ClimberTransfer-A-v1:         # the -v0 task with the climber checked at every RK4 stage: -v0's entry
     sdre_alpha: 0.0
     ppo:                      # the Optuna search's choice (docs/tuning.md, docs/data/tuning/
-      # ppo_ClimberTransfer-A-v1.json: 12 trials, 6 pruned, 2 errored): validation cost 98.8
+      # ppo_ClimberTransfer-A-v1.json: 12 trials, 8 pruned; its 2 errored trials rerun): validation cost 98.8
       # against SDRE-alpha's 321.9 and PD's 451.8 on the same 20 starts
       learning_rate: 1.632e-3
       n_epochs: 4
