@@ -274,16 +274,16 @@ tss_gym/ClimberTransfer-A-v1:
   vf_coef: 0.5
 tss_gym/ClimberTransfer-C-v1:
   batch_size: 2048
-  clip_range: 0.2
-  ent_coef: 0.0
+  clip_range: 0.15144
+  ent_coef: 0.004436
   env_kwargs:
     episode_steps: 180
-  gae_lambda: 0.95
-  gamma: 0.99
-  learning_rate: 0.001
+  gae_lambda: 0.975086
+  gamma: 0.986041
+  learning_rate: 0.000654
   max_grad_norm: 0.5
   n_envs: 128
-  n_epochs: 5
+  n_epochs: 14
   n_steps: 64
   n_timesteps: 900000.0
   normalize: dict(norm_obs=False, norm_reward=True)

@@ -340,7 +340,15 @@ tasks:
     sac: {}
   ClimberTransfer-C-v1:         # -v0's entry
     sdre_alpha: 0.0
-    ppo: {}
+    ppo:                      # the Optuna search's choice (docs/tuning.md, docs/data/tuning/
+      # ppo_ClimberTransfer-C-v1.json: 12 trials, 7 pruned): validation cost 50.6 against
+      # SDRE-alpha's 73.0 and PD's 159.2 on the same 20 starts
+      learning_rate: 6.540e-4
+      n_epochs: 14
+      gamma: 0.986041         # the sampled 1-gamma 1.3959e-2
+      gae_lambda: 0.975086    # the sampled 1-gae_lambda 2.4914e-2
+      clip_range: 0.15144
+      ent_coef: 4.436e-3
     sac: {}
   FullOrbit-A-v2:               # the -v1 task with the climber checked at every RK4 stage: -v1's entry
     sdre_alpha: 0.0
