@@ -368,9 +368,10 @@ class OneDecision:
         self._sets = (_decision_outputs(p, 1), _decision_outputs(p, 1))
         self.P_out = (self._sets[0][6], self._sets[1][6])  # the P each set's call writes
         self._turn = 0
-        # the argument tuple of each (turn, x, xr, P0) met, built once: in a closed loop x and
-        # xr are the caller's kept rows and P0 the other set's P, so two tuples serve every call
-        self._args = {}
+        # each turn's argument tuple, rebuilt only when x, xr or P0 is another array: in a closed
+        # loop x and xr are the caller's kept rows and P0 the other set's P, so two tuples serve
+        # every call
+        self._args = [None, None]
 
     def __call__(self, x, xr, P0):
         """The outputs ``(A, B, e, df, f(x_ref)[S], d, P, residual, Q-relative residual,
@@ -378,13 +379,10 @@ class OneDecision:
         ``xr`` (1, n), warm start ``P0`` (1, m, m) C-contiguous; certified where
         ``certificate[0] and residual[0] < tol``."""
         turn = self._turn = self._turn ^ 1
-        key = (turn, id(x), id(xr), id(P0))
-        args = self._args.get(key)
+        args = self._args[turn]
         if args is None or args[3] is not x or args[4] is not xr or args[19] is not P0:
             out = self._sets[turn]
-            args = (*self._head, x, xr, out[14], *self._middle, P0, *self._tail, *out[:14])
-            if len(self._args) > 8:  # callers that pass fresh arrays: keep the cache small
-                self._args.clear()
-            self._args[key] = args
+            args = self._args[turn] = (*self._head, x, xr, out[14], *self._middle, P0,
+                                       *self._tail, *out[:14])
         _decide_kernel(*args)
         return self._sets[turn]

@@ -472,7 +472,8 @@ class SDREController:
                 P0 = self._P_ref1  # the previous answer was no one-state P: start from P_ref
             out = one(X, XR, P0)
             if out[9][0] and out[7][0] < one.tol:  # certified: decide's route, one increment
-                self.fallback_counts[ROUTES[min(int(out[11][0]), 2)]] += 1
+                method = out[11][0]
+                self.fallback_counts[ROUTES[method if method < 2 else 2]] += 1
                 self._P_prev, self._K_prev = out[6], out[12]
                 return out[13][0]
         return self.decide(np.zeros(1), X)[0]
