@@ -16,7 +16,8 @@ load. A subprocess times
    :data:`VECTOR_N`.
 
 Rates are CPU time of the process (``time.process_time``; the kernels run serially), best of
-several timings in a process: on a machine whose cores other processes share, wall-clock time
+several timings in a process, the figures timed in turn (one timing of each, then again: a slow
+spell of the machine falls on all of them alike, :func:`_interleaved_rates`): on a machine whose cores other processes share, wall-clock time
 counts the time the process waits for a core, CPU time does not (cache and core contention
 still show, in both sides of a ratio alike). The goals use **paired** figures (:func:`paired`):
 per round, the working tree's rate over a revision's (processes back to back) and a single env
@@ -60,25 +61,35 @@ GOAL_CARE = 12.0  # scipy's solve_continuous_are / solve_care on the 4-state pro
 
 
 # ---- the worker: one process, one checkout --------------------------------------------------
-def _rate(fn, min_time: float, repeat: int) -> float:
-    """Best calls per CPU second of ``fn`` over ``repeat`` timings of at least ``min_time``."""
-    fn()
-    best = 0.0
+def _timing(fn, min_time: float) -> float:
+    """Calls per CPU second of ``fn``, called until at least ``min_time`` CPU seconds passed."""
+    n, t0 = 0, time.process_time()
+    while True:
+        fn()
+        n += 1
+        dt = time.process_time() - t0
+        if dt >= min_time:
+            return n / dt
+
+
+def _interleaved_rates(fns: dict, min_time: float, repeat: int) -> dict:
+    """Best calls per CPU second of each of ``fns`` (name -> callable) over ``repeat`` timings,
+    taken in turn (one timing of each, then the next turn): a slow spell of the machine, which
+    lasts about as long as a few timings, falls on every figure alike instead of on the one
+    being timed when it came, and each figure's best comes from the spells it shares with the
+    others."""
+    for fn in fns.values():
+        fn()
+    best = dict.fromkeys(fns, 0.0)
     for _ in range(repeat):
-        n, t0 = 0, time.process_time()
-        while True:
-            fn()
-            n += 1
-            dt = time.process_time() - t0
-            if dt >= min_time:
-                break
-        best = max(best, n / dt)
+        for name, fn in fns.items():
+            best[name] = max(best[name], _timing(fn, min_time))
     return best
 
 
 def worker(min_time: float, repeat: int, single_ids, vector_ids, n_vec: int) -> dict:
     """Rates of the checkout on ``PYTHONPATH`` (module doc): steps/s of Pendulum-v1 and the single
-    envs, env-steps/s of the vector envs."""
+    envs, env-steps/s of the vector envs, all timed in turn (:func:`_interleaved_rates`)."""
     os.environ.setdefault("OMP_NUM_THREADS", "1")
     import gymnasium as gym
     import tss_gym
@@ -94,7 +105,7 @@ def worker(min_time: float, repeat: int, single_ids, vector_ids, n_vec: int) -> 
                 _, _, term, trunc, _ = env.step(a)
                 if term or trunc:
                     env.reset()
-        return _rate(run, min_time, repeat) * n_steps
+        return run, n_steps
 
     def vector(env_id, n_steps=5):
         env = gym.make_vec(env_id, num_envs=n_vec, vectorization_mode="vector_entry_point",
@@ -106,15 +117,19 @@ def worker(min_time: float, repeat: int, single_ids, vector_ids, n_vec: int) -> 
         def run():
             for k in range(n_steps):
                 env.step(acts[k % 8])
-        return _rate(run, min_time, repeat) * n_steps * n_vec
+        return run, n_steps * n_vec
 
-    out = {"tss_gym": str(Path(tss_gym.__file__).parent), "load": os.getloadavg()[0]}
-    pend = [single("Pendulum-v1")]
-    out["single"] = {env_id: single(env_id) for env_id in single_ids}
-    pend.append(single("Pendulum-v1"))
-    out["vector"] = {env_id: vector(env_id) for env_id in vector_ids}
-    pend.append(single("Pendulum-v1"))
-    out["pendulum"] = max(pend)
+    items = {("pendulum", "Pendulum-v1"): single("Pendulum-v1")}
+    items.update({("single", env_id): single(env_id) for env_id in single_ids})
+    items.update({("vector", env_id): vector(env_id) for env_id in vector_ids})
+    rates = _interleaved_rates({key: fn for key, (fn, _) in items.items()}, min_time, repeat)
+    out = {"tss_gym": str(Path(tss_gym.__file__).parent), "load": os.getloadavg()[0],
+           "single": {}, "vector": {}}
+    for (kind, env_id), (_, per_call) in items.items():
+        if kind == "pendulum":
+            out["pendulum"] = rates[kind, env_id] * per_call
+        else:
+            out[kind][env_id] = rates[kind, env_id] * per_call
     return out
 
 
@@ -247,7 +262,7 @@ def main(argv=None):
     ap.add_argument("--out", default=str(RESULTS), help="JSON output (default: %(default)s)")
     ap.add_argument("--worker", action="store_true", help=argparse.SUPPRESS)
     ap.add_argument("--min-time", type=float, default=0.2, help=argparse.SUPPRESS)
-    ap.add_argument("--repeat", type=int, default=3, help=argparse.SUPPRESS)
+    ap.add_argument("--repeat", type=int, default=5, help=argparse.SUPPRESS)
     ap.add_argument("--vector-n", type=int, default=VECTOR_N, help=argparse.SUPPRESS)
     ap.add_argument("--single-ids", nargs="*", default=list(SINGLE_IDS), help=argparse.SUPPRESS)
     ap.add_argument("--vector-ids", nargs="*", default=list(VECTOR_IDS), help=argparse.SUPPRESS)

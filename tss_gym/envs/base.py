@@ -369,7 +369,9 @@ class TSSEnv(gym.Env):
     def _step_compiled(self, action):
         """:meth:`step` in one compiled call (the same rules as :meth:`_step_numpy`, which the
         tests compare it with)."""
-        a = np.ascontiguousarray(action, dtype=float)
+        # a float32 array (the action space's dtype) converts fastest by astype
+        a = (action.astype(np.float64) if type(action) is np.ndarray
+             and action.dtype.type is np.float32 else np.ascontiguousarray(action, dtype=float))
         if a.shape != (self.task.n_act,):
             self._check_action(a)  # raises the shape error
         t0, cs0 = self._t, self._cs

@@ -125,6 +125,7 @@ class TSSVectorEnv(VectorEnv):
         N, n = self.num_envs, task.state_dim
         self._has_target = task.target_index is not None
         self._rngs: list = [None] * N
+        self._every_rng_set = False
         self._rng_seeds: list = [None] * N
         self._t = np.zeros(N)
         self._x = np.zeros((N, n))
@@ -160,11 +161,19 @@ class TSSVectorEnv(VectorEnv):
             self._rng(i)
         return tuple(self._rng_seeds)
 
+    def _rngs_set(self, idx) -> bool:
+        """Whether every copy of ``idx`` has its generator (once all copies have one, they keep
+        one: reseeding replaces a generator, nothing removes it)."""
+        if not self._every_rng_set:
+            self._every_rng_set = all(r is not None for r in self._rngs)
+        return self._every_rng_set or all(self._rngs[i] is not None for i in idx)
+
     def _draw(self, idx, seeds, options):
-        """Start (targets, states) of the copies ``idx``, each from its own generator."""
+        """Start (targets, states) of the copies ``idx``, each from its own generator; ``seeds``:
+        one seed or None per copy, or None for none at all."""
         starts = self.contract.starts
-        if options is None and all(s is None for s in seeds) and \
-                all(self._rngs[i] is not None for i in idx):  # an autoreset: draw, then map together
+        if options is None and (seeds is None or all(s is None for s in seeds)) and \
+                self._rngs_set(idx):  # an autoreset: draw, then map together
             n_u = starts.n_uniforms
             U = np.array([self._rngs[i].random(n_u) for i in idx]).reshape(len(idx), n_u)
             targets, xs = starts.from_uniforms(U)
@@ -172,7 +181,7 @@ class TSSVectorEnv(VectorEnv):
         xs = np.empty((len(idx), self.task.state_dim))
         targets = np.zeros(len(idx))
         for k, i in enumerate(idx):
-            if seeds[k] is not None:  # reseeds exactly as the single env's reset
+            if seeds is not None and seeds[k] is not None:  # reseeds as the single env's reset
                 self._rngs[i], self._rng_seeds[i] = seeding.np_random(int(seeds[k]))
             target, xs[k] = draw_start(self.contract, self._rng(i), options)
             if self._has_target:
@@ -180,8 +189,8 @@ class TSSVectorEnv(VectorEnv):
         return targets, xs
 
     def _reset_rows(self, idx, seeds=None, options=None):
-        """Reset the copies ``idx`` (int array); returns their observations and info arrays."""
-        seeds = [None] * len(idx) if seeds is None else seeds
+        """Reset the copies ``idx`` (int array), with ``seeds`` (one per copy, or None); returns
+        their observations and info arrays."""
         targets, xs = self._draw(idx, seeds, options)
         task = self.task
         tg = targets if self._has_target else None
