@@ -312,9 +312,10 @@ tasks:
       env_kwargs:             # over the episode's horizon, which a shortened training episode
         episode_steps: null   # would rescale
     ppo_shaped:               # Suppression-A-v1's settings; one run (`python train.py --env
-      # tss_gym/Suppression-C-v1 --algo ppo_shaped --seed 0 --timesteps 6000000`, held-out cost on
-      # the 20 validation starts): 380 / 190 / 132 / 97 at 1.5M / 3M / 4.5M / 6M steps against
-      # SDRE-alpha's 58.7 (PD 585), success 20 of 20 (SDRE-alpha 20 of 20)
+      # tss_gym/Suppression-C-v1 --algo ppo_shaped --seed 0`, held-out cost on the 20 validation
+      # starts): 380 / 190 / 132 / 97 / 87 / 96 / 85 / 92 / 99 / 79 every 1.5M steps to 15M
+      # against SDRE-alpha's 58.7 (PD 585); at 15M success 20 of 20 (SDRE-alpha 20 of 20), its
+      # cost above SDRE-alpha's on every start (median ratio 1.38)
       n_timesteps: 15000000
       gamma: 0.9995
       gae_lambda: 0.99
