@@ -310,16 +310,16 @@ tss_gym/FullOrbit-A-v2:
   vf_coef: 0.5
 tss_gym/FullOrbit-C-v2:
   batch_size: 2048
-  clip_range: 0.2
-  ent_coef: 0.0
+  clip_range: 0.25835
+  ent_coef: 0.0001305
   env_kwargs:
     episode_steps: 180
-  gae_lambda: 0.95
-  gamma: 0.99
-  learning_rate: 0.001
+  gae_lambda: 0.994154
+  gamma: 0.983503
+  learning_rate: 0.000443
   max_grad_norm: 0.5
   n_envs: 128
-  n_epochs: 5
+  n_epochs: 14
   n_steps: 64
   n_timesteps: 900000.0
   normalize: dict(norm_obs=False, norm_reward=True)

@@ -365,7 +365,15 @@ tasks:
     sac: {}
   FullOrbit-C-v2:               # -v1's entry
     sdre_alpha: 0.0
-    ppo: {}
+    ppo:                      # the Optuna search's choice (docs/tuning.md, docs/data/tuning/
+      # ppo_FullOrbit-C-v2.json: 12 trials, 8 pruned): validation cost 1,059 against
+      # SDRE-alpha's 1,038 and PD's 961 on the same 20 starts; the search did not reach SDRE
+      learning_rate: 4.430e-4
+      n_epochs: 14
+      gamma: 0.983503         # the sampled 1-gamma 1.6497e-2
+      gae_lambda: 0.994154    # the sampled 1-gae_lambda 5.846e-3
+      clip_range: 0.25835
+      ent_coef: 1.305e-4
     sac: {}
   RobustLibration-A-v0:          # single envs only (per-episode truth, sensing): SB3's DummyVecEnv
     sdre_alpha: 0.0
