@@ -79,6 +79,10 @@ def build_parser():
     ap.add_argument("--eval-freq", type=int, default=None,
                     help="env steps between held-out evaluations printed during training "
                          "(default: yaml eval_freq; 0 = none)")
+    ap.add_argument("--init-from", default=None, metavar="ZIP",
+                    help="start the policy from this agent's weights (same algo, spaces and "
+                         "net_arch; e.g. a nominal task's shipped agent, trained further on its robust "
+                         "variant); read without unpickling, recorded in run.json")
     ap.add_argument("--no-compare", action="store_true", help="skip the final comparison")
     ap.add_argument("--threads", type=int, default=1,
                     help="torch threads (default 1: on small shared machines more is slower)")
@@ -118,7 +122,7 @@ def main(argv=None):
                          checkpoint_freq=args.checkpoint_freq, vec=args.vec,
                          progress_bar=not args.no_progress and sys.stdout.isatty(),
                          verbose=args.verbose, command=command, eval_freq=args.eval_freq,
-                         eval_episodes=eval_episodes)
+                         eval_episodes=eval_episodes, init_from=args.init_from)
     try:
         model, info = train(config)
     except Interrupted as e:

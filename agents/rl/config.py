@@ -39,6 +39,9 @@ class TrainConfig:
             entry's (else 0).
         eval_episodes: episodes of each held-out evaluation; None: the entry's (else 20).
         reference: ``(label, cost)`` printed beside each held-out cost, or None.
+        init_from: an agent zip of the same algorithm and spaces (e.g. a shipped agent of the
+            nominal task) whose policy weights, actor and critic, the new run starts from instead
+            of a random initialisation (fine-tuning; read without unpickling); None: none.
     """
 
     env_id: str
@@ -58,6 +61,7 @@ class TrainConfig:
     eval_freq: int | None = None
     eval_episodes: int | None = None
     reference: tuple | None = None
+    init_from: str | None = None
 
     def __post_init__(self):
         if self.algo not in ALGOS:

@@ -15,6 +15,7 @@ from ..evaluation.loading import algo_class
 from ..evaluation.seeds import check_training_run, training_reset_seeds
 from .checkpoints import make_checkpoint_callback, read_checkpoint, write_checkpoint
 from .config import TrainConfig
+from .fine_tune import init_policy_from
 from .guided import residual_spec, shaping_spec, warm_start, warmup_steps_of
 from .hyperparams import ALGOS, _merge, base_algo, get_hyperparams, guidance_of, sb3_kwargs
 from .monitor import LearningClock, make_eval_callback, make_milestone_callback
@@ -130,6 +131,12 @@ def train(config: TrainConfig, callbacks=None, printer=print, milestones=None):
     else:
         model = cls(hp.get("policy", "MlpPolicy"), venv, seed=seed, device="cpu",
                     tensorboard_log=tb, verbose=c.verbose, **sb3_kwargs(hp))
+    init = (state or {}).get("init_from")
+    if c.init_from is not None and state is None:
+        if guidance:
+            raise ValueError(f"init_from = {c.init_from!r}: for the plain learners (ppo, sac); "
+                             f"{algo!r} builds its own start from SDRE-alpha")
+        init = init_policy_from(model, c.init_from)
     if seed_scheme == "block":
         # SB3's constructor and load re-seed the env copies from ``seed + i``: the run's own
         # block replaces that at the reset learn() starts with
@@ -161,6 +168,8 @@ def train(config: TrainConfig, callbacks=None, printer=print, milestones=None):
         settings["warmup_steps"] = warmup_steps
     if warm is not None:
         settings["warm_start"] = _jsonable(warm)
+    if init is not None:
+        settings["init_from"] = init
     extra = lambda: {**clock.state(), "curve": curve, **settings}  # noqa: E731
     remaining = timesteps - model.num_timesteps
     if remaining > 0:
