@@ -83,7 +83,8 @@ def degradation(rows: list[dict], names: list[str]) -> list[str]:
 def findings(rows: list[dict]) -> list[str]:
     """Markdown bullet lines read off the table: per task the best policy on the nominal task,
     the realism option that costs SDRE (nominal model) the most and what it costs PPO, and the
-    full robust variant's SDRE / PPO cost ratio."""
+    full robust variant's SDRE / PPO cost ratio, and there the robust-trained PPO against the
+    nominal-trained one and the SDRE oracle."""
     out = []
     for task in dict.fromkeys(r["task"] for r in rows):
         cell = {(r["axis"], r["condition"], r["policy"]): r["mean"] for r in rows
@@ -108,6 +109,11 @@ def findings(rows: list[dict]) -> list[str]:
                        f"{cell[(*full, 'SDRE (nominal model)')]:.4g}, PPO "
                        f"{cell[(*full, 'PPO')]:.4g} (ratio "
                        f"{cell[(*full, 'SDRE (nominal model)')] / cell[(*full, 'PPO')]:.2f}).")
+        robust = (*full, "PPO (robust-trained)")
+        if robust in cell and (*full, "PPO") in cell and (*full, "SDRE (true model)") in cell:
+            out.append(f"  There the robust-trained PPO costs {cell[robust]:.4g} against the "
+                       f"nominal-trained PPO's {cell[(*full, 'PPO')]:.4g} and the SDRE "
+                       f"oracle's (true model) {cell[(*full, 'SDRE (true model)')]:.4g}.")
     return out
 
 
