@@ -7,7 +7,7 @@ import json
 import numpy as np
 import pytest
 import torch
-from stable_baselines3 import PPO
+from stable_baselines3 import PPO, SAC
 
 from agents.evaluation import make_env
 from agents.rl import training as rl_training
@@ -19,15 +19,33 @@ torch.set_num_threads(1)
 ENV = "tss_gym/Libration-A-v0"
 SHORT = {"episode_steps": 50}
 SMALL = {"n_steps": 256, "batch_size": 128, "n_epochs": 2, "n_envs": 2}
+SMALL_SAC = {"learning_starts": 200, "buffer_size": 2000, "batch_size": 32, "n_envs": 1,
+             "policy_kwargs": {"net_arch": [32, 32]}}
+
+
+def _trained(out, algo):
+    hp, steps = (SMALL, 512) if algo == "ppo" else (SMALL_SAC, 300)
+    _, info = rl_training.train(TrainConfig(ENV, algo, steps, 3, out, env_kwargs=SHORT,
+                                            hyperparams=hp))
+    return out / info["model"]
 
 
 @pytest.fixture(scope="module")
 def source(tmp_path_factory):
     """A small trained PPO agent: its zip."""
-    out = tmp_path_factory.mktemp("source")
-    _, info = rl_training.train(TrainConfig(ENV, "ppo", 512, 3, out, env_kwargs=SHORT,
-                                            hyperparams=SMALL))
-    return out / info["model"]
+    return _trained(tmp_path_factory.mktemp("source"), "ppo")
+
+
+def test_sac_weights_with_their_targets_are_the_sources(tmp_path):
+    path = _trained(tmp_path, "sac")
+    saved = SAC.load(path, device="cpu")
+    fresh = SAC("MlpPolicy", make_vec(ENV, 1, 0, SHORT, "dummy"),
+                policy_kwargs=saved.policy_kwargs, seed=11, device="cpu")
+    init_policy_from(fresh, path)
+    theirs = saved.policy.state_dict()
+    assert any(k.startswith("critic_target") for k in theirs)
+    for k, v in theirs.items():
+        assert torch.equal(fresh.policy.state_dict()[k], v), k
 
 
 def test_the_weights_are_the_sources_and_a_different_net_is_refused(source):
