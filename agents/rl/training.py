@@ -210,7 +210,10 @@ def train(config: TrainConfig, callbacks=None, printer=print, milestones=None):
     if commit_note or end_note:  # shown in the run's record, never dropped
         settings["git_commit_unknown"] = "; ".join(n for n in (commit_note, end_note) if n)
     final = out_dir / f"{algo}_{env_id.split('/')[-1]}.zip"
+    # the agent file names no folder of this machine (its TensorBoard logs are the run's tb/)
+    tb_dir, model.tensorboard_log = model.tensorboard_log, None
     model.save(final)
+    model.tensorboard_log = tb_dir
     write_checkpoint(model, out_dir, {**times, "curve": curve, **settings})
     info = {**settings, "num_timesteps": int(model.num_timesteps),
             **{k: round(v, 3) for k, v in times.items()}, "curve": curve,

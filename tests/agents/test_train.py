@@ -26,6 +26,7 @@ from agents.rl.checkpoints import read_checkpoint  # noqa: E402
 from agents.rl.config import TrainConfig  # noqa: E402
 from agents.rl.hyperparams import get_hyperparams, load_hyperparams_file, parse_kv  # noqa: E402
 from agents.rl.vec import make_vec  # noqa: E402
+from agents.pretrained.sb3_zip import read_data  # noqa: E402
 
 
 def train(*args, callbacks=None, printer=print, **kwargs):
@@ -49,6 +50,7 @@ def test_smoke_train_save_reload_evaluate(tmp_path, algo):
     assert info["num_timesteps"] >= 2000 and model.num_timesteps == info["num_timesteps"]
     path = tmp_path / info["model"]
     assert path.exists() and path.name == f"{algo}_Libration-A-v0.zip"
+    assert read_data(path)["tensorboard_log"] is None  # no folder of this machine in the file
     loaded = (PPO if algo == "ppo" else SAC).load(path, device="cpu")
     env = make_env(ENV, SHORT)
     obs, _ = env.reset(seed=0)
