@@ -13,7 +13,8 @@ Grid mode (default): every task (by default :data:`agents.evaluation.envs.BENCHM
 at its newest version) x algorithm x seed, with the yaml defaults
 (``agents/rl/hyperparams.yaml``). Search mode (``--search optuna``): ``--samples`` trials of one
 (task, algorithm) drawn by Tune's Optuna searcher over :data:`SEARCH_SPACES`, minimising the
-validation cost.
+validation cost; the first is the yaml entry's own settings (:func:`incumbent_point`, recorded
+as the experiment's ``first_point``), so a search is never worse than where it started.
 
 Pruning (search mode): a trial is also scored on the validation seeds at fixed env-step
 milestones of its training (:func:`search_milestones`: ``--prune-grace`` steps, times
@@ -82,6 +83,30 @@ SEARCH_SPACES = {
     "sac": {"learning_rate": ("log", 1e-4, 3e-3), "batch_size": ("choice", (256, 512, 1024)),
             "gamma": ("uniform", 0.98, 0.999), "tau": ("log", 1e-3, 5e-2)},
 }
+
+
+def incumbent_point(env_id: str, algo: str, hyperparams: dict | None = None):
+    """The yaml entry's current values (with ``hyperparams`` on top) as a point of ``algo``'s
+    search space (``1-<key>``: one minus the value), each clipped into its range: the search's
+    first trial, so a search never chooses worse than the settings it started from. Returns
+    ``(point, clipped)``, ``clipped``: ``{key: [value, clipped value]}`` for the values moved (an
+    ``ent_coef`` of 0 onto the log range's lower end, ...)."""
+    hp = get_hyperparams(env_id, algo, hyperparams or {})
+    point, clipped = {}, {}
+    for key, (kind, *args) in SEARCH_SPACES[base_algo(algo)].items():
+        name = key[2:] if key.startswith("1-") else key
+        value = 1.0 - float(hp[name]) if key.startswith("1-") else hp[name]
+        if kind == "choice":
+            choices = list(args[0])
+            inside = value if value in choices else min(choices, key=lambda c: abs(c - value))
+        elif kind == "int":
+            inside = int(min(max(int(value), args[0]), args[1]))
+        else:
+            inside = float(min(max(float(value), args[0]), args[1]))
+        if inside != value:
+            clipped[key] = [value, inside]
+        point[key] = inside
+    return point, clipped
 
 
 def _experiment_name(spec: dict) -> str:
@@ -179,11 +204,14 @@ def sweep(env_ids, algos, seeds, out, timesteps: int | None = None, search: str 
                                                  hyperparams or {})["n_timesteps"])
         milestones = search_milestones(max_t, prune_grace, prune_factor)
         defining["pruning"] = [bool(prune), milestones]
+        first, clipped = incumbent_point(env_ids[0], algos[0], hyperparams)
+        defining["first_point"] = first
         spec.update({"searcher": "optuna", "samples": int(samples), "searcher_seed": int(seeds[0]),
                      "timesteps": max_t, "space": _space_spec(algos[0]), "milestones": milestones,
                      "pruning": {"scheduler": "ASHA", "time_attr": "num_timesteps",
                                  "grace_period": milestones[0], "reduction_factor": prune_factor,
-                                 "max_t": max_t} if prune else None})
+                                 "max_t": max_t} if prune else None,
+                     "first_point": {"point": first, "clipped": clipped}})
         space = {**base, "env_id": env_ids[0], "algo": algos[0], "seed": int(seeds[0]),
                  "milestones": milestones, "sampled": _search_space(algos[0])}
     else:
@@ -199,7 +227,10 @@ def sweep(env_ids, algos, seeds, out, timesteps: int | None = None, search: str 
             scheduler = ResumableASHA(out / name / "pruning_state.json", time_attr="num_timesteps",
                                       max_t=max_t, grace_period=milestones[0],
                                       reduction_factor=prune_factor)
-        tune_config = tune.TuneConfig(search_alg=OptunaSearch(seed=int(seeds[0])),
+        # the first trial is the entry's own settings (Optuna names a nested key "sampled/key")
+        searcher = OptunaSearch(seed=int(seeds[0]), points_to_evaluate=[
+            {f"sampled/{k}": v for k, v in first.items()}])
+        tune_config = tune.TuneConfig(search_alg=searcher,
                                       scheduler=scheduler, metric="validation_cost", mode="min",
                                       num_samples=int(samples),
                                       max_concurrent_trials=max_concurrent)

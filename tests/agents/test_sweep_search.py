@@ -16,7 +16,9 @@ import pytest
 pytest.importorskip("ray.tune", reason="the sweep extra (ray[tune]) is not installed")
 
 from agents.evaluation import seeds  # noqa: E402
-from agents.rl.sweep import SEARCH_SPACES, main as sweep_main, search_milestones  # noqa: E402
+from agents.rl.hyperparams import parse_kv  # noqa: E402
+from agents.rl.sweep import (SEARCH_SPACES, incumbent_point, main as sweep_main,  # noqa: E402
+                             search_milestones)
 from tests._docs_scripts import load_script  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -142,6 +144,12 @@ def test_a_killed_search_resumes_without_retraining_and_exports(tmp_path):
     # the searcher went on from its saved state: three different samples (a fresh searcher with
     # the same seed would draw the first one again, and its run would be reused)
     assert len({json.dumps(t["sampled"], sort_keys=True) for t in trials}) == 3
+    # one of them, the first suggested, is the yaml entry's own settings, recorded as such
+    (spec,) = json.loads((out / "sweep.json").read_text())["experiments"].values()
+    overrides = parse_kv(SEARCH[SEARCH.index("--hyperparams") + 1:])
+    assert spec["first_point"]["point"] == incumbent_point(ENV, "ppo", overrides)[0]
+    assert sum(all(t["sampled"][k] == pytest.approx(v, rel=1e-12)
+                   for k, v in spec["first_point"]["point"].items()) for t in trials) == 1
     assert (first / "run.json").stat().st_mtime_ns == stamp  # not trained again
     by_dir = {Path(t["run_dir"]).name: t for t in trials}
     assert by_dir[first.name]["status"] == "finished"
@@ -247,6 +255,14 @@ def test_reference_costs_are_the_baselines_on_the_validation_starts():
         want = [e["cost"] for e in single["episodes"]]
         np.testing.assert_allclose(refs[name]["costs"], want, rtol=1e-9)
         assert refs[name]["mean_cost"] == np.mean(refs[name]["costs"])
+
+
+def test_the_first_point_is_the_entry_clipped_into_the_space():
+    point, clipped = incumbent_point("tss_gym/Suppression-A-v1", "ppo_shaped")
+    assert point["1-gamma"] == pytest.approx(1 - 0.9995) and point["n_epochs"] == 5
+    assert clipped == {"ent_coef": [0.0, SEARCH_SPACES["ppo"]["ent_coef"][1]]}  # 0: off the log range
+    point, clipped = incumbent_point("tss_gym/Libration-A-v0", "sac", {"batch_size": 300})
+    assert point["batch_size"] == 256 and clipped == {"batch_size": [300, 256]}  # the nearest choice
 
 
 def test_a_searched_complement_becomes_its_key():
