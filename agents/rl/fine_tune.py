@@ -2,17 +2,9 @@
 agent trained on the task's robust variant), the zip read without unpickling."""
 from __future__ import annotations
 
-import hashlib
 from pathlib import Path
 
-
-def file_sha256(path) -> str:
-    """The SHA-256 of a file, hex."""
-    h = hashlib.sha256()
-    with open(path, "rb") as f:
-        for block in iter(lambda: f.read(1 << 20), b""):
-            h.update(block)
-    return h.hexdigest()
+from ..pretrained.manifest import sha256
 
 
 def init_policy_from(model, path) -> dict:
@@ -32,4 +24,4 @@ def init_policy_from(model, path) -> dict:
         raise ValueError(f"init_from = {str(path)!r}: its policy's layers {shapes(theirs)} differ "
                          f"from this run's {shapes(own)} (the same net_arch is needed)")
     model.policy.load_state_dict(theirs)
-    return {"path": str(path), "sha256": file_sha256(path)}
+    return {"path": str(path), "sha256": sha256(path)}

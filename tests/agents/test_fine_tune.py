@@ -12,7 +12,8 @@ from stable_baselines3 import PPO, SAC
 from agents.evaluation import make_env
 from agents.rl import training as rl_training
 from agents.rl.config import TrainConfig
-from agents.rl.fine_tune import file_sha256, init_policy_from
+from agents.pretrained.manifest import sha256 as file_sha256
+from agents.rl.fine_tune import init_policy_from
 from agents.rl.vec import make_vec
 
 torch.set_num_threads(1)
