@@ -168,7 +168,14 @@ tasks:
       gae_lambda: 0.93700
       clip_range: 0.26432
       ent_coef: 2.052e-4
-    sac: {}
+    sac:                      # the Optuna search's choice (docs/tuning.md, docs/data/tuning/
+      # sac_Libration-A-v0.json: 12 trials, 9 pruned): validation cost 573.5 against SDRE-alpha's
+      # 565.2 and PD's 543.5 on the same 20 starts; the defaults' own run under the same trial
+      # (seed 0, 150k steps, `run_trial` with no overrides): 581.5
+      learning_rate: 1.411e-3
+      batch_size: 512
+      gamma: 0.98877
+      tau: 0.021188
   Libration-C-v0:
     sdre_alpha: 0.0
     ppo:                      # the Optuna search's choice (docs/tuning.md, docs/data/tuning/
