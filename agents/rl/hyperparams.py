@@ -65,6 +65,13 @@ def hyperparams_of_sample(sampled: dict) -> dict:
     return out
 
 
+def sample_of_hyperparams(hp: dict, keys) -> dict:
+    """:func:`hyperparams_of_sample`'s inverse for the search-space ``keys``: ``{"gamma": 0.999}``
+    -> ``{"1-gamma": 0.001}`` for the key ``"1-gamma"``, every other key's value as it is."""
+    return {key: 1.0 - float(hp[key[len(ONE_MINUS):]]) if key.startswith(ONE_MINUS) else hp[key]
+            for key in keys}
+
+
 def parse_value(text: str):
     """'3' -> 3, '1e-3' -> 0.001, 'true' -> True, '[64, 64]' -> [64, 64], else the string."""
     if not isinstance(text, str):

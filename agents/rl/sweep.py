@@ -66,7 +66,8 @@ import tss_gym  # noqa: F401  (registers the IDs in the trials too)
 from ..evaluation import seeds as seed_ranges
 from ..evaluation.seeds import DEFAULT_VALIDATION_EPISODES
 from ..evaluation.envs import BENCHMARK_IDS
-from .hyperparams import ALGOS, base_algo, get_hyperparams, parse_kv
+from .hyperparams import (ALGOS, base_algo, get_hyperparams, parse_kv,
+                          sample_of_hyperparams)
 from .sweep_records import export_summary, live_records, trial_record, write_sweep_json
 from .sweep_trial import _finished, run_dir, run_trial, trial_dir  # noqa: F401  (the API)
 
@@ -91,11 +92,11 @@ def incumbent_point(env_id: str, algo: str, hyperparams: dict | None = None):
     first trial, so a search never chooses worse than the settings it started from. Returns
     ``(point, clipped)``, ``clipped``: ``{key: [value, clipped value]}`` for the values moved (an
     ``ent_coef`` of 0 onto the log range's lower end, ...)."""
-    hp = get_hyperparams(env_id, algo, hyperparams or {})
+    space = SEARCH_SPACES[base_algo(algo)]
+    values = sample_of_hyperparams(get_hyperparams(env_id, algo, hyperparams or {}), space)
     point, clipped = {}, {}
-    for key, (kind, *args) in SEARCH_SPACES[base_algo(algo)].items():
-        name = key[2:] if key.startswith("1-") else key
-        value = 1.0 - float(hp[name]) if key.startswith("1-") else hp[name]
+    for key, (kind, *args) in space.items():
+        value = values[key]
         if kind == "choice":
             choices = list(args[0])
             inside = value if value in choices else min(choices, key=lambda c: abs(c - value))

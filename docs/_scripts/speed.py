@@ -55,7 +55,8 @@ def render_speed(res: dict) -> str:
            + ", ".join(f"`{rev}` ({res['against'][rev]['subject'][:60]}...)" for rev in res["against"])
            + f", each in its own subprocess with `PYTHONPATH` at its checkout (a temporary git "
            f"worktree), {res['rounds']} alternating rounds, best of {res['timings_per_process']} "
-           f"timings per process (every figure timed once in turn, then again); rate tables: the best of the rounds; {res['wall_s']:.0f} s in "
+           f"timings per process (every figure timed once in turn, then again); rate tables: "
+           f"the best of the rounds; {res['wall_s']:.0f} s in "
            "all. Rates are CPU "
            "seconds of the process (`time.process_time`): the kernels run serially, and on "
            "shared cores wall-clock time would count the waits for a core. Do not edit by hand.",
