@@ -34,50 +34,26 @@ FULL_TERMS = {"A": 0, "C": 1}
 REDUCED_TERMS = {"A": 0, "C": 1}
 
 
-@_jit
-def _spd_solve(M, b, n):
-    """Solve M y = b for the leading n x n block of a symmetric positive-definite M
-    (Cholesky, in place on copies)."""
-    Lm = np.zeros((n, n))
-    for i in range(n):
-        for j in range(i + 1):
-            s = M[i, j]
-            for k in range(j):
-                s -= Lm[i, k] * Lm[j, k]
-            if i == j:
-                Lm[i, i] = np.sqrt(s)
-            else:
-                Lm[i, j] = s / Lm[j, j]
-    y = np.empty(n)
-    for i in range(n):
-        s = b[i]
-        for k in range(i):
-            s -= Lm[i, k] * y[k]
-        y[i] = s / Lm[i, i]
-    for i in range(n - 1, -1, -1):
-        s = y[i]
-        for k in range(i + 1, n):
-            s -= Lm[k, i] * y[k]
-        y[i] = s / Lm[i, i]
-    return y
-
-
 @_ijit
 def _solve3(m00, m01, m02, m11, m12, m22, b0, b1, b2):
-    """Solve the symmetric positive-definite 3x3 system (the Cholesky of :func:`_spd_solve`,
-    same arithmetic, unrolled: no allocation)."""
+    """Solve the symmetric positive-definite 3x3 system: Cholesky, unrolled on scalars (no
+    allocation), each pivot's reciprocal taken once and multiplied (a division's latency is
+    several multiplications', and the solves lie on the RK4 stages' critical path)."""
     l00 = np.sqrt(m00)
-    l10 = m01 / l00
-    l20 = m02 / l00
+    i0 = 1.0 / l00
+    l10 = m01 * i0
+    l20 = m02 * i0
     l11 = np.sqrt(m11 - l10 * l10)
-    l21 = (m12 - l20 * l10) / l11
+    i1 = 1.0 / l11
+    l21 = (m12 - l20 * l10) * i1
     l22 = np.sqrt(m22 - l20 * l20 - l21 * l21)
-    y0 = b0 / l00
-    y1 = (b1 - l10 * y0) / l11
-    y2 = (b2 - l20 * y0 - l21 * y1) / l22
-    z2 = y2 / l22
-    z1 = (y1 - l21 * z2) / l11
-    z0 = (y0 - l10 * z1 - l20 * z2) / l00
+    i2 = 1.0 / l22
+    y0 = b0 * i0
+    y1 = (b1 - l10 * y0) * i1
+    y2 = (b2 - l20 * y0 - l21 * y1) * i2
+    z2 = y2 * i2
+    z1 = (y1 - l21 * z2) * i1
+    z0 = (y0 - l10 * z1 - l20 * z2) * i0
     return z0, z1, z2
 
 
@@ -93,8 +69,9 @@ def _reduced_acc(terms, th1, th2, th1d, th2d, l1, l1d, l1dd, q0, q1, q2, free, k
         return _solve3(v[0], v[1], v[2], v[3], v[4], v[5], q0 - v[6], q1 - v[7], q2 - v[8])
     b0 = q0 - v[6] - v[2] * l1dd
     b1 = q1 - v[7] - v[4] * l1dd
-    det = v[0] * v[3] - v[1] * v[1]
-    return (v[3] * b0 - v[1] * b1) / det, (v[0] * b1 - v[1] * b0) / det, l1dd
+    # Cramer's rule with one division
+    inv_det = 1.0 / (v[0] * v[3] - v[1] * v[1])
+    return (v[3] * b0 - v[1] * b1) * inv_det, (v[0] * b1 - v[1] * b0) * inv_det, l1dd
 
 
 @_jit
@@ -242,33 +219,38 @@ def reduced_rk4_parallel(terms, X, Qs, prof, h, substeps, free, stage_check, par
 @_ijit
 def _solve5(v, b0, b1, b2, b3, b4):
     """Solve M z = b for the symmetric positive-definite 5x5 M whose upper triangle is
-    v[0:15] (row by row, as the generated terms give it): the Cholesky of
-    :func:`_spd_solve`, same arithmetic, unrolled on scalars (no allocation)."""
+    v[0:15] (row by row, as the generated terms give it): the Cholesky of :func:`_solve3`,
+    unrolled on scalars, with the pivots' reciprocals."""
     l00 = np.sqrt(v[0])
-    l10 = v[1] / l00
-    l20 = v[2] / l00
-    l30 = v[3] / l00
-    l40 = v[4] / l00
+    i0 = 1.0 / l00
+    l10 = v[1] * i0
+    l20 = v[2] * i0
+    l30 = v[3] * i0
+    l40 = v[4] * i0
     l11 = np.sqrt(v[5] - l10 * l10)
-    l21 = (v[6] - l20 * l10) / l11
-    l31 = (v[7] - l30 * l10) / l11
-    l41 = (v[8] - l40 * l10) / l11
+    i1 = 1.0 / l11
+    l21 = (v[6] - l20 * l10) * i1
+    l31 = (v[7] - l30 * l10) * i1
+    l41 = (v[8] - l40 * l10) * i1
     l22 = np.sqrt(v[9] - l20 * l20 - l21 * l21)
-    l32 = (v[10] - l30 * l20 - l31 * l21) / l22
-    l42 = (v[11] - l40 * l20 - l41 * l21) / l22
+    i2 = 1.0 / l22
+    l32 = (v[10] - l30 * l20 - l31 * l21) * i2
+    l42 = (v[11] - l40 * l20 - l41 * l21) * i2
     l33 = np.sqrt(v[12] - l30 * l30 - l31 * l31 - l32 * l32)
-    l43 = (v[13] - l40 * l30 - l41 * l31 - l42 * l32) / l33
+    i3 = 1.0 / l33
+    l43 = (v[13] - l40 * l30 - l41 * l31 - l42 * l32) * i3
     l44 = np.sqrt(v[14] - l40 * l40 - l41 * l41 - l42 * l42 - l43 * l43)
-    y0 = b0 / l00
-    y1 = (b1 - l10 * y0) / l11
-    y2 = (b2 - l20 * y0 - l21 * y1) / l22
-    y3 = (b3 - l30 * y0 - l31 * y1 - l32 * y2) / l33
-    y4 = (b4 - l40 * y0 - l41 * y1 - l42 * y2 - l43 * y3) / l44
-    z4 = y4 / l44
-    z3 = (y3 - l43 * z4) / l33
-    z2 = (y2 - l32 * z3 - l42 * z4) / l22
-    z1 = (y1 - l21 * z2 - l31 * z3 - l41 * z4) / l11
-    z0 = (y0 - l10 * z1 - l20 * z2 - l30 * z3 - l40 * z4) / l00
+    i4 = 1.0 / l44
+    y0 = b0 * i0
+    y1 = (b1 - l10 * y0) * i1
+    y2 = (b2 - l20 * y0 - l21 * y1) * i2
+    y3 = (b3 - l30 * y0 - l31 * y1 - l32 * y2) * i3
+    y4 = (b4 - l40 * y0 - l41 * y1 - l42 * y2 - l43 * y3) * i4
+    z4 = y4 * i4
+    z3 = (y3 - l43 * z4) * i3
+    z2 = (y2 - l32 * z3 - l42 * z4) * i2
+    z1 = (y1 - l21 * z2 - l31 * z3 - l41 * z4) * i1
+    z0 = (y0 - l10 * z1 - l20 * z2 - l30 * z3 - l40 * z4) * i0
     return z0, z1, z2, z3, z4
 
 
@@ -276,23 +258,27 @@ def _solve5(v, b0, b1, b2, b3, b4):
 def _solve4(v, b0, b1, b2, b3):
     """:func:`_solve5` for the leading 4x4 block of the same M (the prescribed climber)."""
     l00 = np.sqrt(v[0])
-    l10 = v[1] / l00
-    l20 = v[2] / l00
-    l30 = v[3] / l00
+    i0 = 1.0 / l00
+    l10 = v[1] * i0
+    l20 = v[2] * i0
+    l30 = v[3] * i0
     l11 = np.sqrt(v[5] - l10 * l10)
-    l21 = (v[6] - l20 * l10) / l11
-    l31 = (v[7] - l30 * l10) / l11
+    i1 = 1.0 / l11
+    l21 = (v[6] - l20 * l10) * i1
+    l31 = (v[7] - l30 * l10) * i1
     l22 = np.sqrt(v[9] - l20 * l20 - l21 * l21)
-    l32 = (v[10] - l30 * l20 - l31 * l21) / l22
+    i2 = 1.0 / l22
+    l32 = (v[10] - l30 * l20 - l31 * l21) * i2
     l33 = np.sqrt(v[12] - l30 * l30 - l31 * l31 - l32 * l32)
-    y0 = b0 / l00
-    y1 = (b1 - l10 * y0) / l11
-    y2 = (b2 - l20 * y0 - l21 * y1) / l22
-    y3 = (b3 - l30 * y0 - l31 * y1 - l32 * y2) / l33
-    z3 = y3 / l33
-    z2 = (y2 - l32 * z3) / l22
-    z1 = (y1 - l21 * z2 - l31 * z3) / l11
-    z0 = (y0 - l10 * z1 - l20 * z2 - l30 * z3) / l00
+    i3 = 1.0 / l33
+    y0 = b0 * i0
+    y1 = (b1 - l10 * y0) * i1
+    y2 = (b2 - l20 * y0 - l21 * y1) * i2
+    y3 = (b3 - l30 * y0 - l31 * y1 - l32 * y2) * i3
+    z3 = y3 * i3
+    z2 = (y2 - l32 * z3) * i2
+    z1 = (y1 - l21 * z2 - l31 * z3) * i1
+    z0 = (y0 - l10 * z1 - l20 * z2 - l30 * z3) * i0
     return z0, z1, z2, z3
 
 
