@@ -219,37 +219,37 @@ tss_gym/FullOrbit-C-v1:
   policy_kwargs: dict(net_arch=[64, 64], log_std_init=-0.5, activation_fn=nn.ReLU)
   vf_coef: 0.5
 tss_gym/Suppression-A-v1:
-  batch_size: 2048
-  clip_range: 0.18473
-  ent_coef: 0.0003833
+  batch_size: 8192
+  clip_range: 0.12509
+  ent_coef: 0.006873
   env_kwargs:
     episode_steps: null
-  gae_lambda: 0.94904
-  gamma: 0.99175
-  learning_rate: 0.0006466
+  gae_lambda: 0.965906
+  gamma: 0.999755
+  learning_rate: 0.0002854
   max_grad_norm: 0.5
   n_envs: 128
-  n_epochs: 12
-  n_steps: 64
-  n_timesteps: 1500000.0
+  n_epochs: 14
+  n_steps: 256
+  n_timesteps: 6000000.0
   normalize: dict(norm_obs=False, norm_reward=True)
   policy: MlpPolicy
   policy_kwargs: dict(net_arch=[64, 64], log_std_init=-0.5, activation_fn=nn.ReLU)
   vf_coef: 0.5
 tss_gym/Suppression-C-v1:
-  batch_size: 2048
-  clip_range: 0.2
-  ent_coef: 0.0
+  batch_size: 8192
+  clip_range: 0.10404
+  ent_coef: 0.00214
   env_kwargs:
     episode_steps: null
-  gae_lambda: 0.95
-  gamma: 0.99
-  learning_rate: 0.001
+  gae_lambda: 0.998506
+  gamma: 0.999854
+  learning_rate: 0.0006904
   max_grad_norm: 0.5
   n_envs: 128
-  n_epochs: 5
-  n_steps: 64
-  n_timesteps: 900000.0
+  n_epochs: 15
+  n_steps: 256
+  n_timesteps: 6000000.0
   normalize: dict(norm_obs=False, norm_reward=True)
   policy: MlpPolicy
   policy_kwargs: dict(net_arch=[64, 64], log_std_init=-0.5, activation_fn=nn.ReLU)

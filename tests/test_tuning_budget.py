@@ -19,18 +19,20 @@ def rows():
 
 
 def test_every_search_is_its_trials_sums(rows):
+    """One row per search (a task may have several, e.g. at two training budgets), each with
+    its trial count, env steps and CPU time summed over its trials."""
     files = sorted((ROOT / "docs" / "data" / "tuning").glob("*.json"))
     assert files
+    want = []
     for f in files:
         for exp in json.loads(f.read_text())["experiments"]:
-            task = exp["env_ids"][0].split("/")[-1]
-            (row,) = [r for r in rows if r[0] == task and r[1].startswith(
-                f"{', '.join(exp['algos'])} search")]
-            assert row[2] == len(exp["trials"])
             # an errored trial records no steps or CPU time: it adds nothing
-            assert row[4] == sum(t["steps"] or 0 for t in exp["trials"])
-            assert row[5] == pytest.approx(sum(t["cpu_s"] or 0.0 for t in exp["trials"]),
-                                           rel=1e-6)
+            want.append((exp["env_ids"][0].split("/")[-1], ", ".join(exp["algos"]),
+                         len(exp["trials"]), sum(t["steps"] or 0 for t in exp["trials"]),
+                         f"{sum(t['cpu_s'] or 0.0 for t in exp['trials']):.6g}"))
+    got = [(r[0], r[1].partition(" search (")[0], r[2], r[4], f"{r[5]:.6g}")
+           for r in rows if " search (" in r[1]]
+    assert sorted(got) == sorted(want)
 
 
 def test_baseline_grids_are_listed_with_their_sizes(rows):

@@ -264,20 +264,27 @@ tasks:
     ppo:                      # full 3,590-step episodes: the observed clock is the time
       env_kwargs:             # over the episode's horizon, which a shortened training episode
         episode_steps: null   # would rescale
-      # the Optuna search's choice (docs/tuning.md, docs/data/tuning/ppo_Suppression-A-v1.json:
-      # 12 trials, 10 pruned): validation cost 2,817 against SDRE-alpha's 299 on the same 20
-      # starts; the search did not reach SDRE
-      n_timesteps: 1500000
-      learning_rate: 6.466e-4
-      n_epochs: 12
-      gamma: 0.99175
-      gae_lambda: 0.94904
-      clip_range: 0.18473
-      ent_coef: 3.833e-4
+      # the long-horizon Optuna search's choice (docs/tuning.md, docs/data/tuning/
+      # ppo_long_Suppression-A-v1.json: 12 trials of 6M env steps with n_steps 256 and batch
+      # 8,192, 9 pruned): validation cost 1,600 against SDRE-alpha's 299 on the same 20 starts,
+      # success on 14 of them (SDRE-alpha 20): the search did not reach SDRE; the earlier
+      # search at 1.5M steps
+      # (ppo_Suppression-A-v1.json, the yaml's defaults otherwise): 2,817
+      n_timesteps: 6000000
+      n_steps: 256
+      batch_size: 8192
+      learning_rate: 2.854e-4
+      n_epochs: 14
+      gamma: 0.999755         # the sampled 1-gamma 2.448e-4
+      gae_lambda: 0.965906    # the sampled 1-gae_lambda 3.4094e-2
+      clip_range: 0.12509
+      ent_coef: 6.873e-3
     ppo_residual:             # the Optuna search's choice (docs/data/tuning/ppo_residual_
       # Suppression-A-v1.json: 12 trials, 6 pruned): validation cost 365.3 against SDRE-alpha's
       # 299.2 on the same 20 starts; every trial's cost rose from SDRE's at step 0
       n_timesteps: 1500000
+      n_steps: 64             # the search's rollout and batch (the task's ppo entry differs)
+      batch_size: 2048
       learning_rate: 1.411e-3
       n_epochs: 14
       gamma: 0.99908
@@ -288,6 +295,8 @@ tasks:
       # Suppression-A-v1.json: 10 trials, 7 pruned): validation cost 696.5 against SDRE-alpha's
       # 299.2 on the same 20 starts (its best early point: 378.9 at 172k steps)
       n_timesteps: 1500000
+      n_steps: 64             # the search's rollout and batch (the task's ppo entry differs)
+      batch_size: 2048
       learning_rate: 1.073e-3
       n_epochs: 3
       gamma: 0.99300
@@ -309,7 +318,8 @@ tasks:
       batch_size: 8192
       learning_rate: 3.0e-4
       n_epochs: 5
-      ent_coef: 0.0             # clip_range and the rest: the task's ppo entry's
+      ent_coef: 0.0
+      clip_range: 0.18473     # the run's (then the task's ppo entry's); the rest: the task's
     sac:
       env_kwargs:
         episode_steps: null
@@ -318,6 +328,19 @@ tasks:
     ppo:                      # full 3,590-step episodes: the observed clock is the time
       env_kwargs:             # over the episode's horizon, which a shortened training episode
         episode_steps: null   # would rescale
+      # the long-horizon Optuna search's choice (docs/tuning.md, docs/data/tuning/
+      # ppo_long_Suppression-C-v1.json: 12 trials of 6M env steps with n_steps 256 and batch
+      # 8,192, 9 pruned): validation cost 180.8 against SDRE-alpha's 58.7 on the same 20 starts,
+      # success on all 20 (SDRE-alpha 20): the search did not reach SDRE's cost
+      n_timesteps: 6000000
+      n_steps: 256
+      batch_size: 8192
+      learning_rate: 6.904e-4
+      n_epochs: 15
+      gamma: 0.999854         # the sampled 1-gamma 1.457e-4
+      gae_lambda: 0.998506    # the sampled 1-gae_lambda 1.494e-3
+      clip_range: 0.10404
+      ent_coef: 2.140e-3
     ppo_shaped:               # Suppression-A-v1's settings; one run (`python train.py --env
       # tss_gym/Suppression-C-v1 --algo ppo_shaped --seed 0`, held-out cost on the 20 validation
       # starts): 380 / 190 / 132 / 97 / 87 / 96 / 85 / 92 / 99 / 79 every 1.5M steps to 15M
@@ -331,6 +354,7 @@ tasks:
       learning_rate: 3.0e-4
       n_epochs: 5
       ent_coef: 0.0
+      clip_range: 0.2         # the run's (then the task's ppo entry's, SB3's default)
     sac:
       env_kwargs:
         episode_steps: null
@@ -345,7 +369,13 @@ tasks:
       gae_lambda: 0.998443    # the sampled 1-gae_lambda 1.557e-3
       clip_range: 0.29529
       ent_coef: 7.492e-5
-    sac: {}
+    sac:                      # the Optuna search's choice (docs/tuning.md, docs/data/tuning/
+      # sac_ClimberTransfer-A-v1.json: 12 trials, 9 pruned): validation cost 234.0 against
+      # SDRE-alpha's 321.9 and PD's 451.8 on the same 20 starts
+      learning_rate: 1.073e-3
+      batch_size: 1024
+      gamma: 0.98400
+      tau: 1.656e-3
   ClimberTransfer-C-v1:         # -v0's entry
     sdre_alpha: 0.0
     ppo:                      # the Optuna search's choice (docs/tuning.md, docs/data/tuning/

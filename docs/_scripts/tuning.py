@@ -155,8 +155,10 @@ def budget_rows(root=ROOT) -> list[tuple]:
             counts = ", ".join(f"{n} {k}" for k, n in sorted(exp.get("status_counts", {}).items()))
             chosen = next((t for t in exp["trials"] if t.get("run") == exp.get("chosen")), None)
             for env_id in exp.get("env_ids") or []:
+                per_trial = (f"; {_num(exp['timesteps'])} env steps per trial"
+                             if exp.get("timesteps") else "")
                 rows.append((env_id.split("/")[-1],
-                             f"{', '.join(exp.get('algos') or [])} search ({counts})",
+                             f"{', '.join(exp.get('algos') or [])} search ({counts}{per_trial})",
                              len(exp["trials"]), exp.get("validation_episodes"),
                              sum(int(t.get("steps") or 0) for t in exp["trials"]),
                              sum(float(t.get("cpu_s") or 0.0) for t in exp["trials"]),
