@@ -399,6 +399,10 @@ tasks:
       gae_lambda: 0.96136
       clip_range: 0.17190
       ent_coef: 5.599e-5
+    ppo_residual: {}          # the Optuna search (docs/tuning.md, docs/data/tuning/
+      # ppo_residual_FullOrbit-A-v2.json: 12 trials, 10 pruned) chose its first point, the
+      # task's ppo settings: validation cost 1,143.6 against SDRE-alpha's 1,073 (the residual's
+      # own cost at step 0) and PD's 969; every trial's cost rose from SDRE's
     sac: {}
   FullOrbit-C-v2:               # -v1's entry
     sdre_alpha: 0.0
