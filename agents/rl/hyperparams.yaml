@@ -371,7 +371,8 @@ tasks:
       ent_coef: 7.492e-5
     sac:                      # the Optuna search's choice (docs/tuning.md, docs/data/tuning/
       # sac_ClimberTransfer-A-v1.json: 12 trials, 9 pruned): validation cost 234.0 against
-      # SDRE-alpha's 321.9 and PD's 451.8 on the same 20 starts
+      # SDRE-alpha's 321.9 and PD's 451.8 on the same 20 starts; the defaults' own run under
+      # the same trial (seed 0, 150k steps, `run_trial` with no overrides): 4,162
       learning_rate: 1.073e-3
       batch_size: 1024
       gamma: 0.98400
