@@ -223,3 +223,40 @@ def test_vector_non_finite_action_raises():
     with pytest.raises(ValueError, match="actions must be finite"):
         vec.step(a)
     np.testing.assert_array_equal(vec._x, x)
+
+
+@pytest.mark.parametrize("env_id", ["tss_gym/Libration-A-v0", "tss_gym/ClimberTransit-C-v0"])
+def test_direct_overload_call_gives_the_dispatchers_steps(env_id, monkeypatch):
+    """The single env calls the kernel's compiled overload directly once it knows it; the steps
+    are the dispatcher's, bit for bit, and a state of another layout or dtype takes the
+    dispatcher."""
+    from tss_gym.envs import rules
+
+    def rollout(env):
+        env.reset(seed=5)
+        return [env.step(np.array([0.4 * np.sin(k), -0.3], dtype=np.float32)) for k in range(60)]
+
+    direct = gym.make(env_id)
+    steps = rollout(direct)
+    step = direct.unwrapped._compiled
+    assert step._entry is not None
+    calls = []
+    entry = step._entry
+    step._entry = lambda *a: calls.append(1) or entry(*a)
+    steps_again = rollout(direct)
+    assert len(calls) == 60
+    monkeypatch.setattr(rules, "_overload_entry", lambda kernel, args: None)
+    dispatched = gym.make(env_id)
+    steps_dispatched = rollout(dispatched)
+    assert dispatched.unwrapped._compiled._entry is None
+    for a, b, c in zip(steps, steps_again, steps_dispatched):
+        assert np.array_equal(a[0], c[0]) and np.array_equal(b[0], c[0])
+        assert a[1] == b[1] == c[1] and a[2:4] == c[2:4]
+    calls.clear()
+    seen = []  # the dispatcher's calls (a stub: no new overload compiled)
+    monkeypatch.setattr(step, "_kernel", lambda *a: seen.append(a) or (0, False) + (0.0,) * 4)
+    x = direct.unwrapped._x
+    for x0 in (np.repeat(x, 2)[::2], x.astype(np.float32)):  # not contiguous; not float64
+        step(x0, 0.0, 0.0, 1, None, np.zeros(2))
+    step(x.copy(), 0.0, 0.0, 1, None, np.zeros(4)[::2])  # an action that is not contiguous
+    assert not calls and len(seen) == 3

@@ -492,6 +492,18 @@ def compiled_step_supported(model) -> bool:
     return kind == "CircularModel" or (kind == "FullModel" and model.climber is None)
 
 
+_F64 = np.dtype(np.float64)
+
+
+def _overload_entry(kernel, args):
+    """The compiled entry point of ``kernel``'s overload for exactly the types of ``args``
+    (None if there is none), which runs it without the dispatcher's per-call typing; the
+    caller passes arguments of those types only."""
+    key = tuple(kernel.typeof_pyval(a) for a in args)
+    cres = kernel.overloads.get(key)
+    return None if cres is None else cres.entry_point
+
+
 class CompiledStep:
     """A task's constants packed for the compiled kernels (named slots ``I_*``, ``F_*``,
     ``V_*``), and the calls: :meth:`batch` (the vector env) and ``__call__`` (one state).
@@ -562,6 +574,9 @@ class CompiledStep:
         self._head = (self.ints, self.floats, self.force_index, self.obs_index, self.vecs, self.Q,
                       self.R, self.pars, self.kin_pars)
         self._out_dims = (task.state_dim, task.force_dim, task.obs_dim)
+        # the compiled overload of the single-state kernel for this step's argument types, called
+        # directly (numba's dispatcher types every one of the ~20 arguments on each call)
+        self._entry = None
 
     def batch(self, t0, x0, cs0, steps, target, actions, want_kin: bool, threaded: bool = False):
         """The step of a batch of copies (the vector env): ``t0`` (N,), ``x0`` (N, n), ``cs0``
@@ -621,7 +636,16 @@ class CompiledStep:
         n, f, k = self._out_dims
         x1, forces = np.empty(n), np.empty(f)
         obs, kin = np.empty(k, dtype=np.float32), np.empty((2, 3, 2))
-        res = self._kernel(*self._head, prof, x0, t0, cs0, float(steps),
-                           math.nan if target is None else target, clim1, action,
-                           x1, forces, obs, kin)
+        args = (*self._head, prof, x0, t0, cs0, float(steps),
+                math.nan if target is None else target, clim1, action, x1, forces, obs, kin)
+        entry = self._entry
+        # the overload's types hold while the state and the action are contiguous float64
+        # vectors (the env's own arrays; anything else takes the dispatcher)
+        if (entry is not None and type(x0) is np.ndarray and x0.dtype is _F64
+                and x0.flags.c_contiguous and type(action) is np.ndarray
+                and action.dtype is _F64 and action.flags.c_contiguous):
+            return entry(*args) + (x1, forces, obs, kin)
+        res = self._kernel(*args)
+        if entry is None and _jit.ENABLED:
+            self._entry = _overload_entry(self._kernel, args)
         return res + (x1, forces, obs, kin)
