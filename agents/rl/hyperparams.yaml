@@ -416,6 +416,16 @@ tasks:
       gae_lambda: 0.994154    # the sampled 1-gae_lambda 5.846e-3
       clip_range: 0.25835
       ent_coef: 1.305e-4
+    ppo_residual:             # the Optuna search's choice (docs/tuning.md, docs/data/tuning/
+      # ppo_residual_FullOrbit-C-v2.json: 12 trials, 10 pruned): validation cost 1,046.3 against
+      # SDRE-alpha's 1,037.7 (the residual's own cost at step 0) and PD's 960.5 (1,032.1 at its
+      # 300k-step milestone); the lowest last evaluation of any trial: 1,037.6, SDRE's
+      learning_rate: 1.073e-3
+      n_epochs: 3
+      gamma: 0.996578         # the sampled 1-gamma 3.4218e-3
+      gae_lambda: 0.978058    # the sampled 1-gae_lambda 2.1942e-2
+      clip_range: 0.14208
+      ent_coef: 3.279e-6
     sac: {}
   RobustLibration-A-v0:          # single envs only (per-episode truth, sensing): SB3's DummyVecEnv
     sdre_alpha: 0.0
