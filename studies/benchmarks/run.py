@@ -19,10 +19,10 @@ Rates are CPU time of the process (``time.process_time``; the kernels run serial
 several timings in a process, the figures timed in turn (one timing of each, then again: a slow
 spell of the machine falls on all of them alike, :func:`_interleaved_rates`): on a machine whose
 cores other processes share, wall-clock time counts the time the process waits for a core, CPU
-time does not (cache and core contention still show, in both sides of a ratio alike). The goals use **paired** figures (:func:`paired`):
-per round, the working tree's rate over a revision's (processes back to back) and a single env
-over Pendulum-v1 in the same process, as the median and range over the rounds; the rate tables
-show the best over the rounds of each checkout.
+time does not (cache and core contention still show, in both sides of a ratio alike). The goals
+use **paired** figures (:func:`paired`): per round, the working tree's rate over a revision's
+(processes back to back) and a single env over Pendulum-v1 in the same process, as the median
+and range over the rounds; the rate tables show the best over the rounds of each checkout.
 
 Then, in this process, the SDRE goals (``studies.benchmarks.sdre_speed``): ``SDREPolicy.predict``
 against its compiled decision kernel on the same observation, and ``solve_care`` against scipy's

@@ -646,6 +646,6 @@ class CompiledStep:
                 and action.dtype is _F64 and action.flags.c_contiguous):
             return entry(*args) + (x1, forces, obs, kin)
         res = self._kernel(*args)
-        if entry is None and _jit.ENABLED:
+        if entry is None:  # a CompiledStep exists only with the kernels compiled
             self._entry = _overload_entry(self._kernel, args)
         return res + (x1, forces, obs, kin)
