@@ -8,7 +8,8 @@ the workers load them from the cache. On a warm cache a part takes seconds.
 
 Each part plays one step of a few envs and one SDRE decision on them: the single env's fused step
 (fixed, prescribed and free climber, full model), the vector env's batch step, the sensing route
-of the robust variants, and SDRE's decision kernel (with a fixed and a prescribed climber).
+of the robust variants, and SDRE's decision kernels (with a fixed and a prescribed climber; an observation decoded in
+the kernel's call and one decoded before it).
 """
 from __future__ import annotations
 
@@ -45,8 +46,10 @@ def warm(part: str, printer=print) -> None:
             else:
                 env = gym.make(env_id)
         obs, _ = env.reset(seed=0)
-        if what == "sdre":
-            env.step(SDREPolicy(env).predict(obs)[0])
+        if what == "sdre":  # the env's float32 observation (one compiled call) and a float64 one
+            policy = SDREPolicy(env)
+            policy.predict(obs.astype("float64"))
+            env.step(policy.predict(obs)[0])
         else:
             env.step(env.action_space.sample())
         env.close()

@@ -107,3 +107,16 @@ def jit(fn=None, *, fastmath: bool = True, parallel: bool = False, inline: str =
 def num_threads() -> int:
     """numba's thread count for the threaded kernels (1 without compiled kernels)."""
     return numba.get_num_threads() if ENABLED else 1
+
+
+def overload_entry(kernel, args):
+    """The compiled entry point of ``kernel``'s overload for exactly the numba types of
+    ``args`` (None if that overload is not compiled yet, or ``kernel`` is no dispatcher), which
+    runs it without the dispatcher's per-call typing of every argument. The caller passes
+    arguments of those types only: the same array objects, or arrays of the same dtype, number
+    of dimensions, layout and write flag."""
+    overloads = getattr(kernel, "overloads", None)
+    if overloads is None:
+        return None
+    cres = overloads.get(tuple(kernel.typeof_pyval(a) for a in args))
+    return None if cres is None else cres.entry_point

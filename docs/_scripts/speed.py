@@ -126,14 +126,30 @@ def render_speed(res: dict) -> str:
         p, c = sd["predict"], sd["care"]
         out += ["", f"**SDRE** ({sd['env']}, a closed loop of {sd['decisions']} decisions, "
                 f"interleaved, best of {sd['repeat']}, CPU time): `SDREPolicy.predict(obs)` "
-                f"{p['predict_us']:.1f} us per decision against {p['kernel_us']:.1f} us for its "
-                f"compiled decision kernel alone (`agents._sdc_fast._decide_kernel` on the same "
-                f"arguments): {p['ratio']:.2f}x. `solve_care` on the {sd['state_dim']}-state "
+                f"{p['predict_us']:.1f} us per decision against {p['kernel_us']:.1f} us for "
+                + _sdre_kernel_words(p) + f". `solve_care` on the {sd['state_dim']}-state "
                 f"Riccati problems of those decisions (one at a time, warm start) "
                 f"{c['ours_us']:.1f} us against scipy's `solve_continuous_are` {c['scipy_us']:.1f} "
                 f"us: {c['speedup']:.1f}x (`studies/benchmarks/sdre_speed.py`'s `goal_figures`; "
                 "[sdre.md](sdre.md#speed) has every task)."]
     return "\n".join(out).rstrip() + "\n"
+
+
+def _sdre_kernel_words(p: dict) -> str:
+    """What the SDRE predict figure is compared with, in words (a record without the
+    decision-alone figures predates the one-call path)."""
+    if "decide_us" not in p:
+        return (f"its compiled decision kernel alone (`agents._sdc_fast._decide_kernel` on the same "
+                f"arguments): "
+                f"{p['ratio']:.2f}x")
+    return (f"the compiled call it makes alone (`agents/control/sdre/_sdc_fast.py`'s "
+            f"`_observe_decide_kernel`: the observation's decoding, the decision kernel and the "
+            f"float32 action, through its overload's entry point, on the same arguments): "
+            f"{p['ratio']:.2f}x; against the decision kernel `_decide_kernel` alone on those "
+            f"arguments {p['decide_us']:.1f} us through its entry point "
+            f"({p['ratio_decide']:.2f}x) and {p['decide_dispatch_us']:.1f} us through numba's "
+            f"dispatcher, which types its 37 arguments at every call "
+            f"({p['predict_us'] / p['decide_dispatch_us']:.2f}x)")
 
 
 def render_sdre_speed(data: dict) -> str:
@@ -153,10 +169,13 @@ def render_sdre_speed(data: dict) -> str:
                      f"median {n['median']:.1e}")
     g = data.get("goal_figures")
     if g:
+        p = g["predict"]
+        versus = (f"against {p['kernel_us']:.1f} us for " + _sdre_kernel_words(p)
+                  if "decide_us" in p else  # a record from before the one-call path
+                  f"its compiled decision kernel alone {p['kernel_us']:.1f} us ({p['ratio']:.2f}x)")
         notes.append(f"{g['env']}, one observation at a time: `SDREPolicy.predict` "
-                     f"{g['predict']['predict_us']:.1f} us per decision, its compiled decision "
-                     f"kernel alone {g['predict']['kernel_us']:.1f} us "
-                     f"({g['predict']['ratio']:.2f}x); `solve_care` {g['care']['ours_us']:.1f} us "
+                     f"{p['predict_us']:.1f} us per decision, {versus}"
+                     f"; `solve_care` {g['care']['ours_us']:.1f} us "
                      f"against scipy's {g['care']['scipy_us']:.1f} us ({g['care']['speedup']:.1f}x) "
                      f"(CPU time, best of {g['repeat']}, interleaved)")
     return ("\n" + "\n".join(lines) + "\n\n"

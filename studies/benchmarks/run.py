@@ -25,7 +25,8 @@ use **paired** figures (:func:`paired`): per round, the working tree's rate over
 and range over the rounds; the rate tables show the best over the rounds of each checkout.
 
 Then, in this process, the SDRE goals (``studies.benchmarks.sdre_speed``): ``SDREPolicy.predict``
-against its compiled decision kernel on the same observation, and ``solve_care`` against scipy's
+against the compiled call it makes (decoding, decision kernel, float32 action) on the same
+observation (the decision kernel alone beside it), and ``solve_care`` against scipy's
 ``solve_continuous_are`` on the 4-state problem, interleaved, best of five.
 
 Writes ``studies/benchmarks/results.json``; ``python docs/_scripts/speed.py`` renders
@@ -56,7 +57,7 @@ VECTOR_N = 1024
 GOAL_VECTOR = 1.0  # vector env at N = 1024 / the reference revision's, Libration-A and FullOrbit-A
 GOAL_VECTOR_IDS = ("tss_gym/Libration-A-v0", "tss_gym/FullOrbit-A-v0")
 GOAL_SINGLE = 1.5  # single env / Pendulum-v1, Libration-A
-GOAL_PREDICT = 1.3  # SDREPolicy.predict / its decision kernel, at most
+GOAL_PREDICT = 1.3  # SDREPolicy.predict / the compiled call it makes (its decision kernel), at most
 GOAL_CARE = 12.0  # scipy's solve_continuous_are / solve_care on the 4-state problem, at least
 
 
@@ -244,8 +245,8 @@ def goals(summary: dict, sdre: dict, reference: str | None) -> list:
         goal(f"single env, {lib} / Pendulum-v1", pairs["single_per_pendulum"][lib], GOAL_SINGLE,
              True)
     if sdre.get("predict"):
-        goal("SDREPolicy.predict / its decision kernel, Libration-A", sdre["predict"]["paired"],
-             GOAL_PREDICT, False)
+        goal("SDREPolicy.predict / the compiled call it makes, Libration-A",
+             sdre["predict"]["paired"], GOAL_PREDICT, False)
     if sdre.get("care"):
         goal("scipy solve_continuous_are / solve_care, 4 states", sdre["care"]["paired"],
              GOAL_CARE, True)
@@ -318,8 +319,10 @@ def main(argv=None):
     if not args.no_sdre:
         from studies.benchmarks import sdre_speed
         sdre = sdre_speed.goal_figures(repeat=3 if args.quick else 15)
-        print(f"SDRE: predict {sdre['predict']['predict_us']:.1f} us, kernel "
-              f"{sdre['predict']['kernel_us']:.1f} us ({sdre['predict']['ratio']:.2f}x); "
+        print(f"SDRE: predict {sdre['predict']['predict_us']:.1f} us, its compiled call "
+              f"{sdre['predict']['kernel_us']:.1f} us ({sdre['predict']['ratio']:.2f}x), the "
+              f"decision kernel alone {sdre['predict']['decide_us']:.1f} us "
+              f"({sdre['predict']['ratio_decide']:.2f}x); "
               f"solve_care {sdre['care']['ours_us']:.1f} us, scipy {sdre['care']['scipy_us']:.1f} us "
               f"({sdre['care']['speedup']:.1f}x)", flush=True)
     res["sdre"] = sdre

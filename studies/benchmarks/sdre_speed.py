@@ -174,13 +174,19 @@ def goal_figures(env_id="Libration-A-v0", repeat=5, n_obs=50, seed=0) -> dict:
     Each figure's ``paired``: the ratio of the two timings of each repeat (back to back), its
     median and range over the repeats (what the goals use).
 
-    - ``predict``: ``SDREPolicy.predict(obs)`` against the compiled decision kernel alone
-      (``agents._sdc_fast._decide_kernel``, called with the very arguments ``predict`` passed
-      it), per decision, us;
+    - ``predict``: ``SDREPolicy.predict(obs)`` against the compiled call it makes alone
+      (``agents.control.sdre._sdc_fast._observe_decide_kernel``: the observation's decoding,
+      the decision ``_decide_kernel`` and the float32 action, through its overload's entry
+      point, with the very arguments ``predict`` passed it; ``kernel_us``, ``ratio``,
+      ``paired``), per decision, us; and against ``_decide_kernel`` alone on the same
+      arguments, through its entry point (``decide_us``, ``ratio_decide``, ``paired_decide``)
+      and through numba's dispatcher, which types all 37 arguments at every call
+      (``decide_dispatch_us``);
     - ``care``: ``solve_care`` on one state (warm start: the previous solution) against scipy's
       ``solve_continuous_are`` from scratch, on the same Riccati problems, per solve, us."""
     from agents import SDREPolicy
     from agents.control.sdre import _sdc_fast
+    from tss_gym import _jit
     env = gym.make("tss_gym/" + env_id)
     obs, _ = env.reset(seed=seed)
     policy = SDREPolicy(env, alpha=0.05 * env.unwrapped.task.omega0)
@@ -191,29 +197,48 @@ def goal_figures(env_id="Libration-A-v0", repeat=5, n_obs=50, seed=0) -> dict:
         obs, _, term, trunc, _ = env.step(action)
         if term or trunc:
             obs, _ = env.reset()
-    kernel, calls = _sdc_fast._decide_kernel, []
+    observe_kernel, decide_kernel = _sdc_fast._observe_decide_kernel, _sdc_fast._decide_kernel
+    calls = []
 
-    def recorder(*args):  # the kernel's arguments, copied (the outputs are rewritten anyway)
-        calls.append(tuple(a.copy() if isinstance(a, np.ndarray) else a for a in args))
-        return kernel(*args)
-    _sdc_fast._decide_kernel = recorder
-    try:
-        policy.controller.reset()
-        for o in observations:
-            policy.predict(o)
-    finally:
-        _sdc_fast._decide_kernel = kernel
-    if len(calls) != len(observations):
-        raise RuntimeError(f"{len(observations) - len(calls)} decisions did not take the compiled "
-                           "kernel (a fallback): the comparison needs the one-call path")
+    def copied(a):  # an input's copy of the same numba type (dtype, layout, write flag)
+        if not isinstance(a, np.ndarray):
+            return a
+        c = a.copy()
+        c.setflags(write=a.flags.writeable)
+        return c
+    policy.controller.reset()
+    for o in observations:  # the compiled call of each decision, its arguments copied
+        policy.predict(o)
+        one = policy.controller.one_state_decision
+        if one is None or one.last_call is None or one.last_call[0] is not observe_kernel:
+            raise RuntimeError("the decision did not take the one-call compiled path (a fallback "
+                               "or another path): the comparison needs it")
+        calls.append(tuple(copied(a) for a in one.last_call[1]))
+    entries = {}
+    for name, fn, args in (("observe", observe_kernel, calls[0]),
+                           ("decide", decide_kernel, calls[0][5:])):
+        fn(*args)  # the dispatcher compiles or loads the overload of these types
+        entries[name] = _jit.overload_entry(fn, args)
+        if entries[name] is None:
+            raise RuntimeError(f"no compiled overload of {fn.__name__} for predict's arguments")
 
     def run_predict():
         for o in observations:
             policy.predict(o)
 
-    def run_kernel():
+    def run_kernel():  # the compiled call predict makes, through its overload's entry point
+        entry = entries["observe"]
         for args in calls:
-            kernel(*args)
+            entry(*args)
+
+    def run_decide():  # the decision alone (no decoding), through its entry point
+        entry = entries["decide"]
+        for args in calls:
+            entry(*args[5:])
+
+    def run_dispatch():  # the decision alone through numba's dispatcher (typing every argument)
+        for args in calls:
+            decide_kernel(*args[5:])
     # the Riccati problems of the same decisions (Libration: 4 regulated states)
     ctrl = policy.controller
     xs = np.array([policy.task.decode(o[None])[1][0] for o in observations])
@@ -229,7 +254,8 @@ def goal_figures(env_id="Libration-A-v0", repeat=5, n_obs=50, seed=0) -> dict:
     def run_scipy():
         for k in range(len(A)):
             scipy.linalg.solve_continuous_are(A[k], B[k], ctrl.Q, ctrl.R)
-    fns = {"predict": run_predict, "kernel": run_kernel, "ours": run_ours, "scipy": run_scipy}
+    fns = {"predict": run_predict, "kernel": run_kernel, "decide": run_decide,
+           "dispatch": run_dispatch, "ours": run_ours, "scipy": run_scipy}
     times = {name: [] for name in fns}
     for fn in fns.values():
         fn()  # warm-up
@@ -242,11 +268,15 @@ def goal_figures(env_id="Libration-A-v0", repeat=5, n_obs=50, seed=0) -> dict:
     us = {k: min(v) / n * 1e6 for k, v in times.items()}
     # the goals' figures: per repeat, the ratio of two timings taken back to back
     predict_pairs = spread(p / k for p, k in zip(times["predict"], times["kernel"]))
+    decide_pairs = spread(p / k for p, k in zip(times["predict"], times["decide"]))
     care_pairs = spread(s / o for s, o in zip(times["scipy"], times["ours"]))
     return {"env": env_id, "decisions": n, "repeat": repeat, "clock": "process_time",
             "state_dim": int(ctrl.m),
             "predict": {"predict_us": us["predict"], "kernel_us": us["kernel"],
-                        "ratio": us["predict"] / us["kernel"], "paired": predict_pairs},
+                        "ratio": us["predict"] / us["kernel"], "paired": predict_pairs,
+                        "decide_us": us["decide"], "decide_dispatch_us": us["dispatch"],
+                        "ratio_decide": us["predict"] / us["decide"],
+                        "paired_decide": decide_pairs},
             "care": {"ours_us": us["ours"], "scipy_us": us["scipy"],
                      "speedup": us["scipy"] / us["ours"], "paired": care_pairs}}
 

@@ -245,7 +245,7 @@ def test_direct_overload_call_gives_the_dispatchers_steps(env_id, monkeypatch):
     step._entry = lambda *a: calls.append(1) or entry(*a)
     steps_again = rollout(direct)
     assert len(calls) == 60
-    monkeypatch.setattr(rules, "_overload_entry", lambda kernel, args: None)
+    monkeypatch.setattr(rules._jit, "overload_entry", lambda kernel, args: None)
     dispatched = gym.make(env_id)
     steps_dispatched = rollout(dispatched)
     assert dispatched.unwrapped._compiled._entry is None

@@ -495,15 +495,6 @@ def compiled_step_supported(model) -> bool:
 _F64 = np.dtype(np.float64)
 
 
-def _overload_entry(kernel, args):
-    """The compiled entry point of ``kernel``'s overload for exactly the types of ``args``
-    (None if there is none), which runs it without the dispatcher's per-call typing; the
-    caller passes arguments of those types only."""
-    key = tuple(kernel.typeof_pyval(a) for a in args)
-    cres = kernel.overloads.get(key)
-    return None if cres is None else cres.entry_point
-
-
 class CompiledStep:
     """A task's constants packed for the compiled kernels (named slots ``I_*``, ``F_*``,
     ``V_*``), and the calls: :meth:`batch` (the vector env) and ``__call__`` (one state).
@@ -647,5 +638,5 @@ class CompiledStep:
             return entry(*args) + (x1, forces, obs, kin)
         res = self._kernel(*args)
         if entry is None:  # a CompiledStep exists only with the kernels compiled
-            self._entry = _overload_entry(self._kernel, args)
+            self._entry = _jit.overload_entry(self._kernel, args)
         return res + (x1, forces, obs, kin)

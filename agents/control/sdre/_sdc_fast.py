@@ -281,6 +281,33 @@ def _decide_kernel(terms, free, pars, X, XR, RD, clim, fidx, flim, S, scale, h, 
             act[b, j] = min(1.0, max(-1.0, v))
 
 
+@_jit.jit(fastmath=False)
+def _observe_decide_kernel(observation, obs_index, obs_affine, certify_tol, action32,
+                           terms, free, pars, X, XR, RD, clim, fidx, flim, S, scale, h, gs, gw,
+                           omega0, Qw, Rw, Rinv, alpha_s, P0, warm, ff, tol, max_iter,
+                           A, B, E, DF, FR, D, P, res, resq, cert, iters, method, K, act):
+    """One observation decoded and decided in one call: ``X[0, obs_index[j]] = observation[j]
+    * obs_affine[0, j] + obs_affine[1, j]`` (``TaskSpec.decode``'s arithmetic at t = 0, in
+    float64), then :func:`_decide_kernel` on the rest of the arguments (``XR``: a fixed
+    factorization point). Returns the Riccati route's method code with the action written to
+    ``action32`` as float32 where the answer is certified (``cert[0]`` and ``res[0] <
+    certify_tol``), -1 where it is not (``action32`` untouched), -2 with nothing computed
+    where an observation entry is not finite."""
+    for j in range(observation.shape[0]):
+        if not np.isfinite(observation[j]):
+            return -2
+    for j in range(obs_index.shape[0]):
+        X[0, obs_index[j]] = np.float64(observation[j]) * obs_affine[0, j] + obs_affine[1, j]
+    _decide_kernel(terms, free, pars, X, XR, RD, clim, fidx, flim, S, scale, h, gs, gw,
+                   omega0, Qw, Rw, Rinv, alpha_s, P0, warm, ff, tol, max_iter,
+                   A, B, E, DF, FR, D, P, res, resq, cert, iters, method, K, act)
+    if cert[0] and res[0] < certify_tol:
+        for j in range(action32.shape[0]):
+            action32[j] = np.float32(act[0, j])
+        return method[0]
+    return -1
+
+
 def _outputs(problem: SDCProblem, N: int):
     """The output arrays (A, B, e, df, f(x_ref)[S]) of the SDC kernels for N decisions."""
     m, na = problem.m, problem.n_act
@@ -370,8 +397,48 @@ class OneDecision:
         self._turn = 0
         # each turn's argument tuple, rebuilt only when x, xr or P0 is another array: in a closed
         # loop x and xr are the caller's kept rows and P0 the other set's P, so two tuples serve
-        # every call
+        # every call; with each tuple the compiled overload's entry point for its types (the
+        # tuple's objects keep their types, so it is typed once instead of at every call)
         self._args = [None, None]
+        self._entries = [None, None]
+        self._observe_entries = [None, None]  # for a float32 observation, C-contiguous, writeable
+        self._last = None
+
+    def _arguments(self, turn, x, xr, P0):
+        """The kernel's argument tuple of ``turn`` for these inputs (kept while they are the
+        same arrays)."""
+        args = self._args[turn]
+        if args is None or args[3] is not x or args[4] is not xr or args[19] is not P0:
+            out = self._sets[turn]
+            args = self._args[turn] = (*self._head, x, xr, out[14], *self._middle, P0,
+                                       *self._tail, *out[:14])
+            self._entries[turn] = _jit.overload_entry(_decide_kernel, args)
+            self._observe_entries[turn] = None
+        return args
+
+    def observe(self, observation, decode, x, xr, P0, action32):
+        """:func:`_observe_decide_kernel`: ``observation`` (k,) float32, C-contiguous and
+        writeable (the type its compiled entry point is kept for) decoded by ``decode`` =
+        (obs_index, obs_affine (2, k), certify_tol) into ``x`` (1, n), then decided about the
+        fixed point ``xr`` (1, n); ``certify_tol`` is :attr:`tol` as a rule. Returns the kernel's code (the
+        route's method, -1 not certified, -2 a non-finite observation) and the outputs as
+        :meth:`__call__` does (None for -2)."""
+        turn = self._turn = self._turn ^ 1
+        args = self._args[turn]
+        if args is None or args[3] is not x or args[4] is not xr or args[19] is not P0:
+            args = self._arguments(turn, x, xr, P0)
+        oargs = (observation, *decode, action32, *args)
+        entry = self._observe_entries[turn]
+        if entry is None:  # the dispatcher (compiles or loads the overload), then its entry point
+            code = _observe_decide_kernel(*oargs)
+            self._observe_entries[turn] = _jit.overload_entry(_observe_decide_kernel, oargs)
+        else:
+            code = entry(*oargs)
+        if code == -2:  # nothing computed: the turn stays, so P0 stays the other set's P
+            self._turn ^= 1
+            return code, None
+        self._last = (_observe_decide_kernel, oargs)
+        return code, self._sets[turn]
 
     def __call__(self, x, xr, P0):
         """The outputs ``(A, B, e, df, f(x_ref)[S], d, P, residual, Q-relative residual,
@@ -379,10 +446,20 @@ class OneDecision:
         ``xr`` (1, n), warm start ``P0`` (1, m, m) C-contiguous; certified where
         ``certificate[0] and residual[0] < tol``."""
         turn = self._turn = self._turn ^ 1
-        args = self._args[turn]
-        if args is None or args[3] is not x or args[4] is not xr or args[19] is not P0:
-            out = self._sets[turn]
-            args = self._args[turn] = (*self._head, x, xr, out[14], *self._middle, P0,
-                                       *self._tail, *out[:14])
-        _decide_kernel(*args)
+        args = self._arguments(turn, x, xr, P0)
+        entry = self._entries[turn]
+        if entry is None:  # no compiled overload for these types yet: the dispatcher compiles it
+            _decide_kernel(*args)
+            self._entries[turn] = _jit.overload_entry(_decide_kernel, args)
+        else:
+            entry(*args)
+        self._last = (_decide_kernel, args)
         return self._sets[turn]
+
+    @property
+    def last_call(self):
+        """``(kernel, arguments)`` of the last call (None before the first):
+        :func:`_decide_kernel` (``__call__``) or :func:`_observe_decide_kernel`
+        (:meth:`observe`, whose arguments from the sixth on are :func:`_decide_kernel`'s);
+        the inputs hold that call's values until the next call."""
+        return self._last

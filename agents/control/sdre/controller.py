@@ -66,72 +66,19 @@ reference gain, zero feedback). Zero feedback also warns (once per controller).
 """
 from __future__ import annotations
 
-import dataclasses
 import warnings
 
 import numpy as np
 
 from . import _sdc_fast
 from ._sdc_fast import decide_fused, factorize_compiled
+from .linear import (DecisionInfo, Factorization, gauss_legendre_01, pbh_detectable,  # noqa: F401
+                     pbh_stabilizable, steady_state, weight_matrix)
 from .riccati import ROUTES, route_of_method, solve_care
 
 #: where a decision's gain came from: a certified Riccati solution (its solver route) or a
 #: fallback, in this order (the keys of ``SDREController.fallback_counts``)
 GAIN_ROUTES = ROUTES + ("previous", "reference", "zero")
-
-
-def gauss_legendre_01(n: int):
-    """Gauss-Legendre nodes and weights on [0, 1]."""
-    s, w = np.polynomial.legendre.leggauss(n)
-    return 0.5 * (s + 1.0), 0.5 * w
-
-
-def pbh_stabilizable(A, B, rtol=1e-9):
-    """PBH test, batched: (N,) bool, ``rank [A - lambda I, B] = n`` at every eigenvalue of ``A``
-    with ``Re lambda >= 0``; ``rtol`` on the smallest singular value relative to ``||[A, B]||``."""
-    A = np.asarray(A, dtype=float)
-    B = np.asarray(B, dtype=float)
-    N, n, _ = A.shape
-    lam = np.linalg.eigvals(A)  # (N, n)
-    eye = np.eye(n)
-    M = np.concatenate([A[:, None] - lam[..., None, None] * eye,
-                        np.broadcast_to(B[:, None], (N, n) + B.shape[1:]).astype(complex)], axis=-1)
-    smin = np.linalg.svd(M, compute_uv=False)[..., -1]  # (N, n)
-    ref = np.linalg.norm(np.concatenate([A, B], axis=-1), axis=(-2, -1))[:, None]
-    ok = (smin > rtol * ref) | (lam.real < 0)
-    return np.all(ok, axis=-1)
-
-
-def pbh_detectable(A, C, rtol=1e-9):
-    """Detectability of ``(C, A)`` by duality: ``(A', C')`` stabilizable."""
-    return pbh_stabilizable(np.swapaxes(A, -1, -2), np.swapaxes(C, -1, -2), rtol)
-
-
-@dataclasses.dataclass
-class Factorization:
-    """A batch of scaled SDC factorizations (regulated states only; N decisions, m states).
-
-    A: (N, m, m), B: (N, m, n_act), d: (N, m) drift, e: (N, m) scaled error,
-    df: (N, m) scaled ``f(x) - f(x_ref)``."""
-
-    A: np.ndarray
-    B: np.ndarray
-    d: np.ndarray
-    e: np.ndarray
-    df: np.ndarray
-
-
-@dataclasses.dataclass
-class DecisionInfo:
-    """Diagnostics of the last batch of decisions."""
-
-    gains: np.ndarray  # (N, n_act, m)
-    P: np.ndarray  # (N, m, m)
-    solved: np.ndarray  # (N,) bool: a verified Riccati solution at this state
-    fallback: np.ndarray  # (N,) str: '' | 'previous' | 'reference' | 'zero'
-    residual: np.ndarray  # (N,) Riccati residual relative to ||Q||
-    n_scipy: int
-    stabilizable: np.ndarray | None = None  # (N,) PBH result where it was run (else None)
 
 
 class SDREController:
@@ -173,8 +120,8 @@ class SDREController:
         self.alpha = alpha
         self.alpha_s = alpha / self.omega0
         n = task.state_dim
-        Qf = np.array(task.Q if Q is None else _weight("Q", Q, n), dtype=float)
-        Rf = np.array(task.R if R is None else _weight("R", R, task.n_act), dtype=float)
+        Qf = np.array(task.Q if Q is None else weight_matrix("Q", Q, n), dtype=float)
+        Rf = np.array(task.R if R is None else weight_matrix("R", R, task.n_act), dtype=float)
         if np.linalg.eigvalsh(Rf).min() <= 0:
             raise ValueError("R must be positive definite")
         if np.linalg.eigvalsh(Qf).min() < -1e-12 * max(1.0, np.abs(Qf).max()):
@@ -231,6 +178,13 @@ class SDREController:
         self.K_ref = np.linalg.solve(self.R, B_ref.T @ self.P_ref)
         self._warned_zero = False
         self.reset_counts()
+
+    @property
+    def one_state_decision(self):
+        """The one-state path's packed kernel call (``_sdc_fast.OneDecision``, whose
+        ``last_arguments`` are its last call's) once :meth:`decide_row` has built it and the
+        path applies; None otherwise."""
+        return self._one or None
 
     def reset_counts(self):
         """Zero :attr:`fallback_counts` (the construction's reference solve is not counted)."""
@@ -448,35 +402,83 @@ class SDREController:
         climber), the same kernel on the same arguments; else :meth:`decide`."""
         return self.decide_row(x[None]).copy()
 
-    def decide_row(self, X) -> np.ndarray:
-        """:meth:`decide_one` for the state given as one row ``X`` (1, n), C-contiguous; the
-        action (n_act,) is a view of the kernel's output, rewritten by the next call but one."""
+    def _one_state(self, n):
+        """The one-state path's packed call (``_sdc_fast.OneDecision``), built at the first
+        use, or False where the path does not apply; with it the factorization point row
+        ``self._xr_one`` (1, n) and ``self._xr_S`` (the reference of the regulated states where
+        the point follows the unregulated states of x, else None)."""
         one = self._one
         if one is None:  # built once: whether the path applies, its packed arguments
             one = self._one = (self._fused and self.check == "certificate" and self._static_ref
                                and self.model.climber != "prescribed") and \
                 self._sdc_fast.OneDecision(self.sdc_problem, self._climber_columns(None, 1))
             self._P_ref1 = np.ascontiguousarray(self.P_ref[None])
-            # every state regulated: the factorization point is the constant reference itself
-            self._xr_one = (self._xr0_S[None].copy() if len(self.O) == 0
-                            and list(self.S) == list(range(X.shape[1])) else None)
+            # every state regulated: the factorization point is the constant reference itself;
+            # else a kept row that each call sets from x
+            fixed = len(self.O) == 0 and list(self.S) == list(range(n))
+            self._xr_one = self._xr0_S[None].copy() if fixed else np.zeros((1, n))
+            self._xr_S = (None if fixed
+                          else np.ascontiguousarray(self._xr0_S, dtype=float).copy())
+        return one
+
+    def _one_state_P0(self, one):
+        """The warm start of a one-state call: the previous one-state answer's P, else P_ref."""
+        P0 = self._P_prev
+        if P0 is not one.P_out[0] and P0 is not one.P_out[1] and (
+                P0 is None or P0.shape[0] != 1 or not P0.flags.c_contiguous):
+            P0 = self._P_ref1  # the previous answer was no one-state P: start from P_ref
+        return P0
+
+    def decide_row(self, X) -> np.ndarray:
+        """:meth:`decide_one` for the state given as one row ``X`` (1, n), C-contiguous; the
+        action (n_act,) is a view of the kernel's output, rewritten by the next call but one."""
+        one = self._one_state(X.shape[1])
         if one:
             XR = self._xr_one
-            if XR is None:
-                xr = X[0].copy()
-                xr[self.S] = self._xr0_S
-                XR = xr[None]
-            P0 = self._P_prev
-            if P0 is not one.P_out[0] and P0 is not one.P_out[1] and (
-                    P0 is None or P0.shape[0] != 1 or not P0.flags.c_contiguous):
-                P0 = self._P_ref1  # the previous answer was no one-state P: start from P_ref
-            out = one(X, XR, P0)
+            if self._xr_S is not None:
+                XR[0] = X[0]
+                XR[0, self.S] = self._xr_S
+            out = one(X, XR, self._one_state_P0(one))
             if out[9][0] and out[7][0] < one.tol:  # certified: decide's route, one increment
                 method = out[11][0]
                 self.fallback_counts[ROUTES[method if method < 2 else 2]] += 1
                 self._P_prev, self._K_prev = out[6], out[12]
                 return out[13][0]
         return self.decide(np.zeros(1), X)[0]
+
+    def observation_decoding(self, obs_index, obs_scale, obs_offset) -> tuple:
+        """The ``decode`` argument of :meth:`decide_observation` for one observation of a
+        time-invariant task without a target: ``x[obs_index[j]] = obs[j] * obs_scale[j] +
+        obs_offset[j]`` (``TaskSpec.decode``'s arithmetic at t = 0; arrays (k,)), packed with
+        the one-state path's constants; None where that path does not apply or its
+        factorization point follows the state (unregulated states; :meth:`decide_row` then)."""
+        one = self._one_state(self.task.state_dim)
+        if not one or self._xr_S is not None:
+            return None
+        affine = np.ascontiguousarray(np.stack([np.asarray(obs_scale, dtype=float),
+                                                np.asarray(obs_offset, dtype=float)]))
+        return (np.ascontiguousarray(obs_index, dtype=np.int64), affine, float(one.tol))
+
+    def decide_observation(self, observation, decode, X):
+        """The float32 action (n_act,) for one observation, decoded and decided in one compiled
+        call: ``observation`` (k,) float32, C-contiguous and writeable; ``decode`` from
+        :meth:`observation_decoding`, into the caller's kept row ``X`` (1, n), whose other
+        entries stay as they are. The same kernel on the same arguments as :meth:`decide_row`,
+        the same counts; an uncertified answer takes :meth:`decide` on the decoded row. None
+        where an observation entry is not finite (nothing decided)."""
+        one = self._one
+        P0 = self._P_prev
+        if P0 is not one.P_out[0] and P0 is not one.P_out[1]:
+            P0 = self._one_state_P0(one)
+        action = np.empty(self.n_act, dtype=np.float32)
+        code, out = one.observe(observation, decode, X, self._xr_one, P0, action)
+        if code >= 0:  # certified: decide's route, one increment
+            self.fallback_counts[ROUTES[code if code < 2 else 2]] += 1
+            self._P_prev, self._K_prev = out[6], out[12]
+            return action
+        if code == -2:
+            return None
+        return self.decide(np.zeros(1), X)[0].astype(np.float32)
 
     def _apply_feedforward(self, fac, Kg):
         e = fac.e
@@ -548,35 +550,8 @@ class SDREController:
         return a
 
     def _steady_state(self, A, B, d):
-        """(e*, a*) minimising e'Qe + a'Ra subject to A e + B a + d = 0 (batched KKT); where the
-        KKT matrix is singular or the steady state leaves ``|e*| <= 1``, ``|a*| <= 1``, the
-        least-squares cancellation (e* = 0, a* = -B^+ d)."""
-        N, m, _ = A.shape
-        na = self.n_act
-        n = 2 * m + na
-        K = np.zeros((N, n, n))
-        K[:, :m, :m] = self.Q
-        K[:, m:m + na, m:m + na] = self.R
-        K[:, :m, m + na:] = np.swapaxes(A, 1, 2)
-        K[:, m:m + na, m + na:] = np.swapaxes(B, 1, 2)
-        K[:, m + na:, :m] = A
-        K[:, m + na:, m:m + na] = B
-        rhs = np.zeros((N, n))
-        rhs[:, m + na:] = -d
-        e_st = np.zeros((N, m))
-        a_st = np.zeros((N, na))
-        try:
-            sol = np.linalg.solve(K, rhs[:, :, None])[:, :, 0]
-        except np.linalg.LinAlgError:  # a singular KKT matrix somewhere: all by least squares
-            sol = np.full((N, n), np.inf)
-        # accept only a finite steady state inside the actuator box and within the cost's scale
-        # (|e*| <= 1: a slowly varying drift); otherwise the least-squares cancellation
-        inside = (np.abs(sol[:, :m]).max(axis=1) <= 1.0) & (np.abs(sol[:, m:m + na]).max(axis=1) <= 1.0)
-        e_st[inside], a_st[inside] = sol[inside, :m], sol[inside, m:m + na]
-        if not inside.all():
-            out = ~inside
-            a_st[out] = -(np.linalg.pinv(B[out]) @ d[out][:, :, None])[:, :, 0]
-        return e_st, a_st
+        """:func:`~.linear.steady_state` with this controller's weights."""
+        return steady_state(A, B, d, self.Q, self.R)
 
     def physical_forces(self, a):
         """Generalized-force vectors (N, force_dim) of actions (N, n_act)."""
@@ -584,15 +559,3 @@ class SDREController:
         Qf = np.zeros(a.shape[:-1] + (self.model.force_dim,))
         Qf[..., self.force_index] = self.force_limits * a
         return Qf
-
-
-def _weight(name, value, n):
-    w = np.array(value, dtype=float)
-    if w.ndim == 0:
-        w = w * np.eye(n)
-    elif w.ndim == 1:
-        w = np.diag(w)
-    if w.shape != (n, n) or not np.all(np.isfinite(w)) or not np.allclose(w, w.T):
-        raise ValueError(f"{name} must be a finite symmetric ({n}, {n}) matrix, a ({n},) diagonal "
-                         "or a scalar")
-    return w

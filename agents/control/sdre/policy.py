@@ -8,6 +8,8 @@ from tss_gym import _jit
 
 from .controller import SDREController
 
+_F32 = np.dtype(np.float32)
+
 
 @_jit.jit(fastmath=False)
 def _decode_row(observation, index, scale, offset, out):
@@ -73,13 +75,16 @@ class SDREPolicy:
         task = self.task
         index = np.ascontiguousarray(task.obs_index, dtype=np.int64)
         k = len(index)
-        self._decode_one = ((index, np.ascontiguousarray(np.broadcast_to(task.obs_scale, (k,)),
-                                                         dtype=float),
-                             np.ascontiguousarray(np.broadcast_to(task.obs_offset, (k,)),
-                                                  dtype=float),
-                             np.zeros((1, task.state_dim)), (task.obs_dim,))
-                            if task.time_horizon is None and getattr(task, "target_index", None)
-                            is None else None)
+        if task.time_horizon is None and getattr(task, "target_index", None) is None:
+            scale = np.ascontiguousarray(np.broadcast_to(task.obs_scale, (k,)), dtype=float)
+            offset = np.ascontiguousarray(np.broadcast_to(task.obs_offset, (k,)), dtype=float)
+            # (index, scale, offset, the decoded row (1, n), the observation's shape, the
+            # controller's packed decoding for the one-call path or None)
+            self._decode_one = (index, scale, offset, np.zeros((1, task.state_dim)),
+                                (task.obs_dim,),
+                                self.controller.observation_decoding(index, scale, offset))
+        else:
+            self._decode_one = None
 
     @property
     def alpha(self) -> float:
@@ -102,10 +107,16 @@ class SDREPolicy:
         ``(action, state)`` with ``state`` passed through (the policy is feedback only)."""
         one = self._decode_one
         if one is not None and episode_start is None and not return_info \
-                and type(observation) is np.ndarray and observation.shape == one[4] \
-                and observation.dtype.kind == "f" \
-                and _decode_row(observation, one[0], one[1], one[2], one[3]):
-            return self.controller.decide_row(one[3]).astype(np.float32), state
+                and type(observation) is np.ndarray and observation.shape == one[4]:
+            flags = observation.flags
+            if one[5] is not None and observation.dtype is _F32 and flags.c_contiguous \
+                    and flags.writeable:  # an env's own observation: decoded in the kernel's call
+                a = self.controller.decide_observation(observation, one[5], one[3])
+                if a is not None:
+                    return a, state
+            elif observation.dtype.kind == "f" \
+                    and _decode_row(observation, one[0], one[1], one[2], one[3]):
+                return self.controller.decide_row(one[3]).astype(np.float32), state
         obs = np.asarray(observation, dtype=float)
         if obs.shape[-1:] != (self.observation_dim,) or obs.ndim > 2:
             raise ValueError(f"observation has shape {obs.shape}; expected ({self.observation_dim},) "
