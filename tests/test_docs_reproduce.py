@@ -16,7 +16,9 @@ PAGES = ("README.md", "docs/benchmark.md", "docs/agents.md", "docs/optimal.md")
 #: what the scripts read: the benchmark's CSV and tuning files, the shipped agents' records (and
 #: their zips, which the shipped table lists), the evaluations, the optimum's measurements
 DATA = ("agents/pretrained/*.csv", "agents/pretrained/*.json", "agents/pretrained/*.zip",
-        "agents/pretrained/eval/*.json", "agents/pretrained/eval/*.png", "docs/data/*.json")
+        "agents/pretrained/eval/*.json", "agents/pretrained/eval/*.png", "docs/data/*.json",
+        "agents/pretrained/rerun/*.csv", "agents/pretrained/rerun/*.json",
+        "agents/pretrained/rerun/sweep/runs/*/run.json")
 
 
 @pytest.fixture(scope="module")
@@ -43,7 +45,7 @@ def rendered(tmp_path_factory):
 #: other pages' blocks) are left as committed
 WRITTEN = ("benchmark-headline", "results", "benchmark-tasks", "benchmark-same-episodes",
            "benchmark-aggregate", "benchmark-sdre", "benchmark-solvers",
-           "benchmark-mpc-protocol", "optimal-solves",
+           "benchmark-mpc-protocol", "benchmark-rerun", "optimal-solves",
            "optimal-mpc-free-orbit")
 #: the scripts this test runs; the other data scripts' blocks: tests/test_docs.py (``RENDERED``,
 #: the curves' script while its data is exported)

@@ -41,6 +41,7 @@ BLOCKS = {
     "benchmark-sdre": ("benchmark.md", "python docs/_scripts/benchmark.py"),
     "benchmark-solvers": ("benchmark.md", "python docs/_scripts/benchmark.py"),
     "benchmark-mpc-protocol": ("benchmark.md", "python docs/_scripts/benchmark.py"),
+    "benchmark-rerun": ("benchmark.md", "python docs/_scripts/benchmark.py"),
     "benchmark-curves": ("benchmark.md", "python docs/_scripts/curves.py"),
     "benchmark-compute": ("benchmark.md", "python docs/_scripts/curves.py"),
     "robustness": ("robustness.md", "python docs/_scripts/robustness.py"),

@@ -420,9 +420,9 @@ class OneDecision:
         """:func:`_observe_decide_kernel`: ``observation`` (k,) float32, C-contiguous and
         writeable (the type its compiled entry point is kept for) decoded by ``decode`` =
         (obs_index, obs_affine (2, k), certify_tol) into ``x`` (1, n), then decided about the
-        fixed point ``xr`` (1, n); ``certify_tol`` is :attr:`tol` as a rule. Returns the kernel's code (the
-        route's method, -1 not certified, -2 a non-finite observation) and the outputs as
-        :meth:`__call__` does (None for -2)."""
+        fixed point ``xr`` (1, n); ``certify_tol`` is :attr:`tol` as a rule. Returns the
+        kernel's code (the route's method, -1 not certified, -2 a non-finite observation) and
+        the outputs as :meth:`__call__` does (None for -2)."""
         turn = self._turn = self._turn ^ 1
         args = self._args[turn]
         if args is None or args[3] is not x or args[4] is not xr or args[19] is not P0:

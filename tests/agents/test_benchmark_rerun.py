@@ -1,0 +1,171 @@
+"""The rerun on the final IDs (``agents/pretrained/rerun/``, docs/benchmark.md "The rerun on the
+final IDs"): its rows follow the protocol exactly (every run seed 0-4, every baseline and run on
+test episodes 0-99 and nothing else), every choice in it is the validation minimum of its own
+records, the runs reset from disjoint seed blocks, and the agents replay their rows."""
+from __future__ import annotations
+
+import json
+from collections import defaultdict
+from pathlib import Path
+
+import gymnasium as gym
+import pytest
+
+import tss_gym  # noqa: F401
+from agents.benchmark.store import read_rows
+from agents.evaluation.envs import BENCHMARK_IDS, task_name
+from agents.evaluation.seeds import TEST
+
+RERUN = Path(__file__).resolve().parents[2] / "agents" / "pretrained" / "rerun"
+BASELINES = ("zero", "pd", "pd_tuned", "sdre", "sdre_tuned")
+SEEDS = set(range(5))
+EPISODES = list(range(100))
+
+
+def _json(name):
+    return json.loads((RERUN / name).read_text())
+
+
+@pytest.fixture(scope="module")
+def rows():
+    return read_rows(RERUN / "benchmark.csv")
+
+
+@pytest.fixture(scope="module")
+def runs():
+    """{run directory name: (run.json, validation.json)} of the compact sweep."""
+    out = {}
+    for rj in sorted((RERUN / "sweep" / "runs").glob("*/run.json")):
+        out[rj.parent.name] = (json.loads(rj.read_text()),
+                               json.loads((rj.parent / "validation.json").read_text()))
+    return out
+
+
+def _episodes(rows):
+    by = defaultdict(list)
+    for r in rows:
+        by[(r["task"], r["algo"], int(r["seed"]))].append(int(r["episode"]))
+    return by
+
+
+def test_rows_cover_the_protocol_exactly(rows):
+    """Every benchmark ID; per task every baseline once (seed -1) and every learned algorithm
+    with seeds exactly 0-4, each on test episodes exactly 0-99 at the test range's seeds."""
+    by = _episodes(rows)
+    tasks = {r["task"] for r in rows}
+    assert tasks == {task_name(e) for e in BENCHMARK_IDS}
+    for task in tasks:
+        algos = {a for (t, a, _) in by if t == task}
+        assert set(BASELINES) <= algos, task
+        for algo in algos:
+            seeds = {s for (t, a, s) in by if t == task and a == algo}
+            assert seeds == ({-1} if algo in BASELINES else SEEDS), (task, algo)
+            for s in seeds:
+                assert sorted(by[(task, algo, s)]) == EPISODES, (task, algo, s)
+    for r in rows:
+        assert int(r["episode_seed"]) == TEST.start + int(r["episode"])
+
+
+def test_every_run_is_in_the_compact_sweep_with_its_agent(rows, runs):
+    """A learned (task, algo, seed) of the CSV is a finished run of the compact sweep with its
+    agent, its record and its validation score; the runs of a task reset from disjoint seed
+    blocks (no start stream shared between two runs)."""
+    learned = {(r["task"], r["algo"], int(r["seed"])) for r in rows if r["algo"] not in BASELINES}
+    have = {}
+    for name, (run, val) in runs.items():
+        assert (RERUN / "sweep" / "runs" / name / run["model"]).is_file(), name
+        assert int(run["num_timesteps"]) >= int(run["timesteps"]), name
+        assert val["validation_episodes"] >= 20 and val["validation_cost"] > 0, name
+        have[(task_name(run["env_id"]), run["algo"], int(run["seed"]))] = run
+    assert learned == set(have)
+    blocks = defaultdict(list)
+    for (task, algo, seed), run in have.items():
+        assert run["seed_scheme"] == "block", (task, algo, seed)
+        blocks[(task, algo)] += [(lo, hi) for lo, hi in run["reset_seeds"]]
+    for key, spans in blocks.items():
+        spans.sort()
+        assert all(a[1] < b[0] for a, b in zip(spans, spans[1:])), (key, spans)
+
+
+def test_picks_are_the_validation_minima(runs):
+    """``picks.json``: per (task, algo) the seed of the lowest validation cost among its runs'
+    ``validation.json`` (ties: the smaller seed), and those costs, each one."""
+    picks = _json("picks.json")
+    costs = defaultdict(dict)
+    for run, val in runs.values():
+        costs[f"{run['algo']}_{task_name(run['env_id'])}"][int(run["seed"])] = \
+            val["validation_cost"]
+    assert set(picks) == set(costs)
+    for key, pick in picks.items():
+        per_seed = {int(s): c for s, c in pick["validation_cost_per_seed"].items()}
+        assert per_seed == costs[key], key
+        best = min(per_seed.values())
+        assert pick["seed"] == min(s for s, c in per_seed.items() if c == best), key
+        assert pick["validation_cost"] == best
+
+
+def test_tuned_baselines_are_the_validation_minima(rows):
+    """SDRE's alpha and PD's gain scales: the grid point of the lowest validation cost (ties:
+    the first), and the test rows carry that choice."""
+    sdre, pd = _json("sdre_tuning.json"), _json("pd_tuning.json")
+    for task, rec in sdre.items():
+        pts = rec["points"]
+        best = min(p["validation_cost"] for p in pts)
+        first = next(p for p in pts if p["validation_cost"] == best)
+        assert rec["chosen_alpha_omega0"] == first["alpha_omega0"], task
+        alphas = {float(r["sdre_alpha"]) for r in rows
+                  if r["task"] == task and r["algo"] == "sdre_tuned"}
+        assert alphas == {float(first["alpha_per_s"])}, task
+    for task, rec in pd.items():
+        pts = rec["points"]
+        best = min(p["validation_cost"] for p in pts)
+        first = next(p for p in pts if p["validation_cost"] == best)
+        assert (rec["chosen_kp_scale"], rec["chosen_kd_scale"]) == \
+            (first["kp_scale"], first["kd_scale"]), task
+        scales = {(float(r["pd_kp_scale"]), float(r["pd_kd_scale"])) for r in rows
+                  if r["task"] == task and r["algo"] == "pd_tuned"}
+        assert scales == {(first["kp_scale"], first["kd_scale"])}, task
+    assert set(sdre) == set(pd) == {r["task"] for r in rows}
+
+
+def _cost(policy, env, seed):
+    obs, _ = env.reset(seed=seed)
+    cost, done = 0.0, False
+    while not done:
+        action, _ = policy.predict(obs, deterministic=True)
+        obs, reward, terminated, truncated, _ = env.step(action)
+        cost -= float(reward)
+        done = terminated or truncated
+    return cost
+
+
+@pytest.mark.parametrize("key", ["ppo_Libration-A-v0", "ppo_Suppression-C-v1",
+                                 "ppo_ClimberTransfer-A-v1"])
+def test_a_pick_replays_its_test_row(rows, runs, key):
+    """The picked run's agent (loaded without unpickling) replays its test
+    episode 0 to the CSV's cost."""
+    pytest.importorskip("stable_baselines3")
+    from agents.evaluation.loading import algo_class
+    from agents.pretrained.sb3_zip import load_for_acting
+
+    pick = _json("picks.json")[key]
+    run, _ = runs[pick["run"]]
+    algo, task = key.split("_", 1)
+    (row,) = [r for r in rows if r["task"] == task and r["algo"] == algo
+              and int(r["seed"]) == pick["seed"] and int(r["episode"]) == 0]
+    env = gym.make(run["env_id"])
+    model = load_for_acting(RERUN / "sweep" / "runs" / pick["run"] / run["model"],
+                            algo_class(algo, row["algo_class"] or None), env=env)
+    assert _cost(model, env, int(row["episode_seed"])) == pytest.approx(float(row["cost"]),
+                                                                       rel=1e-6)
+
+
+def test_tuned_sdre_rows_replay(rows):
+    """A tuned-SDRE row of every time-invariant task replays at its alpha."""
+    from agents import SDREPolicy
+    for task in ("Libration-C-v0", "Suppression-A-v1"):
+        (row,) = [r for r in rows if r["task"] == task and r["algo"] == "sdre_tuned"
+                  and int(r["episode"]) == 1]
+        env = gym.make(f"tss_gym/{task}")
+        cost = _cost(SDREPolicy(env, alpha=float(row["sdre_alpha"])), env, int(row["episode_seed"]))
+        assert cost == pytest.approx(float(row["cost"]), rel=1e-6), task
