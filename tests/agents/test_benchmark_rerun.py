@@ -15,6 +15,7 @@ import tss_gym  # noqa: F401
 from agents.benchmark.store import read_rows
 from agents.evaluation.envs import BENCHMARK_IDS, task_name
 from agents.evaluation.seeds import TEST
+from tests.agents.test_benchmark_exact import _episode_cost
 
 RERUN = Path(__file__).resolve().parents[2] / "agents" / "pretrained" / "rerun"
 BASELINES = ("zero", "pd", "pd_tuned", "sdre", "sdre_tuned")
@@ -128,17 +129,6 @@ def test_tuned_baselines_are_the_validation_minima(rows):
     assert set(sdre) == set(pd) == {r["task"] for r in rows}
 
 
-def _cost(policy, env, seed):
-    obs, _ = env.reset(seed=seed)
-    cost, done = 0.0, False
-    while not done:
-        action, _ = policy.predict(obs, deterministic=True)
-        obs, reward, terminated, truncated, _ = env.step(action)
-        cost -= float(reward)
-        done = terminated or truncated
-    return cost
-
-
 @pytest.mark.parametrize("key", ["ppo_Libration-A-v0", "ppo_Suppression-C-v1",
                                  "ppo_ClimberTransfer-A-v1"])
 def test_a_pick_replays_its_test_row(rows, runs, key):
@@ -156,16 +146,20 @@ def test_a_pick_replays_its_test_row(rows, runs, key):
     env = gym.make(run["env_id"])
     model = load_for_acting(RERUN / "sweep" / "runs" / pick["run"] / run["model"],
                             algo_class(algo, row["algo_class"] or None), env=env)
-    assert _cost(model, env, int(row["episode_seed"])) == pytest.approx(float(row["cost"]),
-                                                                       rel=1e-6)
+    cost = _episode_cost(model, env, int(row["episode_seed"]))
+    assert cost == pytest.approx(float(row["cost"]), rel=1e-6)
 
 
 def test_tuned_sdre_rows_replay(rows):
-    """A tuned-SDRE row of every time-invariant task replays at its alpha."""
+    """Tuned-SDRE rows replay at their alpha: Libration-C's (alpha 0) and Suppression-A-v1's
+    (alpha > 0, which the assertion checks)."""
     from agents import SDREPolicy
     for task in ("Libration-C-v0", "Suppression-A-v1"):
         (row,) = [r for r in rows if r["task"] == task and r["algo"] == "sdre_tuned"
                   and int(r["episode"]) == 1]
         env = gym.make(f"tss_gym/{task}")
-        cost = _cost(SDREPolicy(env, alpha=float(row["sdre_alpha"])), env, int(row["episode_seed"]))
+        alpha = float(row["sdre_alpha"])
+        assert (alpha > 0) == (task == "Suppression-A-v1")
+        policy = SDREPolicy(env, alpha=alpha)
+        cost = _episode_cost(policy, env, int(row["episode_seed"]))
         assert cost == pytest.approx(float(row["cost"]), rel=1e-6), task
