@@ -2,7 +2,8 @@
 
 Renders ``studies/benchmarks/time_to_sdre.json``, the runs of
 ``python -m studies.benchmarks.time_to_sdre`` (``--docs`` there draws the two figures the block
-links to, beside the JSON): per task and run, SDRE's cost, the final and best held-out cost and
+links to, beside the JSON): per benchmark task (``BENCHMARK_IDS``; runs of the JSON on other
+IDs, earlier versions of a task, are kept there and not shown) and run, SDRE's cost, the final and best held-out cost and
 the first evaluation at or below SDRE's cost.
 """
 from __future__ import annotations
@@ -11,7 +12,7 @@ import json
 import sys
 from pathlib import Path
 
-import tss_gym
+from agents.evaluation.envs import BENCHMARK_IDS
 from agents.evaluation.seeds import VALIDATION
 
 from blocks import ROOT, relative_link, write_blocks
@@ -57,7 +58,7 @@ def seeds_table(data: dict) -> str:
     rows = ["| task | algorithm | seeds | SDRE cost | final / SDRE | reached SDRE | "
             "time to SDRE, wall s | time to SDRE, CPU s | steps to SDRE |",
             "| --- | --- | --- | ---: | ---: | ---: | ---: | ---: | ---: |"]
-    for env_id in tss_gym.ENV_IDS:
+    for env_id in BENCHMARK_IDS:
         ref = data["sdre"].get(env_id)
         if ref is None:
             continue
@@ -90,7 +91,7 @@ def table(data: dict) -> str:
     rows = ["| task | algorithm | SDRE cost | final cost | best cost | time to SDRE | "
             "time to 1.02 x SDRE | learning wall / CPU time (steps) | load (1 min, before/after) |",
             "| --- | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: |"]
-    for env_id in tss_gym.ENV_IDS:
+    for env_id in BENCHMARK_IDS:
         ref = data["sdre"].get(env_id)
         for key, r in sorted(data["runs"].items()):
             if r["env_id"] != env_id or ref is None:

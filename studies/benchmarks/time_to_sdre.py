@@ -137,7 +137,7 @@ def plot(data: dict, path: Path, x: str):
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    ids = [e for e in tss_gym.ENV_IDS if e in data["sdre"]]
+    ids = [e for e in BENCHMARK_IDS if e in data["sdre"]]  # the tasks the benchmark reports
     if not ids:
         return None
     cols = min(4, len(ids))
