@@ -51,11 +51,21 @@ def class_of_zip(path):
 
 
 def residual_spec_of(path) -> ResidualSpec | None:
-    """The residual spec a run records beside its zip (``<name>.json``'s ``residual``), if any."""
-    record = Path(path).with_suffix(".json")
-    if not record.is_file():
-        return None
-    spec = json.loads(record.read_text()).get("residual")
+    """The residual spec a run records beside its zip, if any: ``<name>.json``'s ``residual`` (a
+    shipped agent's record), else that of the run record in the same folder whose ``model`` is
+    this file: ``run.json`` (``train.py``'s and a sweep trial's output folder) or ``state.json``
+    (a run's ``checkpoints/``)."""
+    path = Path(path)
+    record = path.with_suffix(".json")
+    if record.is_file():
+        spec = json.loads(record.read_text()).get("residual")
+    else:
+        spec = None
+        for run in (path.parent / "run.json", path.parent / "state.json"):
+            info = json.loads(run.read_text()) if run.is_file() else {}
+            if info.get("model") == path.name:
+                spec = info.get("residual")
+                break
     return None if spec is None else ResidualSpec.from_dict(spec)
 
 

@@ -113,6 +113,11 @@ def test_residual_run_starts_at_sdre_ships_and_loads_as_its_policy(tmp_path, alg
     assert info["residual"] == {"base": "sdre", "alpha": 0.0, "scale": 0.3}
     run = json.loads((tmp_path / "run" / "run.json").read_text())
     assert run["residual"] == info["residual"] and run["warmup_steps"] == 128
+    # the run folder's own zip (train.py's output) loads as the combined policy through run.json
+    in_run = load_agent(tmp_path / "run" / run["model"], gym.make(ENV, **SHORT))
+    assert isinstance(in_run, ResidualPolicy)
+    assert heldout_costs(in_run, ENV, 3, env_kwargs=SHORT).mean() == pytest.approx(
+        curve[-1]["cost"], rel=1e-9)
     shipped = ship(tmp_path / "run", dest_dir=tmp_path / "shipped")
     assert shipped.name == f"{algo}_Libration-A-v0.zip"
     assert json.loads(shipped.with_suffix(".json").read_text())["residual"] == info["residual"]
@@ -142,6 +147,9 @@ def test_residual_resume_continues_and_the_warmup_knows_the_steps_done(tmp_path)
     record = json.loads(partial.with_suffix(".json").read_text())
     assert record["residual"] == st["residual"] and record["complete"] is False
     assert isinstance(load_agent(partial, gym.make(ENV, **SHORT)), ResidualPolicy)
+    # and so does the checkpoint's own zip, through the checkpoint's state.json
+    assert isinstance(load_agent(tmp_path / "checkpoints" / Path(st["model"]).name,
+                                 gym.make(ENV, **SHORT)), ResidualPolicy)
     starts = FirstObservations()
     model, info = train(ENV, "ppo_residual", 1280, seed=5, out_dir=tmp_path, env_kwargs=SHORT,
                         hyperparams=hp, checkpoint_freq=256, resume=True, callbacks=[starts])
