@@ -103,6 +103,17 @@ def write_sweep_json(out: Path, records: list[dict], experiment: str, spec: dict
     os.replace(tmp, path)  # a reader never sees half a file
 
 
+def held_out_curve(rec: dict) -> list[list] | None:
+    """A finished trial's held-out curve from its run's ``run.json``: ``[env steps, validation
+    cost]`` at each periodic evaluation of its training (cost to 6 significant digits); None when
+    the run recorded none (a pruned or errored trial, or a run directory no longer there)."""
+    run = Path(rec["run_dir"]) / "run.json" if rec.get("run_dir") else None
+    if run is None or not run.is_file():
+        return None
+    curve = json.loads(run.read_text()).get("curve") or []
+    return [[int(p["steps"]), float(f"{p['cost']:.6g}")] for p in curve] or None
+
+
 def _summary_trial(r: dict) -> dict:
     return {"run": Path(r["run_dir"]).name if r.get("run_dir") else None,
             "seed": r.get("seed"), "sampled": r.get("sampled"), "status": r.get("status"),
@@ -110,7 +121,8 @@ def _summary_trial(r: dict) -> dict:
             "validation_cost": r.get("validation_cost"),
             "milestones": [{k: p[k] for k in ("milestone", "steps", "validation_cost", "final")
                             if k in p} for p in r.get("milestones") or []],
-            "error": r.get("error")}
+            "error": r.get("error"),
+            "curve": held_out_curve(r) if r.get("status") == "finished" else None}
 
 
 def reference_costs(env_id: str, n_episodes: int, env_kwargs: dict | None = None) -> dict:
@@ -136,7 +148,8 @@ def reference_costs(env_id: str, n_episodes: int, env_kwargs: dict | None = None
 def summary(out, references: bool = True) -> dict:
     """The committable summary of the sweep directory ``out`` (its ``sweep.json``): per
     experiment its settings (search space, pruning, validation episodes), every trial's sampled
-    values, status, env steps, CPU core-seconds and validation cost at each milestone, the
+    values, status, env steps, CPU core-seconds and validation cost at each milestone (a
+    finished trial's held-out curve too, :func:`held_out_curve`), the
     chosen trial (the finished one of lowest validation cost), and, for an experiment of one
     task, the baselines' costs on the same validation episodes (:func:`reference_costs`;
     ``references=False`` leaves them out). No absolute paths."""

@@ -112,6 +112,11 @@ def experiment_text(exp: dict) -> str:
         lines += ["", f"The baselines on the same {len(sd['costs'])} validation episodes: "
                   f"SDRE-alpha (alpha = {_num(sd['alpha'])} 1/s) {_num(sd['mean_cost'])}, the PD "
                   f"law at its default gains {_num(pd['mean_cost'])} (mean cost).{best}"]
+    chosen = [t for t in exp["trials"] if t.get("run") == exp.get("chosen") and t.get("curve")]
+    if chosen:  # the search's best run over its training, beside its final point
+        lines += ["", "The chosen trial's held-out cost during its training (env steps: cost): "
+                  + ", ".join(f"{_num(steps)}: {_num(cost)}" for steps, cost in chosen[0]["curve"])
+                  + "."]
     return "\n".join(lines)
 
 

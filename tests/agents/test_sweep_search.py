@@ -206,6 +206,11 @@ def _export_and_render(out: Path, tmp_path: Path, trials: list[dict]):
             rec["status"], rec["num_timesteps"], rec["cpu_s"], rec["sampled"])
         assert [p["validation_cost"] for p in t["milestones"]] == [
             p["validation_cost"] for p in rec["milestones"]]
+        # a finished trial carries its run's held-out curve; the others none
+        curve = json.loads((Path(rec["run_dir"]) / "run.json").read_text()).get("curve") \
+            if rec["status"] == "finished" else None
+        assert t["curve"] == ([[p["steps"], float(f"{p['cost']:.6g}")] for p in curve]
+                              if curve else None)
     (repo / "docs" / "tuning.md").write_text(
         "# t\n<!-- BEGIN tuning-budget -->\n<!-- END tuning-budget -->\n"
         "<!-- BEGIN tuning -->\n<!-- END tuning -->\n")
@@ -231,6 +236,24 @@ def _export_and_render(out: Path, tmp_path: Path, trials: list[dict]):
             assert cell == ("-" if m not in at else f"{at[m]:.4g}")
         final = [p["validation_cost"] for p in t["milestones"] if p.get("final")]
         assert costs[2] == (f"{final[0]:.4g}" if final else "-")
+
+
+def test_the_page_shows_the_chosen_trials_curve():
+    """A search's section ends with its chosen trial's held-out curve (the search's best run over
+    its training); a trial that is not chosen, or a summary without curves, adds none."""
+    tuning = load_script("tuning")
+    trial = {"run": "r1", "sampled": {}, "status": "finished", "steps": 40_000, "cpu_s": 9.0,
+             "validation_cost": 310.0, "milestones": [],
+             "curve": [[0, 3_300_000.0], [20_000, 1234.5], [40_000, 310.0]]}
+    exp = {"name": "e", "mode": "search", "trials": [trial, {**trial, "run": "r2"}],
+           "chosen": "r1", "status_counts": {"finished": 2}}
+    text = tuning.experiment_text(exp)
+    line = "The chosen trial's held-out cost during its training (env steps: cost): "
+    assert text.count(line) == 1
+    assert line + "0: 3,300,000, 20,000: 1234, 40,000: 310." in text
+    assert line not in tuning.experiment_text({**exp, "chosen": None})
+    assert line not in tuning.experiment_text(
+        {**exp, "trials": [{**t, "curve": None} for t in exp["trials"]]})
 
 
 def test_reference_costs_are_the_baselines_on_the_validation_starts():
