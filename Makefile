@@ -26,7 +26,7 @@ paper: $(STAMP)
 
 # Every docs script (docs/_scripts/<page>.py), from committed data only (seconds). A script that
 # is not there is named and skipped.
-DOCS_SCRIPTS := paper envs sdre robustness curves time_to_sdre mpc_speed benchmark agents_page optimal speed tuning
+DOCS_SCRIPTS := paper envs sdre robustness curves time_to_sdre mpc_speed benchmark agents_page optimal speed tuning residual_probes
 
 docs: $(STAMP)   ## rewrite every generated block of README.md and docs/ from the committed data
 	@for s in $(DOCS_SCRIPTS); do \

@@ -90,7 +90,7 @@ def test_readme_stays_a_front_page():
 #: The docs scripts whose blocks render committed data (the curves' script is tested below: its
 #: data is exported from a sweep's run directories).
 RENDERED = ("paper", "envs", "sdre", "robustness", "time_to_sdre", "mpc_speed", "speed",
-            "tuning")
+            "tuning", "residual_probes")
 
 
 @pytest.mark.parametrize("script", RENDERED)
