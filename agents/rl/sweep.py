@@ -16,6 +16,11 @@ at its newest version) x algorithm x seed, with the yaml defaults
 validation cost; the first is the yaml entry's own settings (:func:`incumbent_point`, recorded
 as the experiment's ``first_point``), so a search is never worse than where it started.
 
+Seeds of a trial (search mode): one (the first of ``--seeds``) by default; ``--trial-seeds K``:
+a trial that is not pruned then trains the next ``K - 1`` seeds too, each its own run, and its
+cost is the mean of the K validation costs (the searcher learns that mean, and the choice is made
+on it), so a setting that works for one seed only does not win the search.
+
 Pruning (search mode): a trial is also scored on the validation seeds at fixed env-step
 milestones of its training (:func:`search_milestones`: ``--prune-grace`` steps, times
 ``--prune-factor`` again and again below the trial's steps), each score reported to Tune as it is
@@ -167,11 +172,13 @@ def sweep(env_ids, algos, seeds, out, timesteps: int | None = None, search: str 
           validation_episodes: int = DEFAULT_VALIDATION_EPISODES, env_kwargs: dict | None = None,
           hyperparams: dict | None = None, verbose: int = 1, prune: bool = True,
           prune_grace: int | None = None, prune_factor: float = 3,
-          max_concurrent: int | None = None) -> list[dict]:
+          max_concurrent: int | None = None, trial_seeds: int = 1) -> list[dict]:
     """Run the trials on Ray Tune (see the module doc); returns every trial's record.
     ``hyperparams``: overrides applied to every trial (on top of the yaml's). Search mode:
     ``prune`` (ASHA on the milestones of :func:`search_milestones` with ``prune_grace``,
-    ``prune_factor``); ``max_concurrent``: trials at once (None: as the CPUs allow)."""
+    ``prune_factor``); ``trial_seeds``: training seeds of a trial that reaches its end (the
+    first seed's milestones prune, the final cost is the mean over the seeds); ``max_concurrent``:
+    trials at once (None: as the CPUs allow)."""
     import ray
     from ray import tune
 
@@ -179,6 +186,13 @@ def sweep(env_ids, algos, seeds, out, timesteps: int | None = None, search: str 
     out.mkdir(parents=True, exist_ok=True)
     for s in seeds:
         seed_ranges.TRAINING.check(int(s), 1, what=f"sweep seed {s}")
+    if isinstance(trial_seeds, bool) or not isinstance(trial_seeds, int) or trial_seeds < 1:
+        raise ValueError(f"trial_seeds = {trial_seeds!r} must be an integer in [1, inf)")
+    if trial_seeds > 1:
+        if search is None:
+            raise ValueError("trial_seeds > 1 needs --search (a grid names its seeds with --seeds)")
+        seed_ranges.TRAINING.check(int(seeds[0]), int(trial_seeds),
+                                   what=f"{trial_seeds} trial seeds from {seeds[0]}")
     if max_concurrent is not None and int(max_concurrent) < 1:
         raise ValueError(f"max_concurrent = {max_concurrent!r} must be None or an integer in "
                          "[1, inf)")
@@ -207,14 +221,18 @@ def sweep(env_ids, algos, seeds, out, timesteps: int | None = None, search: str 
         defining["pruning"] = [bool(prune), milestones]
         first, clipped = incumbent_point(env_ids[0], algos[0], hyperparams)
         defining["first_point"] = first
+        if trial_seeds > 1:  # (a one-seed search keeps the experiment name it always had)
+            defining["trial_seeds"] = int(trial_seeds)
         spec.update({"searcher": "optuna", "samples": int(samples), "searcher_seed": int(seeds[0]),
                      "timesteps": max_t, "space": _space_spec(algos[0]), "milestones": milestones,
                      "pruning": {"scheduler": "ASHA", "time_attr": "num_timesteps",
                                  "grace_period": milestones[0], "reduction_factor": prune_factor,
                                  "max_t": max_t} if prune else None,
-                     "first_point": {"point": first, "clipped": clipped}})
+                     "first_point": {"point": first, "clipped": clipped},
+                     "trial_seeds": [int(seeds[0]) + k for k in range(int(trial_seeds))]})
         space = {**base, "env_id": env_ids[0], "algo": algos[0], "seed": int(seeds[0]),
-                 "milestones": milestones, "sampled": _search_space(algos[0])}
+                 "milestones": milestones, "sampled": _search_space(algos[0]),
+                 "trial_seeds": int(trial_seeds)}
     else:
         raise ValueError(f"search = {search!r} is not one of None, 'optuna'")
     name = _experiment_name(defining)
@@ -320,6 +338,10 @@ def main(argv=None) -> int:
     ap.add_argument("--prune-factor", type=float, default=3,
                     help="--search: the milestones' ratio, ASHA's reduction factor (keeps the "
                          "best 1/factor at each)")
+    ap.add_argument("--trial-seeds", type=int, default=1, metavar="K",
+                    help="--search: a trial that reaches its end trains K seeds (the first of "
+                         "--seeds and the next ones), its cost their mean; the first seed's "
+                         "milestones prune")
     ap.add_argument("--max-concurrent", type=int, default=None,
                     help="trials at once (default: as many as the CPUs allow)")
     ap.add_argument("--cpus-per-trial", type=float, default=1.0)
@@ -340,7 +362,8 @@ def main(argv=None) -> int:
                     args.samples, args.cpus_per_trial, args.address, args.validation_episodes,
                     parse_kv(args.env_kwargs) or None, parse_kv(args.hyperparams) or None,
                     prune=args.prune, prune_grace=args.prune_grace,
-                    prune_factor=args.prune_factor, max_concurrent=args.max_concurrent)
+                    prune_factor=args.prune_factor, max_concurrent=args.max_concurrent,
+                    trial_seeds=args.trial_seeds)
     failed = [r for r in records if r.get("error")]
     for r in records:
         print(f"{r.get('env_id')} {r.get('algo')} seed {r.get('seed')} {r.get('sampled') or ''}: "

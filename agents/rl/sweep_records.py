@@ -117,11 +117,11 @@ def held_out_curve(rec: dict) -> list[list] | None:
 def _summary_trial(r: dict) -> dict:
     return {"run": Path(r["run_dir"]).name if r.get("run_dir") else None,
             "seed": r.get("seed"), "sampled": r.get("sampled"), "status": r.get("status"),
-            "steps": r.get("num_timesteps"), "cpu_s": r.get("cpu_s"),
+            "steps": r.get("all_seeds_steps") or r.get("num_timesteps"), "cpu_s": r.get("cpu_s"),
             "validation_cost": r.get("validation_cost"),
             "milestones": [{k: p[k] for k in ("milestone", "steps", "validation_cost", "final")
                             if k in p} for p in r.get("milestones") or []],
-            "error": r.get("error"),
+            "error": r.get("error"), "seed_costs": r.get("seed_costs"),
             "curve": held_out_curve(r) if r.get("status") == "finished" else None}
 
 

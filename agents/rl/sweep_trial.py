@@ -95,7 +95,12 @@ def run_trial(config: dict, report=None) -> dict:
     step counts at which the validation cost is measured during training, see the module doc),
     ``nice``. ``report``: called with each milestone's metrics (``validation_cost``,
     ``num_timesteps``, ``cpu_s``, ``milestone``, ``finished`` False) as it is measured, and with
-    the kept ones of an earlier invocation first. Returns the final metrics (``finished`` True)."""
+    the kept ones of an earlier invocation first. Returns the final metrics (``finished`` True).
+    ``trial_seeds`` K > 1: then the seeds ``seed + 1 .. seed + K - 1`` are trained too (no
+    milestones) and the metrics' ``validation_cost`` is the mean of the K runs' (each run's own in
+    its ``validation.json``), ``cpu_s`` their sum, ``all_seeds_steps`` their env steps and
+    ``seed_costs`` each seed's cost; ``num_timesteps`` stays the first run's (the scheduler's
+    clock)."""
     import torch
 
     torch.set_num_threads(1)
@@ -172,6 +177,15 @@ def run_trial(config: dict, report=None) -> dict:
                "finished": True, "run_dir": str(run), "reused": reused, "nice": nice}
     _write_json(run / "validation.json", {**metrics, "costs": costs.tolist(),
                                           "first_seed": first_seed})
+    k = int(config.get("trial_seeds") or 1)
+    if k > 1:  # the trial's other seeds, each its own (resumable) run, scored the same way
+        runs = [metrics] + [run_trial({**config, "seed": seed + j, "milestones": None,
+                                       "trial_seeds": 1}) for j in range(1, k)]
+        metrics = {**metrics, "validation_cost": float(sum(r["validation_cost"] for r in runs) / k),
+                   "cpu_s": round(sum(r["cpu_s"] for r in runs), 3),
+                   "all_seeds_steps": sum(r["num_timesteps"] for r in runs),
+                   "seed_costs": [{"seed": seed + j, "validation_cost": r["validation_cost"],
+                                   "run": Path(r["run_dir"]).name} for j, r in enumerate(runs)]}
     return metrics
 
 

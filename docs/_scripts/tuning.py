@@ -68,6 +68,9 @@ def experiment_text(exp: dict) -> str:
                      f"pruning: {prune['scheduler']} on `{prune['time_attr']}`, reduction factor "
                      f"{_num(prune['reduction_factor'])}, milestones "
                      f"{', '.join(_num(m) for m in milestones)} steps")
+    if len(exp.get("trial_seeds") or ()) > 1:
+        facts.append(f"seeds {', '.join(str(x) for x in exp['trial_seeds'])} for every trial not "
+                     "pruned (pruned on the first seed's milestones), its final cost their mean")
     if exp.get("validation_episodes"):
         facts.append(f"validation: {exp['validation_episodes']} episodes from reset seed "
                      f"{_num(exp.get('validation_first_seed'))}")
@@ -112,8 +115,11 @@ def experiment_text(exp: dict) -> str:
         lines += ["", f"The baselines on the same {len(sd['costs'])} validation episodes: "
                   f"SDRE-alpha (alpha = {_num(sd['alpha'])} 1/s) {_num(sd['mean_cost'])}, the PD "
                   f"law at its default gains {_num(pd['mean_cost'])} (mean cost).{best}"]
-    chosen = [t for t in exp["trials"] if t.get("run") == exp.get("chosen") and t.get("curve")]
-    if chosen:  # the search's best run over its training, beside its final point
+    chosen = [t for t in exp["trials"] if t.get("run") == exp.get("chosen")]
+    if chosen and chosen[0].get("seed_costs"):
+        lines += ["", "The chosen trial's seeds (seed: validation cost): " + ", ".join(
+            f"{c['seed']}: {_num(c['validation_cost'])}" for c in chosen[0]["seed_costs"]) + "."]
+    if chosen and chosen[0].get("curve"):  # the search's best run over its training
         lines += ["", "The chosen trial's held-out cost during its training (env steps: cost): "
                   + ", ".join(f"{_num(steps)}: {_num(cost)}" for steps, cost in chosen[0]["curve"])
                   + "."]

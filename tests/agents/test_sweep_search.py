@@ -238,6 +238,43 @@ def _export_and_render(out: Path, tmp_path: Path, trials: list[dict]):
         assert costs[2] == (f"{final[0]:.4g}" if final else "-")
 
 
+def test_a_search_over_several_seeds_scores_a_trial_by_their_mean(tmp_path):
+    """``--trial-seeds 2``: every trial that reaches its end trains seeds 0 and 1, each its own run
+    scored on the validation starts, and the trial's cost (what the searcher learns and the
+    choice uses) is their mean; the summary counts both runs' steps and shows the seeds."""
+    out = tmp_path / "sweep"
+    cmd = _command(out)
+    cmd[cmd.index("--samples") + 1] = "1"
+    cmd += ["--trial-seeds", "2", "--no-prune"]
+    done = subprocess.run(cmd, cwd=ROOT, env=_env(), capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr[-3000:]
+    data = json.loads((out / "sweep.json").read_text())
+    (spec,) = data["experiments"].values()
+    assert spec["trial_seeds"] == [0, 1]
+    assert len(data["trials"]) == 1
+    for t in data["trials"]:
+        assert t["status"] == "finished"
+        costs = t["seed_costs"]
+        assert [c["seed"] for c in costs] == [0, 1]
+        own = [json.loads((out / "runs" / c["run"] / "validation.json").read_text())
+               for c in costs]
+        assert [v["validation_cost"] for v in own] == [c["validation_cost"] for c in costs]
+        assert t["validation_cost"] == pytest.approx(sum(v["validation_cost"] for v in own) / 2,
+                                                     rel=1e-12)
+        assert costs[1]["run"] == costs[0]["run"].replace("_seed0_", "_seed1_")
+        assert t["all_seeds_steps"] == sum(v["num_timesteps"] for v in own) >= 2 * STEPS
+    summary = tmp_path / "summary.json"
+    assert sweep_main(["--out", str(out), "--export", str(summary)]) == 0
+    (exp,) = json.loads(summary.read_text())["experiments"]
+    assert exp["total_steps"] == sum(t["all_seeds_steps"] for t in data["trials"])
+    text = load_script("tuning").experiment_text(exp)
+    assert "seeds 0, 1 for every trial not pruned" in text
+    assert "The chosen trial's seeds (seed: validation cost): 0: " in text
+    with pytest.raises(ValueError, match="trial_seeds > 1 needs --search"):
+        from agents.rl.sweep import sweep
+        sweep([ENV], ["ppo"], [0], tmp_path / "grid", trial_seeds=2)
+
+
 def test_the_page_shows_the_chosen_trials_curve():
     """A search's section ends with its chosen trial's held-out curve (the search's best run over
     its training); a trial that is not chosen, or a summary without curves, adds none."""
