@@ -212,7 +212,7 @@ tss_gym/Suppression-A-v1:
   learning_starts: 5000
   n_envs: 8
   n_steps: 3
-  n_timesteps: 150000.0
+  n_timesteps: 300000.0
   policy: MlpPolicy
   policy_kwargs: dict(net_arch=[64, 64])
   target_entropy: -6.0

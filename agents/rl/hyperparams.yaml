@@ -320,7 +320,11 @@ tasks:
       n_epochs: 5
       ent_coef: 0.0
       clip_range: 0.18473     # the run's (then the task's ppo entry's); the rest: the task's
-    sac:
+    sac:                      # the Optuna search (docs/tuning.md, docs/data/tuning/
+      # sac_Suppression-A-v1.json: 12 trials of 300k env steps, 11 pruned) chose its first point,
+      # the defaults: validation cost 2,940 against SDRE-alpha's 299.2 and PD's 1,460 on the same
+      # 20 starts; the search did not reach SDRE
+      n_timesteps: 300000     # 300k: the search's; 3,590-step episodes, ~10 per copy
       env_kwargs:
         episode_steps: null
   Suppression-C-v1:
