@@ -415,11 +415,16 @@ def rerun_block(rerun_dir: Path, n_boot: int = 2000) -> str | None:
         return None
     data = bench_report.report(csv_path, n_boot)
     tuning = _load_json(rerun_dir / "sdre_tuning.json")
+    mpc_tuning = _load_json(rerun_dir / "mpc_tuning.json")
     return ("Per task (every policy on the same test episodes):\n\n"
             + per_task_table(data["per_task"])
             + "\n\nAcross tasks:\n\n" + log_ratio_table(data["log_ratio"])
             + ("\n\nSDRE-alpha's alpha on validation episodes:\n\n" + tuning_table(tuning)
                if tuning else "")
+            + ("\n\nMPC's horizon on validation episodes (reset seeds from "
+               f"{seed_ranges.VALIDATION.start:,}; `mpc_tuning.json`; the tasks tuned so far, "
+               "their test rows to come):\n\n" + mpc_tuning_table(mpc_tuning)
+               if mpc_tuning else "")
             + "\n\nTraining compute of the rerun's runs:\n\n"
             + rerun_compute_table(rerun_dir / "sweep"))
 
