@@ -10,7 +10,7 @@ import json
 import sys
 from pathlib import Path
 
-from blocks import ROOT, write_blocks
+from blocks import ROOT, page_arguments, repository_root, write_blocks
 
 DATA = Path("docs") / "data" / "residual_probes.json"  # relative to the repository
 PAGE, BLOCK = "tuning.md", "residual-probes"
@@ -53,8 +53,7 @@ def render(root=ROOT) -> dict:
 
 
 def main(argv=None) -> int:
-    args = list(sys.argv[1:] if argv is None else argv)
-    root = Path(args[args.index("--root") + 1]) if "--root" in args else ROOT
+    root = repository_root(page_arguments(__doc__.split("\n")[0]).parse_args(argv))
     return write_blocks(render(root), root)
 
 
