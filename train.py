@@ -6,7 +6,7 @@ rl-baselines3-zoo style::
     python train.py --env tss_gym/Libration-A-v0 --algo sac --timesteps 200000 --seed 0 \
         --n-envs 4 --out runs/sac_LA [--env-kwargs key=value ...] [--hyperparams key=value ...] \
         [--checkpoint-freq 10000] [--resume] [--vec dummy|subproc|native] [--eval-episodes 20] \
-        [--eval-freq 65536] [--no-compare]
+        [--eval-freq 65536] [--keep-best | --no-keep-best] [--no-compare]
 
 ``--algo``: ``ppo``, ``sac``, or a learner guided by SDRE-alpha at the task's ``sdre_alpha``:
 ``ppo_residual`` / ``sac_residual`` (action = SDRE + a bounded residual; step 0 is SDRE exactly),
@@ -23,7 +23,9 @@ zero torque on the same held-out initial states; see ``agents/evaluation/``).
 
 Progress: every ``--eval-freq`` env steps (yaml ``eval_freq``; 0 = off) one line with the steps,
 the learning time, steps/s, the ETA and the held-out cost of the current deterministic policy on
-the comparison's held-out states (``run.json``'s ``curve``); a progress bar on a terminal.
+the validation starts (``run.json``'s ``curve``); a progress bar on a terminal. With
+``--keep-best`` (the yaml's default, ``keep_best``) the agent written is the curve's best policy
+(rl-zoo's ``best_model``; ``run.json``'s ``selected``), not the last.
 
 ``python train.py`` with no arguments is the embedded default: a short PPO run on
 tss_gym/Libration-A-v0 (``default_run`` in agents/rl/hyperparams.yaml) that prints the comparison
@@ -79,6 +81,9 @@ def build_parser():
     ap.add_argument("--eval-freq", type=int, default=None,
                     help="env steps between held-out evaluations printed during training "
                          "(default: yaml eval_freq; 0 = none)")
+    ap.add_argument("--keep-best", action=argparse.BooleanOptionalAction, default=None,
+                    help="write the policy of the lowest held-out cost during training instead "
+                         "of the last (default: yaml keep_best; needs --eval-freq > 0)")
     ap.add_argument("--init-from", default=None, metavar="ZIP",
                     help="start the policy from this agent's weights (same algo, spaces and "
                          "net_arch; e.g. a nominal task's shipped agent, trained further on its robust "
@@ -122,7 +127,8 @@ def main(argv=None):
                          checkpoint_freq=args.checkpoint_freq, vec=args.vec,
                          progress_bar=not args.no_progress and sys.stdout.isatty(),
                          verbose=args.verbose, command=command, eval_freq=args.eval_freq,
-                         eval_episodes=eval_episodes, init_from=args.init_from)
+                         eval_episodes=eval_episodes, keep_best=args.keep_best,
+                         init_from=args.init_from)
     try:
         model, info = train(config)
     except Interrupted as e:
@@ -131,6 +137,10 @@ def main(argv=None):
     print(f"trained to {info['num_timesteps']} steps: this invocation {time.time() - t0:.0f} s, "
           f"learning over all invocations {info['wall_s']:.0f} s -> {out}/{info['model']}",
           flush=True)
+    if info.get("selected"):
+        sel = info["selected"]
+        print(f"the agent is the policy at {sel['steps']:,} steps: the lowest held-out cost of "
+              f"the curve ({sel['cost']:.4g} on its validation starts)", flush=True)
     if args.no_compare:
         return info
     # a residual run acts with its base plus the residual

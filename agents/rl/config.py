@@ -38,6 +38,10 @@ class TrainConfig:
         eval_freq: env steps between held-out evaluations during training (0: none); None: the
             entry's (else 0).
         eval_episodes: episodes of each held-out evaluation; None: the entry's (else 20).
+        keep_best: the run's agent is the policy of its best held-out evaluation (the lowest
+            validation cost on the curve, the untrained policy's included; SB3's
+            ``EvalCallback(best_model_save_path=...)``) instead of the last one; needs
+            ``eval_freq > 0``. None: the entry's (else False).
         reference: ``(label, cost)`` printed beside each held-out cost, or None.
         init_from: an agent zip of the same algorithm and spaces (e.g. a shipped agent of the
             nominal task) whose policy weights, actor and critic, the new run starts from instead
@@ -60,6 +64,7 @@ class TrainConfig:
     command: str | None = None
     eval_freq: int | None = None
     eval_episodes: int | None = None
+    keep_best: bool | None = None
     reference: tuple | None = None
     init_from: str | None = None
 

@@ -41,7 +41,8 @@ def guidance_of(algo: str) -> str | None:
 GUIDED_KEYS = ("residual_scale", "warmup_steps", "bc_steps", "bc_epochs", "bc_batch_size",
                "bc_learning_rate", "shaping_scale")
 META_KEYS = ("n_envs", "n_timesteps", "normalize", "policy", "sdre_alpha", "env_kwargs",
-             "checkpoint_freq", "vec", "eval_freq", "eval_episodes", "algo_class") + GUIDED_KEYS
+             "checkpoint_freq", "vec", "eval_freq", "eval_episodes", "keep_best",
+             "algo_class") + GUIDED_KEYS
 
 
 

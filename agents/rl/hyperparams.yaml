@@ -3,7 +3,8 @@
 # Resolution: defaults[algo]  <-  tasks[<Task>][algo]  <-  train.py --hyperparams key=value.
 # Keys that are not SB3 constructor arguments: n_envs, n_timesteps, normalize, policy,
 # vec (dummy | subproc | native: the vector env), eval_freq (env steps between the held-out
-# evaluations printed during training; 0 = none), eval_episodes, algo_class (for sac: SAC, or
+# evaluations printed during training; 0 = none), eval_episodes, keep_best (the run's agent is
+# the policy of its lowest held-out evaluation, not the last; needs eval_freq), algo_class (for sac: SAC, or
 # sb3-contrib's CrossQ / TQC), checkpoint_freq, env_kwargs (training-only gym.make kwargs, e.g. shorter training episodes; the
 # evaluation always uses the task as train.py's --env-kwargs define it), sdre_alpha (the SDRE baseline's alpha used in
 # the comparison: SDREPolicy(env, alpha=sdre_alpha), 1/s). sdre_alpha = 0 everywhere: plain SDRE
@@ -77,7 +78,12 @@ defaults:
                               # tanh saturates (explained variance 0.65 vs 0.93 with relu)
       log_std_init: -0.5      # initial exploration std 0.6 of the torque limit
     checkpoint_freq: 200000   # a checkpoint costs ~0.1 s; every ~25 updates
-    eval_freq: 131072         # a progress line with the held-out cost every 16 updates
+    eval_freq: 65536          # the held-out cost (20 validation starts) every 8 updates: a
+                              # progress line and a candidate for keep_best
+    keep_best: true           # the agent is the curve's best policy (rl-zoo's best_model; SDRE's
+                              # alpha is a validation choice too): the curves rise after their
+                              # dip on some tasks (FullOrbit-A-v2's PPO: 965 at 131k steps, 1,784
+                              # at 901k)
   sac:
     policy: MlpPolicy
     vec: native               # env steps are cheap next to gradient steps: 8 batched copies
@@ -117,7 +123,9 @@ defaults:
     policy_kwargs:
       net_arch: [64, 64]
     checkpoint_freq: 50000    # the replay buffer is pickled with each checkpoint
-    eval_freq: 20000
+    eval_freq: 10000
+    keep_best: true           # as for PPO (SAC's ClimberTransfer-A-v1 seeds: best 212-4,017,
+                              # last 721-15,834)
   # The learners guided by SDRE-alpha (agents/rl/guided.py), at the task's sdre_alpha below. Each
   # starts from its base algorithm's settings: defaults[ppo] <- defaults[ppo_residual] <-
   # tasks[T][ppo] <- tasks[T][ppo_residual] <- --hyperparams (so a task's vec or algo_class

@@ -59,13 +59,15 @@ class LearningClock:
 
 def make_eval_callback(env_id: str, freq: int, n_episodes: int, timesteps: int, clock,
                        env_kwargs: dict | None = None, reference: tuple | None = None,
-                       curve: list | None = None, printer=print, residual=None):
+                       curve: list | None = None, printer=print, residual=None, on_point=None):
     """Every ``freq`` env steps (at the start of a rollout collection) and at the end: the
     held-out cost of the current deterministic policy (:func:`heldout_costs`), appended to
     ``curve`` as ``{"steps", "learn_s", "cost"}`` and printed with the steps/s, the ETA and, if
     ``reference = (label, cost)`` is given, the ratio to that cost. TensorBoard:
     ``eval/heldout_cost``. ``residual``: the :class:`~agents.control.residual.ResidualSpec` of a
-    residual run, whose acting policy (base + residual) is scored, not the bare residual."""
+    residual run, whose acting policy (base + residual) is scored, not the bare residual.
+    ``on_point(model, point)``: called after each evaluation with the model and its curve point
+    (e.g. to keep the best policy)."""
     from stable_baselines3.common.callbacks import BaseCallback
     curve = [] if curve is None else curve
 
@@ -102,6 +104,8 @@ def make_eval_callback(env_id: str, freq: int, n_episodes: int, timesteps: int, 
             self.curve.append({"steps": n_steps, "learn_s": round(learn_s, 2),
                                "learn_cpu_s": round(cpu_s, 2), "cost": cost})
             self.logger.record("eval/heldout_cost", cost)
+            if on_point is not None:
+                on_point(self.model, self.curve[-1])
             s0, l0 = self.rate_mark
             rate = (n_steps - s0) / (learn_s - l0) if learn_s > l0 and n_steps > s0 else None
             self.rate_mark = (n_steps, learn_s)

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 import math
+import shutil
 import signal
 import time
 from pathlib import Path
@@ -42,7 +43,10 @@ def train(config: TrainConfig, callbacks=None, printer=print, milestones=None):
     ``"dummy"``, 0 = no periodic evaluation, 20). With ``eval_freq > 0`` the held-out cost is
     measured at the start, every ``eval_freq`` env steps and at the end
     (:func:`make_eval_callback`; ``reference = (label, cost)`` is printed beside it), and
-    ``run_info["curve"]`` holds the points. ``run_info["wall_s"]`` is the learning wall time over
+    ``run_info["curve"]`` holds the points. With ``keep_best`` the agent saved (and returned) is
+    the policy of the curve's lowest point (``run_info["selected"]``: its ``steps`` and ``cost``;
+    ``num_timesteps`` stays the steps trained); the checkpoints keep training the last one.
+    ``run_info["wall_s"]`` is the learning wall time over
     all invocations without those evaluations (``eval_wall_s``).
 
     The guided learners (:mod:`.guided`): a residual run's record holds its ``residual`` spec and
@@ -73,6 +77,15 @@ def train(config: TrainConfig, callbacks=None, printer=print, milestones=None):
     vec = c.vec or hp.get("vec", "dummy")
     eval_freq = int(c.eval_freq if c.eval_freq is not None else hp.get("eval_freq", 0))
     eval_episodes = int(c.eval_episodes or hp.get("eval_episodes", 20))
+    explicit = c.keep_best is not None or "keep_best" in c.hyperparams
+    keep_best = c.keep_best if c.keep_best is not None else hp.get("keep_best", False)
+    if not isinstance(keep_best, bool):
+        raise ValueError(f"keep_best = {keep_best!r} must be true or false")
+    if keep_best and eval_freq <= 0 and not explicit:
+        keep_best = False  # the yaml's default, on a run without held-out evaluations (recorded)
+    if keep_best and eval_freq <= 0:
+        raise ValueError(f"keep_best = True selects among the held-out evaluations: it needs "
+                         f"eval_freq > 0 (env steps between them), got eval_freq = {eval_freq}")
     normalize = hp.get("normalize", None)
     if normalize not in (None, False, "none", "reward"):
         raise ValueError(f"normalize = {normalize!r} is not one of (none, reward): shipped "
@@ -121,6 +134,17 @@ def train(config: TrainConfig, callbacks=None, printer=print, milestones=None):
     clock = LearningClock(*(float((state or {}).get(k, 0.0)) for k in
                             ("wall_s", "eval_wall_s", "cpu_s", "eval_cpu_s")))
     curve = list(state.get("curve") or []) if state else []
+    # the best held-out policy so far (keep_best): a file of best/ that the checkpoint names
+    best = dict((state or {}).get("best") or {})
+    if best and not (out_dir / "best" / best["model"]).exists():
+        raise FileNotFoundError(f"--resume: the checkpoint's best policy {best['model']} is not "
+                                f"in {out_dir / 'best'}")
+
+    def keep_if_best(model, point):
+        if not best or point["cost"] < best["cost"]:
+            name = f"model_{int(point['steps'])}.zip"
+            _save_agent(model, out_dir / "best" / name)
+            best.update(model=name, steps=int(point["steps"]), cost=float(point["cost"]))
     if state:
         model = cls.load(state["model"], env=venv, device="cpu", tensorboard_log=tb)
         if state.get("replay_buffer") and hasattr(model, "load_replay_buffer"):
@@ -157,7 +181,8 @@ def train(config: TrainConfig, callbacks=None, printer=print, milestones=None):
     settings = {"env_id": env_id, "algo": algo, "seed": int(seed), "timesteps": timesteps,
                 "n_envs": n_envs, "env_kwargs": env_kwargs, "task_env_kwargs": task_env_kwargs,
                 "vec": vec, "eval_freq": eval_freq, "eval_episodes": eval_episodes,
-                "hyperparams": _jsonable(hp), "command": command, "command_history": history,
+                "keep_best": keep_best, "hyperparams": _jsonable(hp), "command": command,
+                "command_history": history,
                 "git_commit_at_start": commit_at_start, "seed_scheme": seed_scheme,
                 "reset_seeds": seed_ranges_used}
     if spec is not None:
@@ -170,7 +195,8 @@ def train(config: TrainConfig, callbacks=None, printer=print, milestones=None):
         settings["warm_start"] = _jsonable(warm)
     if init is not None:
         settings["init_from"] = init
-    extra = lambda: {**clock.state(), "curve": curve, **settings}  # noqa: E731
+    extra = lambda: {**clock.state(), "curve": curve, **settings,  # noqa: E731
+                     **({"best": dict(best)} if keep_best else {})}
     remaining = timesteps - model.num_timesteps
     if remaining > 0:
         ckpt = make_checkpoint_callback(out_dir, checkpoint_freq, extra)
@@ -182,7 +208,8 @@ def train(config: TrainConfig, callbacks=None, printer=print, milestones=None):
         if eval_freq > 0:  # before the checkpoint: it then holds the point at its own instant
             cb.insert(0, make_eval_callback(env_id, eval_freq, eval_episodes, timesteps, clock,
                                             task_env_kwargs, c.reference, curve, printer,
-                                            residual=spec))
+                                            residual=spec,
+                                            on_point=keep_if_best if keep_best else None))
         # Ctrl-C / SIGTERM: checkpoint at the next consistent instant, then stop (resumable)
         def _request_stop(signum, frame):
             if ckpt.stop_requested:  # second signal: give up at once
@@ -210,17 +237,40 @@ def train(config: TrainConfig, callbacks=None, printer=print, milestones=None):
     if commit_note or end_note:  # shown in the run's record, never dropped
         settings["git_commit_unknown"] = "; ".join(n for n in (commit_note, end_note) if n)
     final = out_dir / f"{algo}_{env_id.split('/')[-1]}.zip"
-    # the agent file names no folder of this machine (its TensorBoard logs are the run's tb/)
-    tb_dir, model.tensorboard_log = model.tensorboard_log, None
-    model.save(final)
-    model.tensorboard_log = tb_dir
-    write_checkpoint(model, out_dir, {**times, "curve": curve, **settings})
-    info = {**settings, "num_timesteps": int(model.num_timesteps),
+    trained_steps = int(model.num_timesteps)
+    # the last policy: what a longer run resumes from
+    write_checkpoint(model, out_dir, {**times, "curve": curve, **settings,
+                                      **({"best": dict(best)} if keep_best else {})})
+    if keep_best:
+        if not best:
+            raise ValueError(f"keep_best = True: the run in {out_dir} has no held-out evaluation "
+                             "to select (it was trained without keep_best)")
+        shutil.copyfile(out_dir / "best" / best["model"], final)
+        for f in (out_dir / "best").iterdir():  # the earlier bests were never selected
+            if f.name != best["model"]:
+                f.unlink()
+        model = cls.load(final, env=venv, device="cpu", tensorboard_log=tb)
+        settings["selected"] = {"rule": "lowest held-out cost", "steps": best["steps"],
+                                "cost": best["cost"]}
+    else:
+        _save_agent(model, final)
+    info = {**settings, "num_timesteps": trained_steps,
             **{k: round(v, 3) for k, v in times.items()}, "curve": curve,
             "resumed_from": start_steps if state else None, "git_commit": commit_at_end,
             "model": final.name, "finished_at": time.strftime("%Y-%m-%dT%H:%M:%S")}
     (out_dir / "run.json").write_text(json.dumps(info, indent=1))
     return model, info
+
+
+def _save_agent(model, path: Path):
+    """``model.save(path)``; the agent file names no folder of this machine (its TensorBoard
+    logs are the run's tb/)."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tb_dir, model.tensorboard_log = model.tensorboard_log, None
+    try:
+        model.save(path)
+    finally:
+        model.tensorboard_log = tb_dir
 
 
 def acting_policy(model, info: dict, env=None):

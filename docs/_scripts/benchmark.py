@@ -390,21 +390,29 @@ def headline(csv_path, n_boot: int = 2000) -> str:
 
 def rerun_compute_table(sweep_dir: Path) -> str:
     """Per (task, algo) of the rerun's compact runs: runs, env steps per run and the CPU
-    core-hours of learning and held-out evaluation (their ``run.json``)."""
+    core-hours of learning and held-out evaluation (their ``run.json``), and the step of the
+    policy each run ships (``keep_best``'s selection on validation starts, by seed; "last" for a
+    run that ships its last policy)."""
     groups: dict = {}
     for rj in sorted(Path(sweep_dir).glob("runs/*/run.json")):
         r = json.loads(rj.read_text())
         groups.setdefault((r["env_id"].split("/")[-1], r["algo"]), []).append(r)
-    lines = ["| task | algo | runs | env steps per run | CPU core-h (learning + evaluation) |",
-             "|---|---|---:|---:|---:|"]
+    lines = ["| task | algo | runs | env steps per run | agent's policy at (steps, by seed) | "
+             "CPU core-h (learning + evaluation) |", "|---|---|---:|---:|---|---:|"]
     total = 0.0
     for (task, algo), runs in sorted(groups.items()):
         steps = sorted({int(r["num_timesteps"]) for r in runs})
         hours = sum(float(r["cpu_s"]) + float(r.get("eval_cpu_s") or 0.0) for r in runs) / 3600
         total += hours
+        chosen = " / ".join(_steps_k(r["selected"]["steps"]) if r.get("selected") else "last"
+                            for r in sorted(runs, key=lambda r: int(r["seed"])))
         lines.append(f"| {task} | {algo} | {len(runs)} | "
-                     + " / ".join(f"{n:,}" for n in steps) + f" | {hours:.2f} |")
+                     + " / ".join(f"{n:,}" for n in steps) + f" | {chosen} | {hours:.2f} |")
     return "\n".join(lines) + f"\n\nTotal: {total:.2f} core-h of training."
+
+
+def _steps_k(n: int) -> str:
+    return f"{n / 1e6:.2f}M" if n >= 1_000_000 else f"{n / 1e3:.0f}k"
 
 
 def rerun_block(rerun_dir: Path, n_boot: int = 2000) -> str | None:

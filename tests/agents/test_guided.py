@@ -46,6 +46,7 @@ SMALL = {
 
 
 def train(*args, callbacks=None, **kwargs):
+    kwargs.setdefault("keep_best", False)  # the agent is the last policy: what training did
     return rl_training.train(TrainConfig(*args, **kwargs), callbacks=callbacks,
                              printer=lambda *a, **k: None)
 

@@ -30,7 +30,9 @@ from agents.pretrained.sb3_zip import read_data  # noqa: E402
 
 
 def train(*args, callbacks=None, printer=print, **kwargs):
-    """One run of the :class:`TrainConfig` of these arguments."""
+    """One run of the :class:`TrainConfig` of these arguments; the last policy is the agent
+    unless a test asks for ``keep_best`` (the tests below read what training did)."""
+    kwargs.setdefault("keep_best", False)
     return rl_training.train(TrainConfig(*args, **kwargs), callbacks=callbacks, printer=printer)
 
 ENV = "tss_gym/Libration-A-v0"
@@ -251,6 +253,58 @@ def test_resume_continues_the_curve(tmp_path):
     steps = [p["steps"] for p in info["curve"]]
     assert steps[0] == 0 and steps[-1] == 2048 and steps == sorted(set(steps))
     assert info["wall_s"] >= st["wall_s"] and info["cpu_s"] >= st["cpu_s"]
+
+
+def test_keep_best_ships_the_lowest_point_of_the_curve(tmp_path):
+    """keep_best: the saved and returned agent is the policy of the curve's lowest held-out
+    cost (scored again on the same episodes it gives that cost), its own step count in the
+    file; the record keeps the steps trained, and best/ holds only the selected policy."""
+    from agents.evaluation.heldout import heldout_costs
+    hp = {**SMALL["ppo"], "vec": "native", "learning_rate": 3e-3}
+    model, info = train(ENV, "ppo", 3072, seed=8, out_dir=tmp_path, env_kwargs=SHORT,
+                        hyperparams=hp, checkpoint_freq=0, eval_freq=512, eval_episodes=2,
+                        keep_best=True, printer=lambda *a, **k: None)
+    curve = info["curve"]
+    low = min(curve, key=lambda p: p["cost"])
+    assert low["steps"] != curve[-1]["steps"]  # the run exercises a selection before its end
+    assert info["keep_best"] is True and info["num_timesteps"] == 3072
+    assert info["selected"] == {"rule": "lowest held-out cost", "steps": low["steps"],
+                                "cost": low["cost"]}
+    saved = PPO.load(tmp_path / info["model"], device="cpu")
+    assert saved.num_timesteps == low["steps"] == model.num_timesteps
+    assert read_data(tmp_path / info["model"])["tensorboard_log"] is None
+    again = heldout_costs(saved, ENV, 2, env_kwargs=SHORT).mean()
+    assert again == pytest.approx(low["cost"], rel=1e-9)
+    assert [f.name for f in (tmp_path / "best").iterdir()] == [f"model_{low['steps']}.zip"]
+    # the checkpoint keeps the last policy, which a longer run resumes from
+    assert read_checkpoint(tmp_path)["num_timesteps"] == 3072
+    assert json.loads((tmp_path / "run.json").read_text())["selected"] == info["selected"]
+
+
+def test_keep_best_resumes_with_the_best_so_far(tmp_path):
+    """An interrupted keep_best run resumes with the best policy its checkpoint names: the
+    selected point is the lowest of the whole curve, before and after the interruption."""
+    hp = {**SMALL["ppo"], "vec": "native", "learning_rate": 3e-3}
+    kw = dict(env_kwargs=SHORT, hyperparams=hp, eval_freq=512, eval_episodes=1,
+              keep_best=True, printer=lambda *a, **k: None)
+    with pytest.raises(Interrupt):
+        train(ENV, "ppo", 2048, seed=9, out_dir=tmp_path, checkpoint_freq=512,
+              callbacks=[InterruptAt(1500)], **kw)
+    st = read_checkpoint(tmp_path)
+    assert st["best"]["cost"] == min(p["cost"] for p in st["curve"])
+    assert (tmp_path / "best" / st["best"]["model"]).exists()
+    _, info = train(ENV, "ppo", 2048, seed=9, out_dir=tmp_path, resume=True, **kw)
+    assert info["selected"]["cost"] == min(p["cost"] for p in info["curve"])
+    assert info["curve"][0]["steps"] == 0 and info["curve"][-1]["steps"] == 2048
+
+
+def test_keep_best_needs_the_held_out_evaluations(tmp_path):
+    with pytest.raises(ValueError, match="eval_freq > 0"):
+        train(ENV, "ppo", 512, seed=1, out_dir=tmp_path, env_kwargs=SHORT,
+              hyperparams=SMALL["ppo"], eval_freq=0, keep_best=True)
+    with pytest.raises(ValueError, match="keep_best = 'yes'"):
+        train(ENV, "ppo", 512, seed=1, out_dir=tmp_path, env_kwargs=SHORT,
+              hyperparams={**SMALL["ppo"], "keep_best": "yes"}, eval_freq=256, keep_best=None)
 
 
 def test_algo_class_choices():
