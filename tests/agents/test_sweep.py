@@ -64,3 +64,17 @@ def test_tiny_sweep_runs_and_resumes(tmp_path):
 def test_sweep_rejects_seeds_outside_training():
     with pytest.raises(seeds.SeedRangeError):
         sweep([ENV], ["ppo"], [seeds.VALIDATION.start], "/nonexistent", timesteps=10)
+
+
+def test_a_keep_best_trial_is_scored_as_the_policy_it_ships(tmp_path):
+    """A trial of a keep_best run: its validation cost is the cost of the policy selected on the
+    curve (the same validation starts), not of the last policy."""
+    hp = {**HP, "eval_freq": 128, "eval_episodes": 2, "keep_best": True, "learning_rate": 3e-3}
+    out = run_trial({"env_id": ENV, "algo": "ppo", "seed": 3, "out": str(tmp_path),
+                     "timesteps": 1024, "validation_episodes": 2, "env_kwargs": KW,
+                     "hyperparams": hp})
+    run = json.loads((run_dir(tmp_path, ENV, "ppo", 3) / "run.json").read_text())
+    low = min(p["cost"] for p in run["curve"])
+    assert run["selected"]["cost"] == low and len(run["curve"]) >= 3
+    assert out["validation_cost"] == pytest.approx(low, rel=1e-9)
+    assert out["num_timesteps"] == run["num_timesteps"] >= 1024
