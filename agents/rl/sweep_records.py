@@ -65,12 +65,13 @@ def live_records(trials, experiment: str) -> list[dict]:
 
 def milestone_costs(rec: dict) -> list[dict]:
     """The validation costs of a trial at each milestone reached (``milestone``, the ``steps``
-    it was measured at, ``validation_cost``, ``cpu_s``; read from its run directory), then the
-    finished run's (``final`` True)."""
+    it was measured at, ``validation_cost``, ``cpu_s``, a keep_best run's ``shipped_cost``; read
+    from its run directory), then the finished run's (``final`` True)."""
     run = Path(rec["run_dir"]) if rec.get("run_dir") else None
     points = []
     if run is not None and (run / "milestones.json").exists():
-        points = [{k: p[k] for k in ("milestone", "steps", "validation_cost", "cpu_s")}
+        points = [{k: p[k] for k in ("milestone", "steps", "validation_cost", "shipped_cost",
+                                     "cpu_s") if k in p}
                   for p in json.loads((run / "milestones.json").read_text())["points"]]
     if rec.get("status") == "finished":
         points.append({"milestone": rec["num_timesteps"], "steps": rec["num_timesteps"],
@@ -119,7 +120,8 @@ def _summary_trial(r: dict) -> dict:
             "seed": r.get("seed"), "sampled": r.get("sampled"), "status": r.get("status"),
             "steps": r.get("all_seeds_steps") or r.get("num_timesteps"), "cpu_s": r.get("cpu_s"),
             "validation_cost": r.get("validation_cost"),
-            "milestones": [{k: p[k] for k in ("milestone", "steps", "validation_cost", "final")
+            "milestones": [{k: p[k] for k in ("milestone", "steps", "validation_cost",
+                                              "shipped_cost", "final")
                             if k in p} for p in r.get("milestones") or []],
             "error": r.get("error"), "seed_costs": r.get("seed_costs"),
             "curve": held_out_curve(r) if r.get("status") == "finished" else None}

@@ -4,9 +4,11 @@ cost at the search's milestones and at the end, and say what it cost.
 Files of a trial, beside the run's own (``run.json``, ``checkpoints/``, the agent):
 
 - ``milestones.json``: the validation cost at each milestone reached (``points``: ``milestone``,
-  the ``steps`` at which it was measured, ``validation_cost``, ``cpu_s``), rewritten after each
-  one. A trial started again keeps the points its checkpoint descends from (measured at or
-  before the checkpoint's step count), reports them again and measures only the later ones;
+  the ``steps`` at which it was measured, ``validation_cost``, ``cpu_s``; for a ``keep_best``
+  run ``shipped_cost``, the cost of the policy it would ship if stopped there, the curve's best
+  so far, which is what the scheduler and searcher get), rewritten after each one. A trial
+  started again keeps the points its checkpoint descends from (measured at or before the
+  checkpoint's step count), reports them again and measures only the later ones;
   a milestone its checkpoint or finished run has already passed unmeasured is listed in
   ``missing_milestones``, never filled with a later policy's cost.
 - ``validation.json``: the finished run's validation cost.
@@ -131,7 +133,9 @@ def run_trial(config: dict, report=None) -> dict:
         _write_json(run / "milestones.json", record)
 
     def metrics_of(point: dict) -> dict:
-        return {"validation_cost": point["validation_cost"], "num_timesteps": point["steps"],
+        # a keep_best run is scored as the policy it would ship if stopped there
+        return {"validation_cost": point.get("shipped_cost", point["validation_cost"]),
+                "num_timesteps": point["steps"],
                 "cpu_s": point["cpu_s"], "milestone": point["milestone"], "finished": False,
                 "run_dir": str(run)}
 
@@ -150,6 +154,8 @@ def run_trial(config: dict, report=None) -> dict:
             measured.update(crossed)
             point = {"milestone": max(crossed), "steps": int(n_steps), "validation_cost": cost,
                      "cpu_s": round(_budget_cpu_s(clock_state), 3)}
+            if clock_state.get("keep_best_cost") is not None:
+                point["shipped_cost"] = float(clock_state["keep_best_cost"])
             points.append(point)
             _write_json(run / "milestones.json", record)
             if report is not None:

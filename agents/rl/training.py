@@ -3,6 +3,7 @@
 ``DIR/<algo>_<task>.zip`` with ``DIR/run.json``. Checkpoints: :mod:`.checkpoints`."""
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 import shutil
@@ -46,7 +47,10 @@ def train(config: TrainConfig, callbacks=None, printer=print, milestones=None):
     ``run_info["curve"]`` holds the points. With ``keep_best`` the agent saved (and returned) is
     the policy of the curve's lowest point (``run_info["selected"]``: its ``steps`` and ``cost``;
     ``num_timesteps`` stays the steps trained); the checkpoints keep training the last one.
-    ``run_info["wall_s"]`` is the learning wall time over
+    ``milestones``' report then also gets ``keep_best_cost`` in its clock state: the cost of the
+    policy the run would ship if it stopped there (the curve's lowest point so far; the
+    evaluations run before the milestones at the same instant). ``run_info["wall_s"]`` is the
+    learning wall time over
     all invocations without those evaluations (``eval_wall_s``).
 
     The guided learners (:mod:`.guided`): a residual run's record holds its ``residual`` spec and
@@ -204,6 +208,10 @@ def train(config: TrainConfig, callbacks=None, printer=print, milestones=None):
         if warmup_steps > 0:  # knows the steps done: a resumed run stays frozen only until then
             cb.insert(0, make_critic_warmup(warmup_steps))
         if milestones is not None:  # before the checkpoint, as the held-out evaluations
+            if keep_best:  # what the run would ship if it stopped there: the curve's best so far
+                report = milestones.report
+                milestones = dataclasses.replace(milestones, report=lambda n, v, st: report(
+                    n, v, {**st, "keep_best_cost": best.get("cost")}))
             cb.insert(0, make_milestone_callback(milestones, clock))
         if eval_freq > 0:  # before the checkpoint: it then holds the point at its own instant
             cb.insert(0, make_eval_callback(env_id, eval_freq, eval_episodes, timesteps, clock,

@@ -298,6 +298,23 @@ def test_keep_best_resumes_with_the_best_so_far(tmp_path):
     assert info["curve"][0]["steps"] == 0 and info["curve"][-1]["steps"] == 2048
 
 
+def test_keep_best_milestones_see_the_policy_the_run_would_ship(tmp_path):
+    """A keep_best run's milestone reports carry ``keep_best_cost``: the lowest curve point up to
+    and including that instant (what the run ships if it stops there, e.g. a pruned trial)."""
+    from agents.rl.monitor import Milestones
+    seen = []
+    hp = {**SMALL["ppo"], "vec": "native", "learning_rate": 3e-3}
+    _, info = rl_training.train(
+        TrainConfig(ENV, "ppo", 2048, 10, tmp_path, env_kwargs=SHORT, hyperparams=hp,
+                    checkpoint_freq=0, eval_freq=512, eval_episodes=1, keep_best=True),
+        printer=lambda *a, **k: None,
+        milestones=Milestones((1024, 1536), lambda model: 0.0,
+                              lambda n, v, st: seen.append((n, st["keep_best_cost"]))))
+    assert [n for n, _ in seen] == [1024, 1536]
+    for n, shipped in seen:
+        assert shipped == min(p["cost"] for p in info["curve"] if p["steps"] <= n)
+
+
 def test_keep_best_needs_the_held_out_evaluations(tmp_path):
     with pytest.raises(ValueError, match="eval_freq > 0"):
         train(ENV, "ppo", 512, seed=1, out_dir=tmp_path, env_kwargs=SHORT,
