@@ -293,15 +293,15 @@ tss_gym/ClimberTransfer-C-v1:
 tss_gym/FullOrbit-A-v2:
   batch_size: 2048
   clip_range: 0.1719
-  ent_coef: 5.599e-05
+  ent_coef: 0.00024856
   env_kwargs:
     episode_steps: 180
-  gae_lambda: 0.96136
-  gamma: 0.9984
-  learning_rate: 0.0008019
+  gae_lambda: 0.941155
+  gamma: 0.982481
+  learning_rate: 0.00026443
   max_grad_norm: 0.5
   n_envs: 128
-  n_epochs: 11
+  n_epochs: 14
   n_steps: 64
   n_timesteps: 900000.0
   normalize: dict(norm_obs=False, norm_reward=True)

@@ -403,15 +403,19 @@ tasks:
     sac: {}
   FullOrbit-A-v2:               # the -v1 task with the climber checked at every RK4 stage: -v1's entry
     sdre_alpha: 0.0
-    ppo:                      # the Optuna search's choice (docs/tuning.md, docs/data/tuning/
-      # ppo_FullOrbit-A-v2.json: 12 trials, 9 pruned): validation cost 1,374 against
-      # SDRE-alpha's 1,073 and PD's 969 on the same 20 starts; the search did not reach SDRE
-      learning_rate: 8.019e-4
-      n_epochs: 11
-      gamma: 0.99840
-      gae_lambda: 0.96136
+    ppo:                      # the choice of the Optuna search over 3 seeds with keep_best
+      # (docs/tuning.md, docs/data/tuning/ppo_seeds3_FullOrbit-A-v2.json: 12 trials, 9 pruned,
+      # trial seeds 100-102, apart from the benchmark's 0-4): mean validation cost 1,785.8
+      # (1,102 / 2,932 / 1,323 by seed) against SDRE-alpha's 1,073 and PD's 969 on the same 20
+      # starts; the search did not reach SDRE. The earlier single-seed search's choice
+      # (ppo_FullOrbit-A-v2.json: 1,374 on seed 0; learning rate 8.019e-4, 11 epochs, gamma
+      # 0.99840, GAE lambda 0.96136, clip 0.17190, entropy 5.599e-5) scored 2,851.2 there
+      learning_rate: 2.6443e-4
+      n_epochs: 14
+      gamma: 0.982481         # the sampled 1-gamma 1.75194e-2
+      gae_lambda: 0.941155    # the sampled 1-gae_lambda 5.88446e-2
       clip_range: 0.17190
-      ent_coef: 5.599e-5
+      ent_coef: 2.4856e-4
     ppo_residual: {}          # the Optuna search (docs/tuning.md, docs/data/tuning/
       # ppo_residual_FullOrbit-A-v2.json: 12 trials, 10 pruned) chose its first point, the
       # task's ppo settings: validation cost 1,143.6 against SDRE-alpha's 1,073 (the residual's

@@ -89,14 +89,23 @@ def experiment_text(exp: dict) -> str:
               "| --- | " + " | ".join("---:" for _ in cols[1:]) + " |"]
     for i, t in enumerate(exp["trials"], 1):
         points = t.get("milestones") or []
-        at = {int(p["milestone"]): p["validation_cost"] for p in points if not p.get("final")}
+        # a keep_best trial is scored at a milestone as the policy it would ship there
+        at = {int(p["milestone"]): (_num(p["validation_cost"]) + (
+            f" (ships {_num(p['shipped_cost'])})" if p.get("shipped_cost") is not None else ""))
+              for p in points if not p.get("final")}
         final = [p["validation_cost"] for p in points if p.get("final")]
-        costs = [_num(at.get(int(m))) for m in milestones] + [_num(final[0] if final else None)]
+        costs = [at.get(int(m), "-") for m in milestones] + [_num(final[0] if final else None)]
         mark = " (chosen)" if t.get("run") == exp.get("chosen") else ""
         sampled = t.get("sampled") or {}
         lines.append("| " + " | ".join([f"{i}{mark}"] + [_num(sampled.get(k)) for k in keys]
                                        + [t["status"], _num(t.get("steps")), _num(t.get("cpu_s"), 3)]
                                        + costs) + " |")
+    if any(p.get("shipped_cost") is not None for t in exp["trials"]
+           for p in t.get("milestones") or []):
+        lines += ["", "The runs keep their best policy (`keep_best`): a milestone's cost is the "
+                  "current policy's, and the pruning compared the policy the trial would ship "
+                  "there (in parentheses: its curve's best so far); the final cost is the "
+                  "selected policy's."]
     counts = ", ".join(f"{n} {s}" for s, n in sorted(exp.get("status_counts", {}).items()))
     lines += ["", f"{len(exp['trials'])} trials ({counts}); {_num(exp.get('total_steps'))} env "
               f"steps and {_num(exp.get('total_cpu_s'), 4)} CPU core-seconds in all."]
