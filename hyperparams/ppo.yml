@@ -310,16 +310,16 @@ tss_gym/FullOrbit-A-v2:
   vf_coef: 0.5
 tss_gym/FullOrbit-C-v2:
   batch_size: 2048
-  clip_range: 0.25835
-  ent_coef: 0.0001305
+  clip_range: 0.2485
+  ent_coef: 0.00033169
   env_kwargs:
     episode_steps: 180
-  gae_lambda: 0.994154
-  gamma: 0.983503
-  learning_rate: 0.000443
+  gae_lambda: 0.98575
+  gamma: 0.988801
+  learning_rate: 0.0028115
   max_grad_norm: 0.5
   n_envs: 128
-  n_epochs: 14
+  n_epochs: 3
   n_steps: 64
   n_timesteps: 900000.0
   normalize: dict(norm_obs=False, norm_reward=True)

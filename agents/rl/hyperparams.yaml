@@ -423,15 +423,19 @@ tasks:
     sac: {}
   FullOrbit-C-v2:               # -v1's entry
     sdre_alpha: 0.0
-    ppo:                      # the Optuna search's choice (docs/tuning.md, docs/data/tuning/
-      # ppo_FullOrbit-C-v2.json: 12 trials, 8 pruned): validation cost 1,059 against
-      # SDRE-alpha's 1,038 and PD's 961 on the same 20 starts; the search did not reach SDRE
-      learning_rate: 4.430e-4
-      n_epochs: 14
-      gamma: 0.983503         # the sampled 1-gamma 1.6497e-2
-      gae_lambda: 0.994154    # the sampled 1-gae_lambda 5.846e-3
-      clip_range: 0.25835
-      ent_coef: 1.305e-4
+    ppo:                      # the choice of the Optuna search over 3 seeds with keep_best
+      # (docs/tuning.md, docs/data/tuning/ppo_seeds3_FullOrbit-C-v2.json: 12 trials, 6 pruned,
+      # trial seeds 100-102): mean validation cost 901.8 (878.5 / 865.2 / 961.5 by seed)
+      # against SDRE-alpha's 1,038.7 and PD's 960.5 on the same 20 starts. The earlier
+      # single-seed search's choice (ppo_FullOrbit-C-v2.json: 1,059 on seed 0; learning rate
+      # 4.430e-4, 14 epochs, gamma 0.983503, GAE lambda 0.994154, clip 0.25835, entropy
+      # 1.305e-4) scored 1,128.2 there
+      learning_rate: 2.8115e-3
+      n_epochs: 3
+      gamma: 0.988801         # the sampled 1-gamma 1.11988e-2
+      gae_lambda: 0.985750    # the sampled 1-gae_lambda 1.42496e-2
+      clip_range: 0.24850
+      ent_coef: 3.3169e-4
     ppo_residual:             # the Optuna search's choice (docs/tuning.md, docs/data/tuning/
       # ppo_residual_FullOrbit-C-v2.json: 12 trials, 10 pruned): validation cost 1,046.3 against
       # SDRE-alpha's 1,037.7 (the residual's own cost at step 0) and PD's 960.5 (1,032.1 at its
