@@ -50,8 +50,7 @@ def train(config: TrainConfig, callbacks=None, printer=print, milestones=None):
     ``milestones``' report then also gets ``keep_best_cost`` in its clock state: the cost of the
     policy the run would ship if it stopped there (the curve's lowest point so far; the
     evaluations run before the milestones at the same instant). ``run_info["wall_s"]`` is the
-    learning wall time over
-    all invocations without those evaluations (``eval_wall_s``).
+    learning wall time over all invocations without those evaluations (``eval_wall_s``).
 
     The guided learners (:mod:`.guided`): a residual run's record holds its ``residual`` spec and
     the held-out evaluations score the combined policy (:func:`acting_policy`); a warm-started
