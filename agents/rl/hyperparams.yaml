@@ -374,7 +374,10 @@ tasks:
     sdre_alpha: 0.0
     ppo:                      # the Optuna search's choice (docs/tuning.md, docs/data/tuning/
       # ppo_ClimberTransfer-A-v1.json: 12 trials, 8 pruned; its 2 errored trials rerun): validation cost 98.8
-      # against SDRE-alpha's 321.9 and PD's 451.8 on the same 20 starts
+      # against SDRE-alpha's 321.9 and PD's 451.8 on the same 20 starts. The search over 3
+      # seeds with keep_best (ppo_seeds3_ClimberTransfer-A-v1.json: 12 trials, 10 pruned,
+      # trial seeds 100-102) chose it again: mean 112.2 (100.5 / 107.2 / 128.9) against
+      # SDRE-alpha's 307.7 and PD's 452.0
       learning_rate: 1.632e-3
       n_epochs: 4
       gamma: 0.991525         # the sampled 1-gamma 8.475e-3
