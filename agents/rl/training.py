@@ -198,8 +198,10 @@ def train(config: TrainConfig, callbacks=None, printer=print, milestones=None):
         settings["warm_start"] = _jsonable(warm)
     if init is not None:
         settings["init_from"] = init
-    extra = lambda: {**clock.state(), "curve": curve, **settings,  # noqa: E731
-                     **({"best": dict(best)} if keep_best else {})}
+    def checkpoint_record(times: dict) -> dict:  # what state.json holds beside the files
+        return {**times, "curve": curve, **settings, **({"best": dict(best)} if keep_best else {})}
+
+    extra = lambda: checkpoint_record(clock.state())  # noqa: E731
     remaining = timesteps - model.num_timesteps
     if remaining > 0:
         ckpt = make_checkpoint_callback(out_dir, checkpoint_freq, extra)
@@ -246,8 +248,7 @@ def train(config: TrainConfig, callbacks=None, printer=print, milestones=None):
     final = out_dir / f"{algo}_{env_id.split('/')[-1]}.zip"
     trained_steps = int(model.num_timesteps)
     # the last policy: what a longer run resumes from
-    write_checkpoint(model, out_dir, {**times, "curve": curve, **settings,
-                                      **({"best": dict(best)} if keep_best else {})})
+    write_checkpoint(model, out_dir, checkpoint_record(times))
     if keep_best:
         if not best:
             raise ValueError(f"keep_best = True: the run in {out_dir} has no held-out evaluation "
