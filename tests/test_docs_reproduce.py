@@ -45,7 +45,7 @@ def rendered(tmp_path_factory):
 #: other pages' blocks) are left as committed
 WRITTEN = ("benchmark-headline", "results", "benchmark-tasks", "benchmark-same-episodes",
            "benchmark-aggregate", "benchmark-sdre", "benchmark-solvers",
-           "benchmark-mpc-protocol", "benchmark-rerun", "optimal-solves",
+           "benchmark-mpc-protocol", "benchmark-runs", "benchmark-v0", "optimal-solves",
            "optimal-mpc-free-orbit")
 #: the scripts this test runs; the other data scripts' blocks: tests/test_docs.py (``RENDERED``,
 #: the curves' script while its data is exported)
@@ -90,7 +90,7 @@ def test_the_same_episode_tables_are_over_the_optimums_episodes():
     import re
 
     import numpy as np
-    rows = list(csv.DictReader((ROOT / "agents/pretrained/benchmark.csv").open()))
+    rows = list(csv.DictReader((ROOT / "agents/pretrained/rerun/benchmark.csv").open()))
     text = (ROOT / "docs/benchmark.md").read_text()
     block = text.split("<!-- BEGIN benchmark-same-episodes -->")[1].split("On MPC's episodes")[0]
     table = [ln for ln in block.splitlines() if ln.startswith("|")]
@@ -112,41 +112,54 @@ def test_the_same_episode_tables_are_over_the_optimums_episodes():
 
 def test_the_mpc_protocol_table_counts_the_committed_episodes():
     """The committed MPC protocol table, recomputed here from the CSV and ``mpc_tuning.json``:
-    per task the validation episodes of each horizon, the test episodes, the missing ones
-    against the protocol's targets, and the IPOPT hours they would take at the committed
-    per-episode times."""
+    per task of the benchmark the validation episodes of each horizon, the test episodes, the
+    missing ones against the protocol's targets, and the IPOPT hours they would take at the
+    committed per-episode times ('-' where a task has none to scale from)."""
     import csv
     import json
-    import re
 
     from agents.benchmark.config import DEFAULT_MPC_EPISODES
-    from agents.control.mpc.defaults import PROTOCOL_MPC_VALIDATION_EPISODES
-    rows = [r for r in csv.DictReader((ROOT / "agents/pretrained/benchmark.csv").open())
-            if r["algo"] == "mpc"]
-    tuning = json.loads((ROOT / "agents/pretrained/mpc_tuning.json").read_text())
+    from agents.control.mpc.defaults import DEFAULT_MPC_HORIZON, PROTOCOL_MPC_VALIDATION_EPISODES
+    every = list(csv.DictReader((ROOT / "agents/pretrained/rerun/benchmark.csv").open()))
+    rows = [r for r in every if r["algo"] == "mpc"]
+    tuning = json.loads((ROOT / "agents/pretrained/rerun/mpc_tuning.json").read_text())
     text = (ROOT / "docs/benchmark.md").read_text()
     block = text.split("<!-- BEGIN benchmark-mpc-protocol -->")[1].split("<!-- END")[0]
     table = [ln for ln in block.splitlines() if ln.startswith("|")]
     assert f"target {PROTOCOL_MPC_VALIDATION_EPISODES} each" in table[0]
     assert f"test episodes (target {DEFAULT_MPC_EPISODES})" in table[0]
+
+    def hours(h):
+        return "-" if h is None else f"{h:.2f}"
+
     seen = set()
     for line in table[2:]:
-        task, per, chosen, n_test, miss_v, miss_t, hours = [c.strip() for c in
-                                                             line.split("|")[1:-1]]
-        points = tuning[task]["points"]
-        assert per == ", ".join(f"{p['horizon']}: {p['validation_episodes']}" for p in
-                                sorted(points, key=lambda p: p["horizon"]))
-        assert int(chosen) == tuning[task]["chosen_horizon"]
+        task, per, chosen, n_test, miss_v, miss_t, cell = [c.strip() for c in
+                                                            line.split("|")[1:-1]]
+        points = sorted(tuning.get(task, {}).get("points", []), key=lambda p: p["horizon"])
+        assert per == (", ".join(f"{p['horizon']}: {p['validation_episodes']}" for p in points)
+                       or "-")
+        assert chosen == str(tuning.get(task, {}).get("chosen_horizon") or "-")
         secs = [float(r["solver_s"]) for r in rows if r["task"] == task]
         assert int(n_test) == len(secs) == len({r["episode"] for r in rows if r["task"] == task})
-        gaps = [max(0, PROTOCOL_MPC_VALIDATION_EPISODES - p["validation_episodes"]) for p in points]
+        if points or secs:
+            gaps = [max(0, PROTOCOL_MPC_VALIDATION_EPISODES - p["validation_episodes"])
+                    for p in points]
+            val_h = sum(g * p["solve_s"] / p["validation_episodes"]
+                        for g, p in zip(gaps, points)) / 3600
+        else:  # MPC never ran here: every episode missing, no time to scale from
+            gaps, val_h = [PROTOCOL_MPC_VALIDATION_EPISODES] * len(DEFAULT_MPC_HORIZON), None
         assert int(miss_v) == sum(gaps)
         assert int(miss_t) == max(0, DEFAULT_MPC_EPISODES - len(secs))
-        val_h = sum(g * p["solve_s"] / p["validation_episodes"] for g, p in zip(gaps, points)) / 3600
-        test_h = int(miss_t) * sum(secs) / len(secs) / 3600
-        assert hours == f"{val_h + test_h:.2f} ({val_h:.2f} + {test_h:.2f})", task
+        pick = [p for p in points if str(p["horizon"]) == chosen]
+        per_test = (sum(secs) / len(secs) if secs else
+                    pick[0]["solve_s"] / pick[0]["validation_episodes"] if pick else None)
+        test_h = (None if per_test is None and int(miss_t)
+                  else int(miss_t) * (per_test or 0.0) / 3600)
+        both = None if val_h is None or test_h is None else val_h + test_h
+        assert cell == f"{hours(both)} ({hours(val_h)} + {hours(test_h)})", task
         seen.add(task)
-    assert seen == set(tuning) | {r["task"] for r in rows}
+    assert seen == set(tuning) | {r["task"] for r in every}
     short = any(r[4] != "0" or r[5] != "0" for r in
                 ([c.strip() for c in ln.split("|")[1:-1]] for ln in table[2:]))
     assert ("fall short of the protocol" in block) == short

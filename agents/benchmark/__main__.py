@@ -1,4 +1,4 @@
-"""``python -m agents.benchmark evaluate | tune-mpc | remove | report``."""
+"""``python -m agents.benchmark evaluate | tune-mpc | ship | remove | report``."""
 from .cli import main
 
 if __name__ == "__main__":

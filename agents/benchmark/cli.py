@@ -1,4 +1,4 @@
-"""The benchmark's command line: ``python -m agents.benchmark evaluate | tune-mpc | remove |
+"""The benchmark's command line: ``python -m agents.benchmark evaluate | tune-mpc | ship | remove |
 report`` (see :mod:`agents.benchmark.evaluate`)."""
 from __future__ import annotations
 
@@ -16,8 +16,12 @@ from ..evaluation.seeds import DEFAULT_VALIDATION_EPISODES
 from .config import DEFAULT_MPC_EPISODES, DEFAULT_OPTIMAL_EPISODES, DEFAULT_TEST_EPISODES, BenchmarkConfig
 from .evaluate import evaluate
 from .report import report
+from .runs import finished_runs, pick_by_validation, ship_picks
 from .store import remove_rows
 from .tuning import tune_mpc_into
+
+#: the benchmark on the current IDs (the -v0 benchmark: ``agents/pretrained``, named with --out)
+BENCHMARK_DIR = "agents/pretrained/rerun"
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -25,7 +29,7 @@ def build_parser() -> argparse.ArgumentParser:
     sub = ap.add_subparsers(dest="cmd", required=True)
     ev = sub.add_parser("evaluate", help="score a sweep's runs and the baselines on test seeds")
     ev.add_argument("--sweep", required=True, help="sweep directory (agents.sweep --out)")
-    ev.add_argument("--out", default="agents/pretrained", help="output directory")
+    ev.add_argument("--out", default=BENCHMARK_DIR, help="output directory")
     ev.add_argument("--csv", default=None, help="CSV (default OUT/benchmark.csv); appended to")
     ev.add_argument("--episodes", type=int, default=DEFAULT_TEST_EPISODES, help="test episodes")
     ev.add_argument("--validation-episodes", type=int, default=DEFAULT_VALIDATION_EPISODES,
@@ -59,19 +63,25 @@ def build_parser() -> argparse.ArgumentParser:
     tm = sub.add_parser("tune-mpc", help="MPC's horizon on validation episodes only "
                                          "(OUT/mpc_tuning.json; evaluate reuses it)")
     tm.add_argument("--env", nargs="+", required=True, metavar="ID", help="env IDs")
-    tm.add_argument("--out", default="agents/pretrained", help="output directory")
+    tm.add_argument("--out", default=BENCHMARK_DIR, help="output directory")
     tm.add_argument("--mpc-horizon", type=int, nargs="+", default=list(DEFAULT_MPC_HORIZON),
                     metavar="H", help="horizons tried, control intervals")
     tm.add_argument("--mpc-validation-episodes", type=int,
                     default=DEFAULT_MPC_VALIDATION_EPISODES, metavar="K")
+    sh = sub.add_parser("ship", help="copy each (task, algo)'s validation pick of a scored sweep "
+                                     "to DEST/<algo>_<Task>.zip with its JSON (the seeds' agents "
+                                     "stay in the sweep)")
+    sh.add_argument("--sweep", required=True, help="sweep directory with validation scores "
+                                                   "(e.g. agents/pretrained/rerun/sweep)")
+    sh.add_argument("--dest", default="agents/pretrained", help="where the picks go")
     rm = sub.add_parser("remove", help="remove the rows of (task, policy) from the CSV, e.g. "
                                        "MPC rows of a previous horizon")
-    rm.add_argument("--csv", default="agents/pretrained/benchmark.csv")
+    rm.add_argument("--csv", default=f"{BENCHMARK_DIR}/benchmark.csv")
     rm.add_argument("--task", nargs="+", required=True, help="task names or IDs")
     rm.add_argument("--algo", required=True, help="policy (algo column), e.g. mpc")
     rp = sub.add_parser("report", help="the report's numbers from the CSV, as JSON (the tables of "
                                        "docs/benchmark.md: python docs/_scripts/benchmark.py)")
-    rp.add_argument("--csv", default="agents/pretrained/benchmark.csv")
+    rp.add_argument("--csv", default=f"{BENCHMARK_DIR}/benchmark.csv")
     rp.add_argument("--n-boot", type=int, default=2000)
     return ap
 
@@ -111,6 +121,13 @@ def main(argv=None) -> int:
     if args.cmd == "tune-mpc":
         for env_id in args.env:
             tune_mpc_into(args.out, env_id, tuple(args.mpc_horizon), args.mpc_validation_episodes)
+        return 0
+    if args.cmd == "ship":
+        runs = finished_runs(args.sweep)
+        picks = pick_by_validation(runs)
+        if not picks:
+            raise SystemExit(f"--sweep {args.sweep}: no finished run with a validation score")
+        ship_picks(runs, picks, args.dest)
         return 0
     if args.cmd == "evaluate":
         res = evaluate(config_from_args(args))

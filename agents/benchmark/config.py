@@ -45,7 +45,8 @@ class BenchmarkConfig:
     Attributes:
         sweep_dir: the sweep directory (``agents.sweep --out``), its runs in ``runs/*/``.
         out_dir: where the CSV, ``sdre_tuning.json``, ``pd_tuning.json``, ``mpc_tuning.json``,
-            ``picks.json`` and the shipped agents go (``agents/pretrained`` for the committed benchmark).
+            ``picks.json`` and, with ``ship``, the shipped agents go (``agents/pretrained/rerun`` for
+            the committed benchmark, ``agents/pretrained`` for the -v0 one).
         csv_path: the CSV appended to; None: ``out_dir/benchmark.csv``.
         n_episodes: test episodes per policy (reset seeds ``TEST.start + i``).
         validation_episodes: validation episodes per SDRE alpha grid point.

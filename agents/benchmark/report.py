@@ -19,7 +19,7 @@ import math
 
 import numpy as np
 
-from ..control.mpc.defaults import MPC_COUNTS, PROTOCOL_MPC_VALIDATION_EPISODES
+from ..control.mpc.defaults import DEFAULT_MPC_HORIZON, MPC_COUNTS, PROTOCOL_MPC_VALIDATION_EPISODES
 from ..evaluation import seeds as seed_ranges
 from ..evaluation import stats
 from .config import DEFAULT_MPC_EPISODES, LEARNED, MPC, OPTIMAL, REPORT_ORDER
@@ -214,14 +214,16 @@ def log_ratio_aggregate(scores: dict, n_boot: int = 2000) -> dict:
 
 def policy_labels(rows) -> dict:
     """{(task, algo): label}: the algo, with the class in parentheses where its runs trained
-    another one than the algo's own (``sac (TQC)``)."""
+    another one than the algo's own (``sac (TQC)``; a guided learner's own: its base algorithm's,
+    ``ppo_residual`` trains PPO)."""
     classes = {}
     for r in rows:
         if r.get("algo_class"):
             classes.setdefault((r["task"], r["algo"]), set()).add(r["algo_class"])
     out = {}
     for (t, a), cls in classes.items():
-        other = sorted(c for c in cls if c.lower() != a.lower())
+        own = a.split("_", 1)[0]  # agents.rl.hyperparams.base_algo, for any policy name
+        other = sorted(c for c in cls if c.lower() != own.lower())
         if other:
             out[(t, a)] = f"{a} ({', '.join(other)})"
     return out
@@ -378,11 +380,14 @@ def mpc_protocol_shortfall(rows, mpc_tuning: dict | None) -> dict:
     "solve_s"}], "chosen_horizon"}}) or None. Targets: ``PROTOCOL_MPC_VALIDATION_EPISODES``
     validation episodes per horizon, ``DEFAULT_MPC_EPISODES`` test episodes. A missing validation
     episode is costed at its horizon's mean (its ``solve_s`` over its episodes), a missing test
-    episode at the mean ``solver_s`` of the task's MPC test rows (None where a task has none).
+    episode at the mean ``solver_s`` of the task's MPC test rows, or without any at the chosen
+    horizon's validation time per episode (None where a task has neither).
     Returns {"validation_target", "test_target", "tasks": [{"task", "validation": {horizon:
     episodes}, "chosen_horizon", "test_episodes", "validation_missing", "test_missing",
     "validation_s", "test_s"}], "validation_s", "test_s", "done_s"} (``done_s``: the IPOPT
-    time of the committed MPC episodes, validation and test)."""
+    time of the committed MPC episodes, validation and test). Every task of ``rows`` is listed:
+    one MPC never played has every episode missing (``DEFAULT_MPC_HORIZON``'s horizons), at an
+    unknown time (None; ``unknown`` names those tasks)."""
     val_target, test_target = PROTOCOL_MPC_VALIDATION_EPISODES, DEFAULT_MPC_EPISODES
     tests = {}
     for r in rows:
@@ -391,14 +396,19 @@ def mpc_protocol_shortfall(rows, mpc_tuning: dict | None) -> dict:
                                                    else math.nan)
     tuning = mpc_tuning or {}
     out, done = [], 0.0
-    for t in sorted(set(tests) | set(tuning)):
+    for t in sorted(set(tests) | set(tuning) | {r["task"] for r in rows}):
         points = tuning.get(t, {}).get("points", [])
         val_missing = {p["horizon"]: max(0, val_target - p["validation_episodes"]) for p in points}
         val_s = sum(m * p["solve_s"] / p["validation_episodes"]
                     for p, m in zip(points, val_missing.values()) if m)
+        if not points and t not in tests:  # never tuned nor played: no time to scale from
+            val_missing = {h: val_target for h in DEFAULT_MPC_HORIZON}
+            val_s = None
         secs = tests.get(t, [])
         test_missing = max(0, test_target - len(secs))
-        per_test = float(np.mean(secs)) if secs else None
+        chosen = [p for p in points if p["horizon"] == tuning.get(t, {}).get("chosen_horizon")]
+        per_test = (float(np.mean(secs)) if secs else  # else the chosen horizon's validation
+                    chosen[0]["solve_s"] / chosen[0]["validation_episodes"] if chosen else None)
         test_s = test_missing * per_test if per_test is not None else (None if test_missing
                                                                        else 0.0)
         done += sum(p["solve_s"] for p in points) + float(np.nansum(secs))
@@ -409,7 +419,9 @@ def mpc_protocol_shortfall(rows, mpc_tuning: dict | None) -> dict:
                     "test_missing": test_missing, "validation_s": val_s, "test_s": test_s})
     known = [r["test_s"] for r in out if r["test_s"] is not None]
     return {"validation_target": val_target, "test_target": test_target, "tasks": out,
-            "validation_s": sum(r["validation_s"] for r in out), "test_s": sum(known),
+            "validation_s": sum(r["validation_s"] for r in out if r["validation_s"] is not None),
+            "test_s": sum(known), "unknown": [r["task"] for r in out
+                                               if r["validation_s"] is None or r["test_s"] is None],
             "done_s": done}
 
 
@@ -428,19 +440,23 @@ def headline(csv_path, n_boot: int = 2000) -> dict:
     law and of tuned SDRE; and, apart, every policy on the optimum's and on MPC's episodes
     (:func:`same_episodes`), never beside the means over all test episodes.
 
-    Returns {"learned": [algo], "tasks": [{"task", "policies": {algo: {"runs", "mean" (point,
-    low, high), "class" (another class than the algo's own, or ""), "episodes"}}}],
-    "same_episodes": {"optimal": [...], "mpc": [...]}, "mpc_horizons", "test_episodes",
-    "first_test_seed"}."""
+    The PD column is the tuned PD law (``pd_tuned``) where the CSV has it, else the default
+    gains' (``pd``).
+
+    Returns {"learned": [algo], "baselines": [the PD column's algo, "sdre_tuned"], "tasks":
+    [{"task", "policies": {algo: {"runs", "mean" (point, low, high), "class" (another class
+    than the algo's own, or ""), "episodes"}}}], "same_episodes": {"optimal": [...], "mpc":
+    [...]}, "mpc_horizons", "test_episodes", "first_test_seed"}."""
     rows = read_rows(csv_path)
     scores, _ = run_scores(rows)
     labels = policy_labels(rows)
     tasks = sorted({t for t, _ in scores})
     learned = [a for a in LEARNED if any((t, a) in scores for t in tasks)]
+    baselines = ["pd_tuned" if any(a == "pd_tuned" for _, a in scores) else "pd", REFERENCE]
     out = []
     for t in tasks:
         pols = {}
-        for a in list(learned) + ["pd", REFERENCE]:
+        for a in list(learned) + baselines:
             if (t, a) not in scores:
                 continue
             x = np.array(list(scores[(t, a)].values()))
@@ -451,6 +467,6 @@ def headline(csv_path, n_boot: int = 2000) -> dict:
                        "episodes": sum(1 for r in rows if r["task"] == t and r["algo"] == a)}
         out.append({"task": t, "policies": pols})
     n_test = max((int(r["episode"]) for r in rows), default=-1) + 1
-    return {"learned": learned, "tasks": out, "test_episodes": n_test,
+    return {"learned": learned, "baselines": baselines, "tasks": out, "test_episodes": n_test,
             "same_episodes": {OPTIMAL: same_episodes(rows, OPTIMAL), MPC: same_episodes(rows, MPC)},
             "mpc_horizons": mpc_horizons(rows), "first_test_seed": seed_ranges.TEST.start}

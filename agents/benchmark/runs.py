@@ -9,6 +9,7 @@ from pathlib import Path
 
 from ..evaluation.envs import make_env, task_name
 from ..evaluation.loading import algo_class
+from ..pretrained import PRETRAINED
 from ..pretrained.manifest import write_manifest
 from ..rl.hyperparams import ALGOS, base_algo
 from ..rl.ship import ship as ship_run
@@ -92,7 +93,7 @@ def validation_costs_per_seed(runs: list[dict]) -> dict:
 
 def ship_picks(runs: list[dict], picks: dict, out_dir, printer=print) -> None:
     """Ship each pick as ``OUT/<algo>_<Task>.zip`` with its JSON (``agents.rl.ship.ship``, plus
-    the validation costs that chose it)."""
+    the validation costs that chose it and ``picked_from``, the run's zip it copies)."""
     out_dir = Path(out_dir)
     candidates = validation_costs_per_seed(runs)
     for (t, a), r in picks.items():
@@ -100,10 +101,22 @@ def ship_picks(runs: list[dict], picks: dict, out_dir, printer=print) -> None:
         meta = out_dir / f"{a}_{t}.json"
         info = json.loads(meta.read_text())
         info.update(picked_on="validation", validation_cost=r["validation_cost"],
-                    validation_cost_per_seed=candidates[f"{a}_{t}"])
+                    validation_cost_per_seed=candidates[f"{a}_{t}"],
+                    picked_from=_portable(Path(r["run_dir"]) / r["model"]))
         meta.write_text(json.dumps(info, indent=1))
         printer(f"shipped {a}_{t}.zip: seed {r['seed']} (validation cost "
                 f"{r['validation_cost']:.4g})")
+    write_manifest(out_dir)  # the records were completed after ship_run listed them
+
+
+def _portable(path: Path) -> str:
+    """``path`` relative to the repository when inside it (``agents/pretrained/...``), else as
+    given."""
+    repo = PRETRAINED.parents[1]
+    try:
+        return Path(path).resolve().relative_to(repo).as_posix()
+    except ValueError:
+        return str(path)
 
 
 def copy_seeds(runs: list[dict], out_dir) -> None:

@@ -75,10 +75,11 @@ def update_readme(env_id: str, table: str, png_rel: str, command: str, readme=No
 
 def shipped_table(root=None) -> str:
     """Markdown table of the shipped agents, from the JSON beside each zip (``root``: the folder,
-    default ``agents/pretrained``)."""
+    default ``agents/pretrained``); ``picked by``: the benchmark whose validation pick it is (the
+    current one's records name the run they copy, ``picked_from``)."""
     root = Path(root) if root else PRETRAINED
-    rows = ["| agent | steps | complete | wall time (s) | seed | git commit | command |",
-            "| --- | ---: | --- | ---: | ---: | --- | --- |"]
+    rows = ["| agent | picked by | steps | complete | wall time (s) | seed | git commit | command |",
+            "| --- | --- | ---: | --- | ---: | ---: | --- | --- |"]
     for js in sorted(root.glob("*.json")):
         if not js.with_suffix(".zip").exists():  # the benchmark's records beside the agents
             continue
@@ -86,7 +87,9 @@ def shipped_table(root=None) -> str:
         cmds = m.get("command_history") or [m.get("command")]
         cmd = "<br>".join(f"`{c}`" for c in cmds if c)
         done = m.get("complete", m.get("num_timesteps", 0) >= m.get("timesteps", 0))
-        rows.append(f"| `{js.with_suffix('.zip').name}` | {m.get('num_timesteps')} | "
+        picked = ("the benchmark" if m.get("picked_from") else
+                  "the -v0 benchmark" if m.get("picked_on") == "validation" else "-")
+        rows.append(f"| `{js.with_suffix('.zip').name}` | {picked} | {m.get('num_timesteps')} | "
                     f"{'yes' if done else 'no (stopped at the deadline)'} | "
                     f"{m.get('wall_s', 0):.0f} | {m.get('seed')} | "
                     f"{str(m.get('git_commit') or '?')[:12]} | {cmd} |")

@@ -1,11 +1,13 @@
 """docs/benchmark.md's tables and profile figure, and the README's headline, from the committed
 benchmark results: ``python docs/_scripts/benchmark.py``.
 
-Reads ``agents/pretrained/benchmark.csv`` (the rows of ``python -m agents.benchmark evaluate``),
-``sdre_tuning.json`` and ``mpc_tuning.json`` beside it; the numbers come from
-``agents.benchmark.report`` (MPC's episodes against the protocol's: ``mpc_protocol_shortfall``),
-this script only writes them. The blocks ``benchmark-curves`` and
-``benchmark-compute`` of the same page are another command's (the learning curves study).
+Reads the benchmark on the current IDs, ``agents/pretrained/rerun/benchmark.csv`` (the rows of
+``python -m agents.benchmark evaluate``), the tuning records beside it and its compact sweep
+(``sweep/runs/*/run.json``), and the -v0 benchmark, ``agents/pretrained/benchmark.csv`` with its
+records (block ``benchmark-v0``); the numbers come from ``agents.benchmark.report`` (MPC's
+episodes against the protocol's: ``mpc_protocol_shortfall``), this script only writes them. The
+blocks ``benchmark-curves`` and ``benchmark-compute`` of the same page are another command's
+(the -v0 sweep's learning curves).
 """
 from __future__ import annotations
 
@@ -22,13 +24,13 @@ else:  # imported as docs._scripts.<page> (the tests)
 from agents.benchmark import report as bench_report
 from agents.benchmark.config import MPC, OPTIMAL, REPORT_ORDER
 from agents.benchmark.store import ROUTE_NAMES, read_rows
-from agents.control.mpc.defaults import DEFAULT_MPC_VALIDATION_EPISODES
 from agents.evaluation import seeds as seed_ranges
 
 PAGE = "benchmark.md"
 PROFILE_PNG = "docs/figures/benchmark_profile.png"
-CSV = "agents/pretrained/benchmark.csv"
-RERUN = "agents/pretrained/rerun"  # the rerun on the final IDs, filled one algorithm at a time
+BENCH = "agents/pretrained/rerun"  # the benchmark on the current IDs (the -v0 benchmark's rerun)
+CSV = f"{BENCH}/benchmark.csv"
+V0_CSV = "agents/pretrained/benchmark.csv"  # the -v0 benchmark, kept for the -v0 IDs
 COMMAND = "python docs/_scripts/benchmark.py"
 
 
@@ -131,7 +133,8 @@ def same_episodes_table(tasks, policies, on: str, horizons=None, compact=False) 
         "than its warm start): a reference, not a bound; a policy may cost less.")
 
 
-_NAMES = {"zero": "zero torque", "pd": "PD", "sdre": "SDRE (alpha 0)", "sdre_tuned": "tuned SDRE",
+_NAMES = {"zero": "zero torque", "pd": "PD", "pd_tuned": "tuned PD", "sdre": "SDRE (alpha 0)",
+          "sdre_tuned": "tuned SDRE",
           "mpc": "MPC", "ppo": "PPO", "sac": "SAC", "optimal": "optimum",
           "ppo_residual": "PPO residual on SDRE", "sac_residual": "SAC residual on SDRE",
           "ppo_bc": "PPO from SDRE's clone", "sac_bc": "SAC from SDRE's clone"}
@@ -303,7 +306,8 @@ def mpc_protocol_table(short: dict) -> str:
              "|---|---|---:|---:|---:|---:|---:|"]
     for r in short["tasks"]:
         per = ", ".join(f"{h}: {n}" for h, n in sorted(r["validation"].items())) or "-"
-        both = (None if r["test_s"] is None else r["validation_s"] + r["test_s"])
+        both = (None if r["test_s"] is None or r["validation_s"] is None
+                else r["validation_s"] + r["test_s"])
         lines.append(f"| {r['task']} | {per} | {r['chosen_horizon'] or '-'} | "
                      f"{r['test_episodes']} | {r['validation_missing']} | {r['test_missing']} | "
                      f"{_hours(both)} ({_hours(r['validation_s'])} + {_hours(r['test_s'])}) |")
@@ -319,19 +323,20 @@ def mpc_protocol_table(short: dict) -> str:
         f"per horizon, {test_t} test episodes per task) on {len(behind)} of {len(tasks)} tasks: "
         f"{missing_v} validation and {missing_t} test episodes are missing. Why: MPC solves one "
         "NLP per control step, minutes of IPOPT time per episode (the solver table above), and "
-        "the committed tuning ran the default `--mpc-validation-episodes` "
-        f"({DEFAULT_MPC_VALIDATION_EPISODES}) while the test rows stopped where the compute "
-        f"given to them ran out. Running the missing episodes would take about {total / 3600:.1f} "
-        f"core-hours of IPOPT time ({short['validation_s'] / 3600:.1f} validation + "
-        f"{short['test_s'] / 3600:.1f} test), on top of the {short['done_s'] / 3600:.1f} h the "
-        "committed MPC episodes took: estimated from the committed per-episode times, each "
-        "horizon's validation IPOPT time per episode (`mpc_tuning.json`, `solve_s` / "
-        "`validation_episodes`) and the mean `solver_s` of the task's MPC test rows "
-        "(`benchmark.csv`); machine-dependent, one core per episode, IPOPT time only (the env "
-        "steps beside it are not counted). The estimate keeps the chosen horizons: more "
-        "validation episodes may choose another, whose test episodes would all run anew. Until "
-        "then MPC's means are over fewer starts than the protocol asks (the tables state each "
-        "row's episode count).")
+        "the missing episodes are compute not yet given to them. Running them would take about "
+        f"{total / 3600:.1f} core-hours of IPOPT time ({short['validation_s'] / 3600:.1f} "
+        f"validation + {short['test_s'] / 3600:.1f} test), on top of the "
+        f"{short['done_s'] / 3600:.1f} h the committed MPC episodes took"
+        + (f", plus the tasks MPC has not played yet ({', '.join(short['unknown'])}: no "
+           "per-episode time to scale from, '-' above)" if short.get("unknown") else "")
+        + ": estimated from the committed per-episode times, each horizon's validation IPOPT "
+        "time per episode (`mpc_tuning.json`, `solve_s` / `validation_episodes`) and the mean "
+        "`solver_s` of the task's MPC test rows (`benchmark.csv`); machine-dependent, one core "
+        "per episode, IPOPT time only (the env steps beside it are not counted; a task "
+        "without test rows yet: its chosen horizon's validation time per episode). The estimate "
+        "keeps the chosen horizons: more validation episodes may choose another, whose test "
+        "episodes would all run anew. Until then MPC's means are over fewer starts than the "
+        "protocol asks, and the tables state each row's episode count.")
 
 
 def _below_reference(tasks, policies, reference: str = "sdre_tuned") -> str:
@@ -344,14 +349,24 @@ def _below_reference(tasks, policies, reference: str = "sdre_tuned") -> str:
     return "Mean below tuned SDRE's: " + ", ".join(parts) + "."
 
 
+def _coverage(h: dict) -> str:
+    """`` -: not trained on that task (SAC has rows on 2 of 10 tasks, ...).`` where a learned
+    column has gaps, else ``""``."""
+    n = len(h["tasks"])
+    have = {a: sum(a in t["policies"] for t in h["tasks"]) for a in h["learned"]}
+    gaps = [f"{_NAMES.get(a, a.upper())} on {k} of {n} tasks" for a, k in have.items() if k < n]
+    return f" -: no rows on that task ({', '.join(gaps)})." if gaps else ""
+
+
 def headline(csv_path, n_boot: int = 2000) -> str:
     """The README's headline (``agents.benchmark.report.headline``'s numbers): every policy's
     mean over all test episodes, then, apart, every policy on the optimum's and on MPC's
     episodes."""
     h = bench_report.headline(csv_path, n_boot)
     learned = h["learned"]
-    cols = list(learned) + ["pd", "sdre_tuned"]
-    head = ["task"] + [f"{_NAMES.get(a, a.upper())} (runs)" for a in learned] + ["PD", "tuned SDRE"]
+    cols = list(learned) + h["baselines"]
+    head = ["task"] + [f"{_NAMES.get(a, a.upper())} (runs)" for a in learned] + [
+        _NAMES.get(a, a) for a in h["baselines"]]
     lines = ["| " + " | ".join(head) + " |", "|---|" + "---:|" * (len(head) - 1)]
 
     def one(pols, a):
@@ -370,17 +385,28 @@ def headline(csv_path, n_boot: int = 2000) -> str:
         f"{h['first_test_seed']:,}), the same starts for every column, lower is better; learned "
         "agents: the mean over their training runs (a run's score: its mean test cost), 95% "
         "bootstrap interval, a class in parentheses: that task's runs trained it; tuned SDRE: "
-        "alpha chosen on validation episodes. " + _below_reference(h["tasks"], learned + ["pd"])
-        + " MPC and the optimum play only the first test episodes: they are compared below on "
-        "those episodes alone.")
+        "alpha chosen on validation episodes"
+        + ("; tuned PD: the PD law's gains chosen on validation episodes. "
+           if h["baselines"][0] == "pd_tuned" else ". ")
+        + _below_reference(h["tasks"], learned + h["baselines"][:1]) + _coverage(h))
     same = h["same_episodes"]
+    absent = [name for on, name in ((OPTIMAL, "the optimum"), (MPC, "MPC")) if not same[on]]
+    text += (" MPC and the optimum play only the first test episodes: they are compared below on "
+             "those episodes alone" + (f" ({' and '.join(absent)}: no rows yet)." if absent
+                                       else "."))
+    pd_col = h["baselines"][0]
     for on, title in ((OPTIMAL, "On the optimum's episodes"), (MPC, "On MPC's episodes")):
         if not same[on]:
             continue
-        drop = ("zero", "sdre") if on == OPTIMAL else ("zero", "sdre", "pd", "sac")  # compact
-        pols = [a for a in _policies_of(same[on]) if a not in drop]
+        if on == OPTIMAL:  # compact: the untuned baselines left to docs/benchmark.md
+            pols = [a for a in _policies_of(same[on])
+                    if a not in ("zero", "sdre", "pd", "pd_tuned") or a == pd_col]
+        else:
+            pols = [a for a in _policies_of(same[on]) if a in ("sdre_tuned", MPC, "ppo", OPTIMAL)]
         table = same_episodes_table(same[on], pols, on, horizons=h["mpc_horizons"])
         text += f"\n\n{title}:\n\n" + table.split("\n\n")[0]
+    if len(absent) == 2:
+        return text
     return text + (
         "\n\nMean cost on exactly those starts; in parentheses the mean gap to the optimum "
         "there, (cost - optimal) / optimal. The optimum: open loop, full knowledge, a local "
@@ -388,8 +414,8 @@ def headline(csv_path, n_boot: int = 2000) -> str:
         "policy on these episodes: [docs/benchmark.md](docs/benchmark.md).")
 
 
-def rerun_compute_table(sweep_dir: Path) -> str:
-    """Per (task, algo) of the rerun's compact runs: runs, env steps per run and the CPU
+def runs_compute_table(sweep_dir: Path) -> str:
+    """Per (task, algo) of the benchmark's compact runs: runs, env steps per run and the CPU
     core-hours of learning and held-out evaluation (their ``run.json``), and the step of the
     policy each run ships (``keep_best``'s selection on validation starts, by seed; "last" for a
     run that ships its last policy)."""
@@ -415,26 +441,26 @@ def _steps_k(n: int) -> str:
     return f"{n / 1e6:.2f}M" if n >= 1_000_000 else f"{n / 1e3:.0f}k"
 
 
-def rerun_block(rerun_dir: Path, n_boot: int = 2000) -> str | None:
-    """The ``benchmark-rerun`` block from ``rerun_dir`` (its ``benchmark.csv``, tuning records and
-    compact sweep), or None where the rerun has no rows yet."""
-    csv_path = rerun_dir / "benchmark.csv"
-    if not csv_path.exists():
-        return None
+def v0_block(csv_path: Path, n_boot: int = 2000) -> str:
+    """The ``benchmark-v0`` block: the -v0 benchmark (``csv_path`` and the tuning records beside
+    it), per task and across tasks, every policy on the optimum's and on MPC's episodes, and the
+    choices made on validation."""
     data = bench_report.report(csv_path, n_boot)
-    tuning = _load_json(rerun_dir / "sdre_tuning.json")
-    mpc_tuning = _load_json(rerun_dir / "mpc_tuning.json")
+    tuning = _load_json(csv_path.parent / "sdre_tuning.json")
+    mpc_tuning = _load_json(csv_path.parent / "mpc_tuning.json")
+    same = data["same_episodes"]
     return ("Per task (every policy on the same test episodes):\n\n"
             + per_task_table(data["per_task"])
             + "\n\nAcross tasks:\n\n" + log_ratio_table(data["log_ratio"])
+            + "\n\nOn the optimum's episodes:\n\n"
+            + same_episodes_table(same[OPTIMAL], _policies_of(same[OPTIMAL]), OPTIMAL)
+            + "\n\nOn MPC's episodes:\n\n"
+            + same_episodes_table(same[MPC], _policies_of(same[MPC]), MPC,
+                                  horizons=data["mpc_horizons"])
             + ("\n\nSDRE-alpha's alpha on validation episodes:\n\n" + tuning_table(tuning)
                if tuning else "")
-            + ("\n\nMPC's horizon on validation episodes (reset seeds from "
-               f"{seed_ranges.VALIDATION.start:,}; `mpc_tuning.json`; the tasks tuned so far, "
-               "their test rows to come):\n\n" + mpc_tuning_table(mpc_tuning)
-               if mpc_tuning else "")
-            + "\n\nTraining compute of the rerun's runs:\n\n"
-            + rerun_compute_table(rerun_dir / "sweep"))
+            + ("\n\nMPC's horizon on validation episodes:\n\n" + mpc_tuning_table(mpc_tuning)
+               if mpc_tuning else ""))
 
 
 def write_docs(rep: dict, tuning: dict | None, command: str, root=None,
@@ -489,10 +515,11 @@ def main(argv=None) -> int:
     rep = report(csv_path, args.n_boot, figure=None if args.no_figure else root / PROFILE_PNG)
     page = write_docs(rep, _load_json(csv_path.parent / "sdre_tuning.json"), COMMAND, root=root,
                       csv_path=csv_path, mpc_tuning=_load_json(csv_path.parent / "mpc_tuning.json"))
-    rerun = rerun_block(root / RERUN, args.n_boot)
-    if rerun is not None:
-        blocks.update_doc(PAGE, "benchmark-rerun", f"Generated by `{COMMAND}` from `{RERUN}/`."
-                          f"\n\n{rerun}", root=root)
+    note = f"Generated by `{COMMAND}`"
+    blocks.update_doc(PAGE, "benchmark-runs", f"{note} from `{BENCH}/sweep/runs/*/run.json`.\n\n"
+                      + runs_compute_table(csv_path.parent / "sweep"), root=root)
+    blocks.update_doc(PAGE, "benchmark-v0", f"{note} from `{V0_CSV}`.\n\n"
+                      + v0_block(root / V0_CSV, args.n_boot), root=root)
     print(f"wrote {page} and {root / 'README.md'}")
     return 0
 

@@ -186,6 +186,37 @@ def test_pick_uses_validation_never_test_rows(sweep_dir, tmp_path):
                                                                  f"ppo_{TASK}_seed1.zip"]
 
 
+def test_ship_command_ships_the_validation_pick_only(sweep_dir, tmp_path):
+    """``python -m agents.benchmark ship``: the run of the lowest validation cost (seed 1 here)
+    goes to DEST/<algo>_<Task>.zip byte for byte with its record; no seed copies, and a sweep
+    without scored runs is an error naming the flag."""
+    from agents.benchmark.cli import main
+    sweep = tmp_path / "sweep"
+    shutil.copytree(sweep_dir, sweep)
+    src = next((sweep / "runs").iterdir())
+    dst = src.with_name(src.name.replace("seed0", "seed1"))
+    shutil.copytree(src, dst)
+    info = json.loads((dst / "run.json").read_text())
+    (dst / "run.json").write_text(json.dumps({**info, "seed": 1}))
+    val0 = json.loads((src / "validation.json").read_text())["validation_cost"]
+    (dst / "validation.json").write_text(json.dumps({"validation_cost": val0 - 1.0}))
+    (dst / info["model"]).write_bytes((dst / info["model"]).read_bytes() + b"\0")  # tell apart
+    dest = tmp_path / "shipped"
+    assert main(["ship", "--sweep", str(sweep), "--dest", str(dest)]) == 0
+    assert (dest / f"ppo_{TASK}.zip").read_bytes() == (dst / info["model"]).read_bytes()
+    record = json.loads((dest / f"ppo_{TASK}.json").read_text())
+    assert (record["seed"], record["picked_on"]) == (1, "validation")
+    assert record["validation_cost_per_seed"] == {"0": val0, "1": val0 - 1.0}
+    assert not (dest / "seeds").exists()
+    from agents.pretrained.manifest import verify
+    verify(dest / f"ppo_{TASK}.zip", dest)
+    verify(dest / f"ppo_{TASK}.json", dest)  # the completed record, not the one ship_run wrote
+    empty = tmp_path / "empty"
+    (empty / "runs").mkdir(parents=True)
+    with pytest.raises(SystemExit, match="--sweep"):
+        main(["ship", "--sweep", str(empty), "--dest", str(dest)])
+
+
 def test_tuned_alpha_chosen_on_validation_seeds_only(monkeypatch):
     seen = []
 

@@ -52,7 +52,10 @@ def test_every_pick_is_the_seed_with_the_lowest_validation_cost():
         assert int(pick["seed"]) == best, name
         assert float(pick["validation_cost"]) == per_seed[best], name
         shipped = json.loads((PRETRAINED / f"{name}.json").read_text())
-        assert int(shipped["seed"]) == best, name
+        if "picked_from" in shipped:  # an ID the current benchmark shares: its pick ships
+            assert (PRETRAINED / "seeds" / f"{name}_seed{best}.zip").is_file(), name
+        else:
+            assert int(shipped["seed"]) == best, name
 
 
 @pytest.mark.parametrize("algo", LEARNED)
@@ -123,8 +126,9 @@ NOT_REPLAYABLE = {"ppo_FullOrbit-A-v0", "ppo_FullOrbit-C-v0", "sac_FullOrbit-C-v
         strict=True, reason="tumbling free-orbit episode made at an earlier revision"))
     if f"{a}_{t}" in NOT_REPLAYABLE else f"{a}_{t}" for a in LEARNED for t in TASKS])
 def test_every_shipped_pick_replays_its_csv_row(rows, name):
-    """The shipped zip (the validation pick) replays its seed's test episode 0 to the CSV's cost,
-    loaded by the class its rows name and without unpickling (agents.evaluation.sb3_zip)."""
+    """The -v0 pick (its seed's zip, which tests/agents/test_agent_files.py finds shipped where
+    no later benchmark's pick replaced it) replays its test episode 0 to the CSV's cost, loaded
+    by the class its rows name and without unpickling (agents.evaluation.sb3_zip)."""
     pytest.importorskip("stable_baselines3")
     from agents.pretrained.sb3_zip import load_for_acting
     from agents.evaluation.loading import algo_class
@@ -135,7 +139,7 @@ def test_every_shipped_pick_replays_its_csv_row(rows, name):
               and int(r["seed"]) == seed and int(r["episode"]) == 0]
     cls = algo_class(algo, row["algo_class"] or None)
     env = gym.make(f"tss_gym/{task}")
-    model = load_for_acting(PRETRAINED / f"{name}.zip", cls, env=env)
+    model = load_for_acting(PRETRAINED / "seeds" / f"{name}_seed{seed}.zip", cls, env=env)
     cost = _episode_cost(model, env, int(row["episode_seed"]))
     assert cost == pytest.approx(float(row["cost"]), rel=1e-6)
 

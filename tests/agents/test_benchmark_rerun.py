@@ -105,6 +105,23 @@ def test_picks_are_the_validation_minima(runs):
         assert pick["validation_cost"] == best
 
 
+def test_every_pick_is_shipped_as_its_run(runs):
+    """``agents/pretrained/<algo>_<Task>.zip`` of each pick (``python -m agents.benchmark ship
+    --sweep agents/pretrained/rerun/sweep``): its run's agent byte for byte, its record naming
+    the picked seed and the validation costs that chose it."""
+    picks = _json("picks.json")
+    for key, pick in picks.items():
+        run, _ = runs[pick["run"]]
+        shipped = RERUN.parent / f"{key}.zip"
+        assert shipped.read_bytes() == (RERUN / "sweep" / "runs" / pick["run"]
+                                        / run["model"]).read_bytes(), key
+        record = json.loads(shipped.with_suffix(".json").read_text())
+        assert (record["seed"], record["picked_on"]) == (pick["seed"], "validation"), key
+        assert record["picked_from"] == f"agents/pretrained/rerun/sweep/runs/{pick['run']}/" \
+            f"{run['model']}", key
+        assert record["validation_cost_per_seed"] == pick["validation_cost_per_seed"], key
+
+
 def test_tuned_baselines_are_the_validation_minima(rows):
     """SDRE's alpha and PD's gain scales: the grid point of the lowest validation cost (ties:
     the first), and the test rows carry that choice."""
@@ -129,24 +146,22 @@ def test_tuned_baselines_are_the_validation_minima(rows):
     assert set(sdre) == set(pd) == {r["task"] for r in rows}
 
 
-@pytest.mark.parametrize("key", ["ppo_Libration-A-v0", "ppo_Suppression-C-v1",
-                                 "ppo_ClimberTransfer-A-v1"])
-def test_a_pick_replays_its_test_row(rows, runs, key):
-    """The picked run's agent (loaded without unpickling) replays its test
-    episode 0 to the CSV's cost."""
+@pytest.mark.parametrize("key", sorted(json.loads((RERUN / "picks.json").read_text())))
+def test_every_shipped_pick_replays_its_test_row(rows, runs, key):
+    """Each shipped pick, loaded with one call as a user would (``load_agent(zip, env)``: the
+    manifest checked, nothing unpickled, a residual agent on its SDRE-alpha base), replays its
+    seed's test episode 0 to the CSV's cost."""
     pytest.importorskip("stable_baselines3")
-    from agents.evaluation.loading import algo_class
-    from agents.pretrained.sb3_zip import load_for_acting
+    from agents.evaluation import load_agent
 
     pick = _json("picks.json")[key]
     run, _ = runs[pick["run"]]
-    algo, task = key.split("_", 1)
+    algo, task = run["algo"], task_name(run["env_id"])
     (row,) = [r for r in rows if r["task"] == task and r["algo"] == algo
               and int(r["seed"]) == pick["seed"] and int(r["episode"]) == 0]
-    env = gym.make(run["env_id"])
-    model = load_for_acting(RERUN / "sweep" / "runs" / pick["run"] / run["model"],
-                            algo_class(algo, row["algo_class"] or None), env=env)
-    cost = _episode_cost(model, env, int(row["episode_seed"]))
+    env = gym.make(f"tss_gym/{task}")
+    policy = load_agent(str(RERUN.parent / f"{key}.zip"), env)
+    cost = _episode_cost(policy, env, int(row["episode_seed"]))
     assert cost == pytest.approx(float(row["cost"]), rel=1e-6)
 
 

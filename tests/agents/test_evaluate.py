@@ -136,7 +136,8 @@ def test_shipped_agent_loads_and_runs(name):
     assert isinstance(model, PPO) == (algo == "ppo")
     for key in ("command", "seed", "num_timesteps", "wall_s", "git_commit"):
         assert key in meta, key
-    assert model.num_timesteps == meta["num_timesteps"]
+    # the policy the run ships: keep_best's selected step, else the last
+    assert model.num_timesteps == (meta.get("selected") or {}).get("steps", meta["num_timesteps"])
     env_id = f"tss_gym/{task}"
     env = make_env(env_id)  # the registered defaults: the agent acts on gym.make(ID)'s observations
     assert model.observation_space.shape == env.observation_space.shape
