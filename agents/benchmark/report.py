@@ -170,6 +170,43 @@ def _sort_key(key: str):
     return (0, int(key)) if key.isdigit() else (1, key)
 
 
+#: the goal on every task: the best learned policy's IQM cost at most this multiple of tuned
+#: SDRE's, the upper bound of its 95% interval included
+GOAL_RATIO = 1.01
+
+
+def goals(rows, n_boot: int = 2000, bound: float = GOAL_RATIO) -> list[dict]:
+    """Per task, the learned policy of the lowest IQM over its runs of their mean test costs, that
+    IQM with its 95% bootstrap interval over the runs and as a ratio to tuned SDRE's mean cost on
+    the same episodes, its success rate beside tuned SDRE's, and whether it meets the goal: the
+    interval's upper bound (the point, for one run) at most ``bound`` times tuned SDRE's cost.
+
+    Returns [{"task", "sdre_cost", "sdre_success", "learned" (policies with rows), "best": None
+    or {"algo", "runs", "iqm" (point, low, high), "ratio" (point, low, high), "success"}, "met"}].
+    """
+    scores, success = run_scores(rows)
+    out = []
+    for t in sorted({t for t, _ in scores}):
+        if (t, REFERENCE) not in scores:
+            continue
+        (ref,) = scores[(t, REFERENCE)].values()
+        cands = []
+        for a in LEARNED:
+            if (t, a) not in scores:
+                continue
+            x = np.array(list(scores[(t, a)].values()))
+            iqm = _interval(x, stats.iqm_over_runs, n_boot)
+            cands.append({"algo": a, "runs": len(x), "iqm": iqm,
+                          "ratio": tuple(v / ref for v in iqm), "success": success[(t, a)]})
+        best = min(cands, key=lambda c: c["iqm"][0]) if cands else None
+        upper = None if best is None else (best["ratio"][0] if math.isnan(best["ratio"][2])
+                                           else best["ratio"][2])
+        out.append({"task": t, "sdre_cost": ref, "sdre_success": success[(t, REFERENCE)],
+                    "learned": [c["algo"] for c in cands], "best": best,
+                    "met": upper is not None and upper <= bound})
+    return out
+
+
 def log_ratio_scores(rows, reference: str = REFERENCE) -> dict:
     """{algo: {task: array (runs,)}}: per (run, task) ``log(run's mean cost / the reference's
     mean cost)`` over the episodes the run shares with the reference (mpc and optimal: their

@@ -41,6 +41,7 @@ BLOCKS = {
     "benchmark-sdre": ("benchmark.md", "python docs/_scripts/benchmark.py"),
     "benchmark-solvers": ("benchmark.md", "python docs/_scripts/benchmark.py"),
     "benchmark-mpc-protocol": ("benchmark.md", "python docs/_scripts/benchmark.py"),
+    "benchmark-goals": ("benchmark.md", "python docs/_scripts/benchmark.py"),
     "benchmark-runs": ("benchmark.md", "python docs/_scripts/benchmark.py"),
     "benchmark-v0": ("benchmark.md", "python docs/_scripts/benchmark.py"),
     "benchmark-curves": ("benchmark.md", "python docs/_scripts/curves.py"),

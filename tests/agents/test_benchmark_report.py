@@ -131,3 +131,24 @@ def test_the_headline_shows_pd_and_keeps_the_solvers_apart(tmp_path):
     assert h["mpc_horizons"] == {t: [30]}
     (on_opt,) = h["same_episodes"]["optimal"]
     assert on_opt["policies"]["pd"]["gap"] == pytest.approx(2.0, rel=1e-15)
+
+
+def test_goals_take_the_best_learner_and_its_upper_bound():
+    """Per task the learner of the lowest IQM over runs is the best, and the goal is met only
+    when its interval's upper bound is within 1.01x tuned SDRE's cost: a learner below SDRE on
+    average whose worst run is far above is not; success is reported beside SDRE's."""
+    rows = []
+    for t, ppo in (("Good-v0", [95.0, 96.0, 97.0, 98.0, 99.0]),
+                   ("Spread-v0", [50.0, 60.0, 70.0, 80.0, 400.0])):
+        rows += [_row(t, "sdre_tuned", -1, e, 100.0, success=1) for e in range(2)]
+        for s, c in enumerate(ppo):
+            rows += [_row(t, "ppo", s, e, c) for e in range(2)]
+            rows += [_row(t, "sac", s, e, 2 * c, success=1) for e in range(2)]
+    good, spread = breport.goals(rows, n_boot=200)
+    assert good["best"]["algo"] == spread["best"]["algo"] == "ppo"
+    assert good["learned"] == ["ppo", "sac"]
+    p, lo, hi = good["best"]["ratio"]
+    assert p == pytest.approx(0.97) and lo <= p <= hi <= 0.99
+    assert good["met"] and good["best"]["success"] == 0.0 and good["sdre_success"] == 1.0
+    assert spread["best"]["ratio"][0] == pytest.approx(0.7)
+    assert spread["best"]["ratio"][2] > 1.01 and not spread["met"]
