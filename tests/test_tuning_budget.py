@@ -35,13 +35,24 @@ def test_every_search_is_its_trials_sums(rows):
     assert sorted(got) == sorted(want)
 
 
-def test_baseline_grids_are_listed_with_their_sizes(rows):
-    sdre = json.loads((ROOT / "agents" / "pretrained" / "sdre_tuning.json").read_text())
-    for task, t in sdre.items():
-        (row,) = [r for r in rows if r[0] == task and r[1].startswith("SDRE-alpha")]
+@pytest.mark.parametrize("folder, suffix", [("rerun", ""), ("", " (the -v0 benchmark)")])
+def test_baseline_grids_are_listed_with_their_sizes(rows, folder, suffix):
+    """Each benchmark's SDRE alpha grid, PD gain grid and MPC horizons: one row per task with
+    its record's size, validation episodes and compute (the -v0 benchmark's labelled so)."""
+    base = ROOT / "agents" / "pretrained" / folder
+
+    def one(task, label):
+        (row,) = [r for r in rows if r[0] == task and r[1] == label + suffix]
+        return row
+
+    for task, t in json.loads((base / "sdre_tuning.json").read_text()).items():
+        row = one(task, "SDRE-alpha: alpha grid")
         assert row[2] == len(t["grid_omega0"]) and row[3] == t["validation_episodes"]
-    mpc = json.loads((ROOT / "agents" / "pretrained" / "mpc_tuning.json").read_text())
-    for task, t in mpc.items():
-        (row,) = [r for r in rows if r[0] == task and r[1].startswith("MPC")]
+    pd_path = base / "pd_tuning.json"
+    for task, t in (json.loads(pd_path.read_text()).items() if pd_path.exists() else ()):
+        row = one(task, "PD: gain grid")
+        assert row[2] == len(t["points"]) and row[3] == t["validation_episodes"]
+    for task, t in json.loads((base / "mpc_tuning.json").read_text()).items():
+        row = one(task, "MPC: horizons (IPOPT time)")
         assert row[5] == pytest.approx(sum(p["solve_s"] for p in t["points"]))
         assert row[4] == sum(p["decisions"] for p in t["points"])
