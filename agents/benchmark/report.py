@@ -175,16 +175,20 @@ def _sort_key(key: str):
 GOAL_RATIO = 1.01
 
 
-def goals(rows, n_boot: int = 2000, bound: float = GOAL_RATIO) -> list[dict]:
+def goals(rows, n_boot: int = 2000, bound: float = GOAL_RATIO, untrained=()) -> list[dict]:
     """Per task, the learned policy of the lowest IQM over its runs of their mean test costs, that
     IQM with its 95% bootstrap interval over the runs and as a ratio to tuned SDRE's mean cost on
     the same episodes, its success rate beside tuned SDRE's, and whether it meets the goal: the
     interval's upper bound (the point, for one run) at most ``bound`` times tuned SDRE's cost.
+    ``untrained``: (task, algo) pairs whose every run ships its untrained policy (a residual
+    learner's is SDRE-alpha itself): listed, never the best.
 
-    Returns [{"task", "sdre_cost", "sdre_success", "learned" (policies with rows), "best": None
-    or {"algo", "runs", "iqm" (point, low, high), "ratio" (point, low, high), "success"}, "met"}].
+    Returns [{"task", "sdre_cost", "sdre_success", "learned" (policies with rows), "untrained"
+    (those left out), "best": None or {"algo", "runs", "iqm" (point, low, high), "ratio" (point,
+    low, high), "success"}, "met"}].
     """
     scores, success = run_scores(rows)
+    untrained = {tuple(k) for k in untrained}
     out = []
     for t in sorted({t for t, _ in scores}):
         if (t, REFERENCE) not in scores:
@@ -192,7 +196,7 @@ def goals(rows, n_boot: int = 2000, bound: float = GOAL_RATIO) -> list[dict]:
         (ref,) = scores[(t, REFERENCE)].values()
         cands = []
         for a in LEARNED:
-            if (t, a) not in scores:
+            if (t, a) not in scores or (t, a) in untrained:
                 continue
             x = np.array(list(scores[(t, a)].values()))
             iqm = _interval(x, stats.iqm_over_runs, n_boot)
@@ -202,7 +206,9 @@ def goals(rows, n_boot: int = 2000, bound: float = GOAL_RATIO) -> list[dict]:
         upper = None if best is None else (best["ratio"][0] if math.isnan(best["ratio"][2])
                                            else best["ratio"][2])
         out.append({"task": t, "sdre_cost": ref, "sdre_success": success[(t, REFERENCE)],
-                    "learned": [c["algo"] for c in cands], "best": best,
+                    "learned": [c["algo"] for c in cands],
+                    "untrained": [a for a in LEARNED if (t, a) in untrained and (t, a) in scores],
+                    "best": best,
                     "met": upper is not None and upper <= bound})
     return out
 

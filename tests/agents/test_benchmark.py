@@ -541,3 +541,15 @@ def test_remove_rows_of_one_task_and_policy(tmp_path):
     assert [(r["task"], r["algo"]) for r in rows] == [(TASK, "sdre"), ("Libration-C-v0", "mpc")]
     assert list(rows[0]) == store.COLUMNS and rows[1]["mpc_horizon"] == "30"
     assert store.remove_rows(p, TASK, "mpc") == 0
+
+
+def test_untrained_learners_are_the_ones_whose_every_run_ships_step_0(tmp_path):
+    """docs/benchmark.md leaves out of the best learners the (task, algo) whose runs all selected
+    their untrained policy; one run that moved keeps the learner in."""
+    for name, algo, step in (("a0", "ppo_residual", 0), ("a1", "ppo_residual", 0),
+                             ("b0", "ppo", 0), ("b1", "ppo", 65536), ("c0", "sac", None)):
+        run = tmp_path / "runs" / name
+        run.mkdir(parents=True)
+        sel = {} if step is None else {"selected": {"steps": step}}
+        (run / "run.json").write_text(json.dumps({"env_id": "tss_gym/T-v1", "algo": algo, **sel}))
+    assert docs_bench.untrained_learners(tmp_path) == {("T-v1", "ppo_residual")}

@@ -152,3 +152,17 @@ def test_goals_take_the_best_learner_and_its_upper_bound():
     assert good["met"] and good["best"]["success"] == 0.0 and good["sdre_success"] == 1.0
     assert spread["best"]["ratio"][0] == pytest.approx(0.7)
     assert spread["best"]["ratio"][2] > 1.01 and not spread["met"]
+
+
+def test_a_learner_that_ships_its_untrained_policy_is_never_the_best():
+    """A residual learner whose runs all ship step 0 plays SDRE-alpha exactly: named, left out
+    of the best, so the goal is not met by SDRE itself."""
+    rows = [_row("T-v1", "sdre_tuned", -1, e, 100.0) for e in range(2)]
+    for s in range(3):
+        rows += [_row("T-v1", "ppo_residual", s, e, 100.0) for e in range(2)]
+        rows += [_row("T-v1", "ppo", s, e, 150.0 + s) for e in range(2)]
+    (g,) = breport.goals(rows, n_boot=100, untrained={("T-v1", "ppo_residual")})
+    assert g["untrained"] == ["ppo_residual"] and g["learned"] == ["ppo"]
+    assert g["best"]["algo"] == "ppo" and not g["met"]
+    (h,) = breport.goals(rows, n_boot=100)
+    assert h["best"]["algo"] == "ppo_residual" and h["met"]
