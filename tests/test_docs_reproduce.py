@@ -17,6 +17,7 @@ PAGES = ("README.md", "docs/benchmark.md", "docs/agents.md", "docs/optimal.md")
 #: their zips, which the shipped table lists), the evaluations, the optimum's measurements
 DATA = ("agents/pretrained/*.csv", "agents/pretrained/*.json", "agents/pretrained/*.zip",
         "agents/pretrained/eval/*.json", "agents/pretrained/eval/*.png", "docs/data/*.json",
+        "docs/data/tuning/*.json",
         "agents/pretrained/rerun/*.csv", "agents/pretrained/rerun/*.json",
         "agents/pretrained/rerun/sweep/runs/*/run.json")
 
@@ -115,7 +116,8 @@ def test_the_mpc_protocol_table_counts_the_committed_episodes():
     """The committed MPC protocol table, recomputed here from the CSV and ``mpc_tuning.json``:
     per task of the benchmark the validation episodes of each horizon, the test episodes, the
     missing ones against the protocol's targets, and the IPOPT hours they would take at the
-    committed per-episode times ('-' where a task has none to scale from)."""
+    committed per-episode times (a task MPC never played: the -v0 benchmark's on the same
+    dynamics; '-' where neither has any)."""
     import csv
     import json
 
@@ -124,6 +126,9 @@ def test_the_mpc_protocol_table_counts_the_committed_episodes():
     every = list(csv.DictReader((ROOT / "agents/pretrained/rerun/benchmark.csv").open()))
     rows = [r for r in every if r["algo"] == "mpc"]
     tuning = json.loads((ROOT / "agents/pretrained/rerun/mpc_tuning.json").read_text())
+    v0_rows = [r for r in csv.DictReader((ROOT / "agents/pretrained/benchmark.csv").open())
+               if r["algo"] == "mpc" and r["solver_s"]]
+    v0_tuning = json.loads((ROOT / "agents/pretrained/mpc_tuning.json").read_text())
     text = (ROOT / "docs/benchmark.md").read_text()
     block = text.split("<!-- BEGIN benchmark-mpc-protocol -->")[1].split("<!-- END")[0]
     table = [ln for ln in block.splitlines() if ln.startswith("|")]
@@ -143,18 +148,26 @@ def test_the_mpc_protocol_table_counts_the_committed_episodes():
         assert chosen == str(tuning.get(task, {}).get("chosen_horizon") or "-")
         secs = [float(r["solver_s"]) for r in rows if r["task"] == task]
         assert int(n_test) == len(secs) == len({r["episode"] for r in rows if r["task"] == task})
+        v0_task = task.rsplit("-v", 1)[0] + "-v0"  # the same dynamics in the -v0 benchmark
+        v0_points = {p["horizon"]: p for p in v0_tuning.get(v0_task, {}).get("points", [])}
+        v0_secs = [float(r["solver_s"]) for r in v0_rows if r["task"] == v0_task]
+        fallback = not points and not secs and v0_task != task
         if points or secs:
             gaps = [max(0, PROTOCOL_MPC_VALIDATION_EPISODES - p["validation_episodes"])
                     for p in points]
             val_h = sum(g * p["solve_s"] / p["validation_episodes"]
                         for g, p in zip(gaps, points)) / 3600
-        else:  # MPC never ran here: every episode missing, no time to scale from
-            gaps, val_h = [PROTOCOL_MPC_VALIDATION_EPISODES] * len(DEFAULT_MPC_HORIZON), None
+        else:  # MPC never ran here: every episode missing, at the -v0 benchmark's times
+            gaps = [PROTOCOL_MPC_VALIDATION_EPISODES] * len(DEFAULT_MPC_HORIZON)
+            val_h = (sum(PROTOCOL_MPC_VALIDATION_EPISODES * v0_points[h]["solve_s"]
+                         / v0_points[h]["validation_episodes"] for h in DEFAULT_MPC_HORIZON) / 3600
+                     if fallback and all(h in v0_points for h in DEFAULT_MPC_HORIZON) else None)
         assert int(miss_v) == sum(gaps)
         assert int(miss_t) == max(0, DEFAULT_MPC_EPISODES - len(secs))
         pick = [p for p in points if str(p["horizon"]) == chosen]
         per_test = (sum(secs) / len(secs) if secs else
-                    pick[0]["solve_s"] / pick[0]["validation_episodes"] if pick else None)
+                    pick[0]["solve_s"] / pick[0]["validation_episodes"] if pick else
+                    sum(v0_secs) / len(v0_secs) if fallback and v0_secs else None)
         test_h = (None if per_test is None and int(miss_t)
                   else int(miss_t) * (per_test or 0.0) / 3600)
         both = None if val_h is None or test_h is None else val_h + test_h

@@ -414,7 +414,24 @@ def solver_outcomes(rows) -> list[dict]:
     return out
 
 
-def mpc_protocol_shortfall(rows, mpc_tuning: dict | None) -> dict:
+def mpc_episode_times(rows, mpc_tuning: dict | None) -> dict:
+    """{task: {"validation": {horizon: IPOPT s per validation episode}, "test": mean IPOPT s per
+    test episode (None without test rows)}} of a benchmark's MPC records (its CSV rows and
+    ``mpc_tuning.json``)."""
+    out = {}
+    for t, rec in (mpc_tuning or {}).items():
+        out.setdefault(t, {"validation": {}, "test": None})["validation"] = {
+            int(p["horizon"]): p["solve_s"] / p["validation_episodes"] for p in rec["points"]}
+    tests = {}
+    for r in rows:
+        if r["algo"] == MPC and r.get("solver_s"):
+            tests.setdefault(r["task"], []).append(float(r["solver_s"]))
+    for t, secs in tests.items():
+        out.setdefault(t, {"validation": {}, "test": None})["test"] = float(np.mean(secs))
+    return out
+
+
+def mpc_protocol_shortfall(rows, mpc_tuning: dict | None, fallback: dict | None = None) -> dict:
     """MPC's episodes against the protocol's targets, per task, and the IPOPT time (s, one core)
     the missing ones would take at the committed per-episode times.
 
@@ -429,7 +446,9 @@ def mpc_protocol_shortfall(rows, mpc_tuning: dict | None) -> dict:
     episodes}, "chosen_horizon", "test_episodes", "validation_missing", "test_missing",
     "validation_s", "test_s"}], "validation_s", "test_s", "done_s"} (``done_s``: the IPOPT
     time of the committed MPC episodes, validation and test). Every task of ``rows`` is listed:
-    one MPC never played has every episode missing (``DEFAULT_MPC_HORIZON``'s horizons), at an
+    one MPC never played has every episode missing (``DEFAULT_MPC_HORIZON``'s horizons), costed
+    at ``fallback[task]`` (:func:`mpc_episode_times`' record of another benchmark's task with the
+    same dynamics, its ``"from"`` named in the task's ``estimated_from``) when given, else at an
     unknown time (None; ``unknown`` names those tasks)."""
     val_target, test_target = PROTOCOL_MPC_VALIDATION_EPISODES, DEFAULT_MPC_EPISODES
     tests = {}
@@ -444,14 +463,18 @@ def mpc_protocol_shortfall(rows, mpc_tuning: dict | None) -> dict:
         val_missing = {p["horizon"]: max(0, val_target - p["validation_episodes"]) for p in points}
         val_s = sum(m * p["solve_s"] / p["validation_episodes"]
                     for p, m in zip(points, val_missing.values()) if m)
-        if not points and t not in tests:  # never tuned nor played: no time to scale from
+        other = (fallback or {}).get(t) if not points and t not in tests else None
+        if not points and t not in tests:  # never tuned nor played: another record's times
             val_missing = {h: val_target for h in DEFAULT_MPC_HORIZON}
-            val_s = None
+            per_h = (other or {}).get("validation", {})
+            val_s = (sum(val_target * per_h[h] for h in DEFAULT_MPC_HORIZON)
+                     if all(h in per_h for h in DEFAULT_MPC_HORIZON) else None)
         secs = tests.get(t, [])
         test_missing = max(0, test_target - len(secs))
         chosen = [p for p in points if p["horizon"] == tuning.get(t, {}).get("chosen_horizon")]
         per_test = (float(np.mean(secs)) if secs else  # else the chosen horizon's validation
-                    chosen[0]["solve_s"] / chosen[0]["validation_episodes"] if chosen else None)
+                    chosen[0]["solve_s"] / chosen[0]["validation_episodes"] if chosen else
+                    (other or {}).get("test"))
         test_s = test_missing * per_test if per_test is not None else (None if test_missing
                                                                        else 0.0)
         done += sum(p["solve_s"] for p in points) + float(np.nansum(secs))
@@ -459,7 +482,8 @@ def mpc_protocol_shortfall(rows, mpc_tuning: dict | None) -> dict:
                                               for p in points},
                     "chosen_horizon": tuning.get(t, {}).get("chosen_horizon"),
                     "test_episodes": len(secs), "validation_missing": sum(val_missing.values()),
-                    "test_missing": test_missing, "validation_s": val_s, "test_s": test_s})
+                    "test_missing": test_missing, "validation_s": val_s, "test_s": test_s,
+                    "estimated_from": (other or {}).get("from")})
     known = [r["test_s"] for r in out if r["test_s"] is not None]
     return {"validation_target": val_target, "test_target": test_target, "tasks": out,
             "validation_s": sum(r["validation_s"] for r in out if r["validation_s"] is not None),
