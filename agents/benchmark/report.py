@@ -444,7 +444,8 @@ def mpc_protocol_shortfall(rows, mpc_tuning: dict | None, fallback: dict | None 
     horizon's validation time per episode (None where a task has neither).
     Returns {"validation_target", "test_target", "tasks": [{"task", "validation": {horizon:
     episodes}, "chosen_horizon", "test_episodes", "validation_missing", "test_missing",
-    "validation_s", "test_s"}], "validation_s", "test_s", "done_s"} (``done_s``: the IPOPT
+    "validation_s", "test_s", "estimated_from"}], "validation_s", "test_s", "unknown",
+    "done_s"} (``done_s``: the IPOPT
     time of the committed MPC episodes, validation and test). Every task of ``rows`` is listed:
     one MPC never played has every episode missing (``DEFAULT_MPC_HORIZON``'s horizons), costed
     at ``fallback[task]`` (:func:`mpc_episode_times`' record of another benchmark's task with the
