@@ -149,10 +149,14 @@ def _space_spec(algo: str) -> dict:
             for k, (kind, *args) in SEARCH_SPACES[base_algo(algo)].items()}
 
 
-def search_milestones(timesteps: int, grace: int | None = None, factor: float = 3) -> list[int]:
+def search_milestones(timesteps: int, grace: int | None = None, factor: float = 3,
+                      align: int | None = None) -> list[int]:
     """The env-step counts at which a search's trial is scored on the validation seeds before its
     end (and may be pruned): ASHA's rungs ``grace * factor**k`` below ``timesteps``; ``grace``
-    default ``timesteps / factor**2`` (two rungs)."""
+    default ``timesteps / factor**2`` (two rungs). ``align``: the grace, then each rung, rounded
+    up to a multiple of it (a ``keep_best`` run's ``eval_freq``, so that the policy a milestone
+    measures is one the run can ship; with an integer factor the rungs stay ASHA's own,
+    ``grace * factor**k``), rungs at or past ``timesteps`` dropped."""
     if not factor > 1:
         raise ValueError(f"prune_factor = {factor!r} must be a number in (1, inf)")
     grace = int(-(-timesteps // factor ** 2)) if grace is None else int(grace)
@@ -160,10 +164,15 @@ def search_milestones(timesteps: int, grace: int | None = None, factor: float = 
         raise ValueError(f"prune_grace = {grace!r} must be an integer in [1, {timesteps}) "
                          f"(env steps, below the trial's {timesteps})")
     from math import ceil
+    if align:
+        grace = -(-grace // int(align)) * int(align)
     out, k = [], 0
     while grace * factor ** k < timesteps:
         out.append(int(ceil(grace * factor ** k)))
         k += 1
+    if align:
+        out = sorted({-(-m // int(align)) * int(align) for m in out})
+        out = [m for m in out if m < timesteps]
     return out
 
 
@@ -215,9 +224,11 @@ def sweep(env_ids, algos, seeds, out, timesteps: int | None = None, search: str 
         if len(env_ids) != 1 or len(algos) != 1:
             raise ValueError("--search optuna tunes one (task, algorithm) at a time: give one "
                              "--env and one --algo")
-        max_t = int(timesteps or get_hyperparams(env_ids[0], algos[0],
-                                                 hyperparams or {})["n_timesteps"])
-        milestones = search_milestones(max_t, prune_grace, prune_factor)
+        hp = get_hyperparams(env_ids[0], algos[0], hyperparams or {})
+        max_t = int(timesteps or hp["n_timesteps"])
+        # a keep_best trial is pruned on the policy it would ship: measured where it evaluates
+        align = int(hp["eval_freq"]) if hp.get("keep_best") and hp.get("eval_freq") else None
+        milestones = search_milestones(max_t, prune_grace, prune_factor, align=align)
         defining["pruning"] = [bool(prune), milestones]
         first, clipped = incumbent_point(env_ids[0], algos[0], hyperparams)
         defining["first_point"] = first
@@ -334,7 +345,7 @@ def main(argv=None) -> int:
                          "(Tune's ASHA; --no-prune trains every trial to its end)")
     ap.add_argument("--prune-grace", type=int, default=None, metavar="STEPS",
                     help="--search: the first milestone, env steps (default: timesteps / "
-                         "factor**2)")
+                         "factor**2; a keep_best trial's milestones rounded up to its eval_freq)")
     ap.add_argument("--prune-factor", type=float, default=3,
                     help="--search: the milestones' ratio, ASHA's reduction factor (keeps the "
                          "best 1/factor at each)")

@@ -46,6 +46,15 @@ def test_search_milestones_are_ashas_rungs_below_the_trial_steps():
             search_milestones(2048, bad.get("grace", 512), bad.get("factor", 2))
 
 
+def test_keep_best_milestones_fall_on_evaluation_steps_and_stay_ashas_rungs():
+    """Aligned to the evaluation period, the grace rounds up and the rungs stay grace x factor^k
+    (the rungs ASHA decides at), each a multiple of the period, below the trial's steps."""
+    assert search_milestones(900_000, None, 3, align=65_536) == [131_072, 393_216]
+    assert search_milestones(150_000, None, 3, align=10_000) == [20_000, 60_000]
+    assert search_milestones(1000, 300, 3, align=400) == [400]  # 1,200 is past the end
+    assert search_milestones(900_000, None, 3, align=None) == [100_000, 300_000]
+
+
 def test_the_pruning_scheduler_keeps_its_rungs_for_a_restored_driver(tmp_path):
     from ray.tune.schedulers import ASHAScheduler, TrialScheduler
 
