@@ -367,7 +367,10 @@ tasks:
       n_epochs: 5
       ent_coef: 0.0
       clip_range: 0.2         # the run's (then the task's ppo entry's, SB3's default)
-    sac:
+    sac:                      # the Optuna search (docs/tuning.md, docs/data/tuning/
+      # sac_Suppression-C-v1.json: 12 trials of 150k env steps with keep_best, 10 pruned, trial
+      # seed 100) chose its first point, the defaults: validation cost 1,401 against SDRE-alpha's
+      # 58.7 on the same 20 starts; the search did not reach SDRE
       env_kwargs:
         episode_steps: null
   ClimberTransfer-A-v1:         # the -v0 task with the climber checked at every RK4 stage: -v0's entry
