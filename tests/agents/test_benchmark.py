@@ -152,8 +152,10 @@ def test_evaluate_writes_rows_and_is_incremental(sweep_dir, tmp_path):
                            env_kwargs=TASK_KW, printer=lambda *a: None)
 
 
-def test_pick_uses_validation_never_test_rows(sweep_dir, tmp_path):
-    """Two runs: seed 1 better on test rows, seed 0 better on validation: seed 0 is picked."""
+def _two_seed_sweep(sweep_dir, tmp_path, seed1_minus_seed0: float):
+    """A copy of the one-run sweep with a second run, seed 1, whose validation cost is seed 0's
+    plus ``seed1_minus_seed0``: (sweep, seed 0's run dir, seed 1's, seed 1's record, seed 0's
+    validation cost)."""
     sweep = tmp_path / "sweep"
     shutil.copytree(sweep_dir, sweep)
     src = next((sweep / "runs").iterdir())
@@ -162,7 +164,13 @@ def test_pick_uses_validation_never_test_rows(sweep_dir, tmp_path):
     info = json.loads((dst / "run.json").read_text())
     (dst / "run.json").write_text(json.dumps({**info, "seed": 1}))
     val0 = json.loads((src / "validation.json").read_text())["validation_cost"]
-    (dst / "validation.json").write_text(json.dumps({"validation_cost": val0 + 1.0}))
+    (dst / "validation.json").write_text(json.dumps({"validation_cost": val0 + seed1_minus_seed0}))
+    return sweep, src, dst, info, val0
+
+
+def test_pick_uses_validation_never_test_rows(sweep_dir, tmp_path):
+    """Two runs: seed 1 better on test rows, seed 0 better on validation: seed 0 is picked."""
+    sweep, src, _, info, _ = _two_seed_sweep(sweep_dir, tmp_path, 1.0)
     out = tmp_path / "pre"
     out.mkdir()
     # test rows already in the CSV (so not re-evaluated) in which seed 1 is far better
@@ -191,15 +199,7 @@ def test_ship_command_ships_the_validation_pick_only(sweep_dir, tmp_path):
     goes to DEST/<algo>_<Task>.zip byte for byte with its record; no seed copies, and a sweep
     without scored runs is an error naming the flag."""
     from agents.benchmark.cli import main
-    sweep = tmp_path / "sweep"
-    shutil.copytree(sweep_dir, sweep)
-    src = next((sweep / "runs").iterdir())
-    dst = src.with_name(src.name.replace("seed0", "seed1"))
-    shutil.copytree(src, dst)
-    info = json.loads((dst / "run.json").read_text())
-    (dst / "run.json").write_text(json.dumps({**info, "seed": 1}))
-    val0 = json.loads((src / "validation.json").read_text())["validation_cost"]
-    (dst / "validation.json").write_text(json.dumps({"validation_cost": val0 - 1.0}))
+    sweep, _, dst, info, val0 = _two_seed_sweep(sweep_dir, tmp_path, -1.0)
     (dst / info["model"]).write_bytes((dst / info["model"]).read_bytes() + b"\0")  # tell apart
     dest = tmp_path / "shipped"
     assert main(["ship", "--sweep", str(sweep), "--dest", str(dest)]) == 0
