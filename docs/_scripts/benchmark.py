@@ -343,13 +343,21 @@ def mpc_protocol_table(short: dict) -> str:
         "protocol asks, and the tables state each row's episode count.")
 
 
+#: relative difference under which two means count as equal in the headline's counts (a policy
+#: that acts as tuned SDRE does, in float32 actions, differs from it by ~1e-6 relative)
+TIE = 1e-4
+
+
 def _below_reference(tasks, policies, reference: str = "sdre_tuned") -> str:
-    """``Mean below tuned SDRE's: PD on 6 of 10 tasks, ...``, counted from the rows."""
+    """``Mean below tuned SDRE's: PD on 6 of 10 tasks, ...``, counted from the rows; a mean within
+    :data:`TIE` of SDRE's counts as equal, and those are counted apart."""
     parts = []
     for a in policies:
         both = [t["policies"] for t in tasks if a in t["policies"] and reference in t["policies"]]
-        below = sum(p[a]["mean"][0] < p[reference]["mean"][0] for p in both)
-        parts.append(f"{_NAMES.get(a, a)} on {below} of {len(both)} tasks")
+        rel = [p[a]["mean"][0] / p[reference]["mean"][0] - 1 for p in both]
+        below, equal = sum(r < -TIE for r in rel), sum(abs(r) <= TIE for r in rel)
+        parts.append(f"{_NAMES.get(a, a)} on {below} of {len(both)} tasks"
+                     + (f" ({equal} equal to it)" if equal else ""))
     return "Mean below tuned SDRE's: " + ", ".join(parts) + "."
 
 
@@ -419,11 +427,10 @@ def headline(csv_path, n_boot: int = 2000) -> str:
     text = "\n".join(lines) + (
         f"\n\nMean episode cost on all {h['test_episodes']} test episodes (reset seeds from "
         f"{h['first_test_seed']:,}), the same starts for every column, lower is better; learned "
-        "agents: the mean over their training runs (a run's score: its mean test cost), 95% "
-        "bootstrap interval, a class in parentheses: that task's runs trained it; tuned SDRE: "
-        "alpha chosen on validation episodes"
-        + ("; tuned PD: the PD law's gains chosen on validation episodes. "
-           if h["baselines"][0] == "pd_tuned" else ". ")
+        "agents: the mean over their training runs of each run's mean, 95% bootstrap interval, a "
+        "class in parentheses: that task's runs trained it; tuned SDRE"
+        + (" and tuned PD: alpha and gains chosen on validation episodes. "
+           if h["baselines"][0] == "pd_tuned" else ": alpha chosen on validation episodes. ")
         + _below_reference(h["tasks"], learned + h["baselines"][:1]) + _coverage(h))
     same = h["same_episodes"]
     absent = [name for on, name in ((OPTIMAL, "the optimum"), (MPC, "MPC")) if not same[on]]
@@ -434,11 +441,9 @@ def headline(csv_path, n_boot: int = 2000) -> str:
     for on, title in ((OPTIMAL, "On the optimum's episodes"), (MPC, "On MPC's episodes")):
         if not same[on]:
             continue
-        if on == OPTIMAL:  # compact: the untuned baselines left to docs/benchmark.md
-            pols = [a for a in _policies_of(same[on])
-                    if a not in ("zero", "sdre", "pd", "pd_tuned") or a == pd_col]
-        else:
-            pols = [a for a in _policies_of(same[on]) if a in ("sdre_tuned", MPC, "ppo", OPTIMAL)]
+        keep = ((pd_col, "sdre_tuned", MPC, "ppo", OPTIMAL) if on == OPTIMAL  # compact: the
+                else ("sdre_tuned", MPC, "ppo", OPTIMAL))  # others in docs/benchmark.md
+        pols = [a for a in _policies_of(same[on]) if a in keep]
         table = same_episodes_table(same[on], pols, on, horizons=h["mpc_horizons"])
         text += f"\n\n{title}:\n\n" + table.split("\n\n")[0]
     if len(absent) == 2:

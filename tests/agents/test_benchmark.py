@@ -414,6 +414,31 @@ def test_headline_on_synthetic_rows(tmp_path):
     assert "12 (+20%)" in cells and "20 (+100%)" in cells
 
 
+def test_headline_of_the_current_benchmark(tmp_path):
+    """With tuned PD rows the PD column is the tuned law's; a learner equal to tuned SDRE to
+    float32 rounding counts as equal, not below; a guided learner's base class is not named as
+    a successor; a learner missing on a task is counted under the table."""
+    rows = []
+    for t in ("T-v1", "U-v1"):
+        rows += [_row(t, "sdre_tuned", -1, e, 100.0, sdre_alpha=0.0) for e in range(2)]
+        rows += [_row(t, "pd", -1, e, 300.0) for e in range(2)]
+        rows += [_row(t, "pd_tuned", -1, e, 90.0) for e in range(2)]
+        rows += [_row(t, "ppo", s, e, 80.0 + s) for s in range(2) for e in range(2)]
+    rows += [_row("T-v1", "ppo_residual", s, e, 100.0 - 1e-4, algo_class="PPO")
+             for s in range(2) for e in range(2)]
+    csv_path = tmp_path / "g.csv"
+    store.append_rows(csv_path, rows)
+    text = docs_bench.headline(csv_path, n_boot=50)
+    head = [c.strip() for c in text.splitlines()[0].split("|")[1:-1]]
+    assert head == ["task", "PPO (runs)", "PPO residual on SDRE (runs)", "tuned PD", "tuned SDRE"]
+    (line,) = [ln for ln in text.splitlines() if ln.startswith("| T-v1 |")]
+    cells = [c.strip() for c in line.split("|")[1:-1]]
+    assert cells[2].endswith("(2)") and "(PPO)" not in line and cells[3] == "90"
+    assert "PPO residual on SDRE on 0 of 1 tasks (1 equal to it)" in text
+    assert "tuned PD on 2 of 2 tasks" in text and "PPO on 2 of 2 tasks" in text
+    assert "-: no rows on that task (PPO residual on SDRE on 1 of 2 tasks)" in text
+
+
 def test_a_successor_class_is_named_beside_its_algo(tmp_path):
     """Runs of a task whose sac entry trains TQC are labelled ``sac (TQC)``; SAC runs, and rows
     written before the class column (blank), keep the plain name."""

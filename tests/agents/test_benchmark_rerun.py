@@ -19,6 +19,7 @@ from tests.agents.test_benchmark_exact import _episode_cost
 
 RERUN = Path(__file__).resolve().parents[2] / "agents" / "pretrained" / "rerun"
 BASELINES = ("zero", "pd", "pd_tuned", "sdre", "sdre_tuned")
+SOLVERS = ("mpc", "optimal")  # on the first test episodes only (at most the protocol's 5)
 SEEDS = set(range(5))
 EPISODES = list(range(100))
 
@@ -51,18 +52,26 @@ def _episodes(rows):
 
 def test_rows_cover_the_protocol_exactly(rows):
     """Every benchmark ID; per task every baseline once (seed -1) and every learned algorithm
-    with seeds exactly 0-4, each on test episodes exactly 0-99 at the test range's seeds."""
+    with seeds exactly 0-4, each on test episodes exactly 0-99 at the test range's seeds; MPC
+    and the optimum (seed -1) on the first test episodes, each once, at most the protocol's 5."""
+    from agents.benchmark.config import DEFAULT_MPC_EPISODES, DEFAULT_OPTIMAL_EPISODES
     by = _episodes(rows)
     tasks = {r["task"] for r in rows}
     assert tasks == {task_name(e) for e in BENCHMARK_IDS}
+    most = {"mpc": DEFAULT_MPC_EPISODES, "optimal": DEFAULT_OPTIMAL_EPISODES}
     for task in tasks:
         algos = {a for (t, a, _) in by if t == task}
         assert set(BASELINES) <= algos, task
         for algo in algos:
             seeds = {s for (t, a, s) in by if t == task and a == algo}
-            assert seeds == ({-1} if algo in BASELINES else SEEDS), (task, algo)
+            assert seeds == ({-1} if algo in BASELINES + SOLVERS else SEEDS), (task, algo)
             for s in seeds:
-                assert sorted(by[(task, algo, s)]) == EPISODES, (task, algo, s)
+                episodes = sorted(by[(task, algo, s)])
+                if algo in SOLVERS:
+                    assert episodes == list(range(len(episodes))), (task, algo)
+                    assert 1 <= len(episodes) <= most[algo], (task, algo)
+                else:
+                    assert episodes == EPISODES, (task, algo, s)
     for r in rows:
         assert int(r["episode_seed"]) == TEST.start + int(r["episode"])
 
@@ -71,7 +80,8 @@ def test_every_run_is_in_the_compact_sweep_with_its_agent(rows, runs):
     """A learned (task, algo, seed) of the CSV is a finished run of the compact sweep with its
     agent, its record and its validation score; the runs of a task reset from disjoint seed
     blocks (no start stream shared between two runs)."""
-    learned = {(r["task"], r["algo"], int(r["seed"])) for r in rows if r["algo"] not in BASELINES}
+    learned = {(r["task"], r["algo"], int(r["seed"])) for r in rows
+               if r["algo"] not in BASELINES + SOLVERS}
     have = {}
     for name, (run, val) in runs.items():
         assert (RERUN / "sweep" / "runs" / name / run["model"]).is_file(), name
@@ -178,3 +188,19 @@ def test_tuned_sdre_rows_replay(rows):
         policy = SDREPolicy(env, alpha=alpha)
         cost = _episode_cost(policy, env, int(row["episode_seed"]))
         assert cost == pytest.approx(float(row["cost"]), rel=1e-6), task
+
+
+def test_mpc_rows_use_the_validated_horizon(rows):
+    """MPC's horizon per task is its validation minimum over at least the protocol's validation
+    episodes per horizon (``mpc_tuning.json``), and every MPC test row of the task played it."""
+    from agents.control.mpc.defaults import PROTOCOL_MPC_VALIDATION_EPISODES
+    tuning = _json("mpc_tuning.json")
+    played = {r["task"] for r in rows if r["algo"] == "mpc"}
+    assert played <= set(tuning)
+    for task, rec in tuning.items():
+        pts = rec["points"]
+        assert all(p["validation_episodes"] >= PROTOCOL_MPC_VALIDATION_EPISODES for p in pts), task
+        best = min(pts, key=lambda p: p["validation_cost"])
+        assert rec["chosen_horizon"] == best["horizon"], task
+        horizons = {int(r["mpc_horizon"]) for r in rows if r["task"] == task and r["algo"] == "mpc"}
+        assert horizons <= {best["horizon"]}, task
