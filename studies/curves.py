@@ -10,14 +10,13 @@ shared machine does not inflate), with the baselines' costs on the same validati
 horizontal lines (zero torque, SDRE with alpha = 0 and the task's yaml ``sdre_alpha`` when it
 differs).
 
-``--export`` writes ``docs/figures/curves_<Task>.png`` and the data of the docs: per run a
-compact ``docs/data/curves/<algo>_<Task>_seed<S>.json`` (:data:`EXPORTED_FIELDS`: the curve and
-the compute record of its ``run.json``) and ``docs/data/curves/baselines.json`` (the baselines'
-costs on the curves' validation starts). From these ``python docs/_scripts/curves.py`` writes the
-blocks ``benchmark-curves`` (the final median cost per task and algorithm, with the seeds and the
-SDRE line, and links to the figures) and ``benchmark-compute`` (the measured training compute
-per task and algorithm and its total in core-hours) of ``docs/benchmark.md``. Without
-``--export`` the same files go to ``--out``.
+``--export`` (for the benchmark's committed runs, ``--sweep agents/pretrained/rerun/sweep``)
+writes ``docs/figures/curves_<Task>.png`` and ``docs/data/curves/baselines.json`` (the baselines'
+costs on the curves' validation starts); from these and the committed runs
+``python docs/_scripts/curves.py`` writes the block ``benchmark-curves`` of ``docs/benchmark.md``
+(per task and algorithm the final and the shipped policy's median cost, with the seeds' range
+and the SDRE line, and links to the figures). Without ``--export`` the figures, the baselines
+and per run a compact ``<algo>_<Task>_seed<S>.json`` (:data:`EXPORTED_FIELDS`) go to ``--out``.
 """
 from __future__ import annotations
 
@@ -117,17 +116,17 @@ EXPORTED_FIELDS = ("env_id", "algo", "seed", "eval_episodes", "task_env_kwargs",
                    "wall_s", "cpu_s", "eval_cpu_s", "curve")
 
 
-def export(sweep_dir, data_dir, fig_dir) -> list[Path]:
-    """Write every run's curve and compute record of ``sweep_dir`` as
-    ``data_dir/<algo>_<Task>_seed<S>.json``, the baselines' costs on the curves' validation
-    starts as ``data_dir/baselines.json`` ({env_id: {label: mean cost}}), and every task's
-    figure as ``fig_dir/curves_<Task>.png``; returns the files written."""
+def export(sweep_dir, data_dir, fig_dir, with_runs: bool = True) -> list[Path]:
+    """Write the baselines' costs on the curves' validation starts as ``data_dir/baselines.json``
+    ({env_id: {label: mean cost}}), every task's figure as ``fig_dir/curves_<Task>.png`` and,
+    ``with_runs``, every run's curve and compute record of ``sweep_dir`` as
+    ``data_dir/<algo>_<Task>_seed<S>.json``; returns the files written."""
     curves = load_curves(sweep_dir)
     data_dir, fig_dir = Path(data_dir), Path(fig_dir)
     data_dir.mkdir(parents=True, exist_ok=True)
     fig_dir.mkdir(parents=True, exist_ok=True)
     written, baselines = [], {}
-    for (env_id, algo), runs in sorted(curves.items()):
+    for (env_id, algo), runs in sorted(curves.items()) if with_runs else ():
         for r in runs:
             path = data_dir / f"{algo}_{env_id.split('/')[-1]}_seed{int(r['seed'])}.json"
             path.write_text(json.dumps({k: r.get(k) for k in EXPORTED_FIELDS}, indent=1) + "\n")
@@ -151,7 +150,8 @@ def main(argv=None) -> int:
     ap.add_argument("--out", default="results/curves",
                     help="folder of the data and figures without --export")
     ap.add_argument("--export", action="store_true",
-                    help="the runs' data into docs/data/curves/, the figures into docs/figures/")
+                    help="the baselines into docs/data/curves/, the figures into docs/figures/ "
+                         "(the runs' data: the committed sweep itself)")
     args = ap.parse_args(argv)
     if not load_curves(args.sweep):
         ap.error(f"--sweep {args.sweep}: no finished run with a curve (runs/*/run.json)")
@@ -159,7 +159,7 @@ def main(argv=None) -> int:
         data_dir, fig_dir = ROOT / "docs" / "data" / "curves", ROOT / "docs" / "figures"
     else:
         data_dir = fig_dir = Path(args.out)
-    written = export(args.sweep, data_dir, fig_dir)
+    written = export(args.sweep, data_dir, fig_dir, with_runs=not args.export)
     print(f"wrote {len(written)} files into {data_dir} and {fig_dir}"
           + ("; python docs/_scripts/curves.py rewrites docs/benchmark.md" if args.export else ""))
     return 0

@@ -87,10 +87,9 @@ def test_readme_stays_a_front_page():
     assert len((ROOT / "README.md").read_text()) < 15_000
 
 
-#: The docs scripts whose blocks render committed data (the curves' script is tested below: its
-#: data is exported from a sweep's run directories).
+#: The docs scripts whose blocks render committed data
 RENDERED = ("paper", "envs", "sdre", "robustness", "time_to_sdre", "mpc_speed", "speed",
-            "tuning", "residual_probes")
+            "tuning", "residual_probes", "curves")
 
 
 @pytest.mark.parametrize("script", RENDERED)
@@ -107,19 +106,6 @@ def test_docs_script_reproduces_the_committed_blocks(script):
         assert rb.replace_block(text, name, content) == text, (
             f"{page} block {name} differs from what docs/_scripts/{script}.py renders")
         assert rb.BLOCKS[name][1] == f"python docs/_scripts/{script}.py", name
-
-
-def test_curves_blocks_are_left_as_committed_while_their_data_is_missing(capsys):
-    curves = load_script("curves")
-    gaps = curves.missing()
-    expected = curves.expected_runs()
-    assert len(expected) == 100  # 10 IDs x 2 algorithms x 5 seeds shipped
-    if gaps:
-        assert curves.render() == {}
-        curves.main()
-        out = capsys.readouterr().out
-        runs = [g for g in gaps if g != "baselines.json"]
-        assert "LEFT AS COMMITTED" in out and f"{len(runs)} of {len(expected)} runs" in out
 
 
 def test_make_docs_runs_every_docs_script():

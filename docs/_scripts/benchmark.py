@@ -6,8 +6,7 @@ Reads the benchmark on the current IDs, ``agents/pretrained/rerun/benchmark.csv`
 (``sweep/runs/*/run.json``), and the -v0 benchmark, ``agents/pretrained/benchmark.csv`` with its
 records (block ``benchmark-v0``); the numbers come from ``agents.benchmark.report`` (MPC's
 episodes against the protocol's: ``mpc_protocol_shortfall``), this script only writes them. The
-blocks ``benchmark-curves`` and ``benchmark-compute`` of the same page are another command's
-(the -v0 sweep's learning curves).
+block ``benchmark-curves`` of the same page is another command's (the runs' learning curves).
 """
 from __future__ import annotations
 

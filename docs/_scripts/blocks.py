@@ -45,7 +45,6 @@ BLOCKS = {
     "benchmark-runs": ("benchmark.md", "python docs/_scripts/benchmark.py"),
     "benchmark-v0": ("benchmark.md", "python docs/_scripts/benchmark.py"),
     "benchmark-curves": ("benchmark.md", "python docs/_scripts/curves.py"),
-    "benchmark-compute": ("benchmark.md", "python docs/_scripts/curves.py"),
     "robustness": ("robustness.md", "python docs/_scripts/robustness.py"),
     "tuning": ("tuning.md", "python docs/_scripts/tuning.py"),
     "tuning-budget": ("tuning.md", "python docs/_scripts/tuning.py"),

@@ -44,23 +44,26 @@ def test_grid_median_and_band(tmp_path):
 
 
 def test_report_draws_and_tabulates(tmp_path):
+    """The docs table from committed runs (the benchmark's compact sweep under the repository)
+    and the exported baselines: the final and the shipped policy's median over the seeds with
+    their range; the figure is drawn; the export writes no per-run copies."""
     pytest.importorskip("matplotlib")
+    root = tmp_path / "repo"
+    sweep = root / curves_docs.RUNS.parent
     for s in range(2):
-        _run(tmp_path, s, [900 - s, 700, 600 + s], 1.0)
-    curves.export(tmp_path, tmp_path / "data", tmp_path / "fig")
-    text = curves_docs.report(*curves_docs.load(tmp_path / "data"), link_prefix="")
+        _run(sweep, s, [900 - s, 700, 600 + s], 1.0,
+             selected={"steps": 2000, "cost": 590.0 + 10 * s})
+    written = curves.export(sweep, root / curves_docs.BASELINES.parent, tmp_path / "fig",
+                            with_runs=False)
+    assert [p.name for p in written] == ["curves_Libration-A-v0.png", "baselines.json"]
     assert (tmp_path / "fig" / "curves_Libration-A-v0.png").stat().st_size > 0
+    assert curves_docs.missing(root) == []
+    text = curves_docs.report(*curves_docs.load(root), link_prefix="")
     row = [l for l in text.splitlines() if l.startswith("| Libration-A-v0 | PPO")]
-    assert row and "600.5 [600, 601]" in row[0]
+    assert row and "| 600.5 [600, 601] | 595 [590, 600] |" in row[0]
 
 
-def test_compute_table_sums_the_runs_records(tmp_path):
-    _run(tmp_path, 0, [9, 8], 1.0, num_timesteps=1000, wall_s=40.0, cpu_s=30.0, eval_cpu_s=6.0)
-    _run(tmp_path, 1, [9, 8], 1.0, num_timesteps=1000, wall_s=60.0, cpu_s=50.0, eval_cpu_s=2.0)
-    _run(tmp_path, 0, [9, 8], 1.0, algo="sac", num_timesteps=500, wall_s=7200.0,
-         cpu_s=3600.0, eval_cpu_s=0.0)
-    text = curves_docs.compute_table(curves.load_curves(tmp_path))
-    ppo = [l for l in text.splitlines() if l.startswith("| Libration-A-v0 | PPO")][0]
-    # medians of wall 40/60 and CPU 30/50, evaluation 6/2; total (36 + 52) s = 0.02 core-h
-    assert ppo.split("|")[3:9] == [" 2 ", " 1,000 ", " 50 ", " 40 ", " 4 ", " 0.02 "]
-    assert "SAC 1.00 core-h" in text and "(1.02 core-h)" in text
+def test_a_task_without_baselines_leaves_the_block_alone(tmp_path):
+    _run(tmp_path / "repo" / curves_docs.RUNS.parent, 0, [9, 8], 1.0)
+    assert curves_docs.missing(tmp_path / "repo") == ["tss_gym/Libration-A-v0"]
+    assert curves_docs.render(tmp_path / "repo") == {}
