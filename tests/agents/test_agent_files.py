@@ -32,16 +32,16 @@ def test_every_shipped_zip_is_listed_with_its_bytes():
 def test_each_shipped_pick_is_its_seed_zip():
     """A shipped ``<algo>_<Task>.zip`` is byte-identical to the agent of the seed its run JSON
     names: the run's zip in the benchmark's compact sweep that its ``picked_from`` names (the
-    current IDs), else ``seeds/<algo>_<Task>_seed<k>.zip`` (the -v0 benchmark)."""
+    current IDs), else ``seeds/<algo>_<Task>_seed<k>.zip`` (the -v0 benchmark, shipped from a
+    sweep outside the repository)."""
     listed = read_manifest()
     prefix = "agents/pretrained/"
     for zip_path in TOP:
         run = json.loads(zip_path.with_suffix(".json").read_text())
-        if "picked_from" in run:
-            assert run["picked_from"].startswith(prefix), zip_path.name
+        if run.get("picked_from", "").startswith(prefix):  # a committed run's zip
             source = run["picked_from"][len(prefix):]
             assert source == f"rerun/sweep/runs/{zip_path.stem}_seed{run['seed']}/{zip_path.name}"
-        else:
+        else:  # shipped from a sweep outside the repository: its seeds' copies
             source = f"seeds/{zip_path.stem}_seed{run['seed']}.zip"
             if source not in listed:  # agents trained outside the benchmark's seeds
                 assert zip_path.stem.split("_", 1)[1].startswith("Robust"), zip_path.name
