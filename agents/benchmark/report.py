@@ -22,6 +22,7 @@ import numpy as np
 from ..control.mpc.defaults import DEFAULT_MPC_HORIZON, MPC_COUNTS, PROTOCOL_MPC_VALIDATION_EPISODES
 from ..evaluation import seeds as seed_ranges
 from ..evaluation import stats
+from ..rl.hyperparams import base_algo
 from .config import DEFAULT_MPC_EPISODES, LEARNED, MPC, OPTIMAL, REPORT_ORDER
 from .store import ROUTE_NAMES, read_rows
 
@@ -265,7 +266,7 @@ def policy_labels(rows) -> dict:
             classes.setdefault((r["task"], r["algo"]), set()).add(r["algo_class"])
     out = {}
     for (t, a), cls in classes.items():
-        own = a.split("_", 1)[0]  # agents.rl.hyperparams.base_algo, for any policy name
+        own = base_algo(a) if a in LEARNED else a
         other = sorted(c for c in cls if c.lower() != own.lower())
         if other:
             out[(t, a)] = f"{a} ({', '.join(other)})"

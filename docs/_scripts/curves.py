@@ -40,7 +40,10 @@ def load(root=ROOT) -> tuple[dict, dict]:
 
 def missing(root=ROOT) -> list[str]:
     """The runs' tasks without baselines under ``root`` (all of them without the file)."""
-    curves, baselines = load(root)
+    return _missing(*load(root))
+
+
+def _missing(curves: dict, baselines: dict) -> list[str]:
     return sorted({e for e, _ in curves} - set(baselines))
 
 
@@ -84,9 +87,9 @@ def report(curves: dict, baselines: dict, link_prefix: str = "figures/") -> str:
 def render(root=ROOT) -> dict:
     """{(page, block): content} from the committed data under ``root``; empty while a task of
     the runs has no baselines (:func:`missing`)."""
-    if missing(root):
-        return {}
     curves, baselines = load(root)
+    if _missing(curves, baselines):
+        return {}
     return {("benchmark.md", "benchmark-curves"): report(curves, baselines)}
 
 
