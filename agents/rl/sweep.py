@@ -166,6 +166,10 @@ def search_milestones(timesteps: int, grace: int | None = None, factor: float = 
     from math import ceil
     if align:
         grace = -(-grace // int(align)) * int(align)
+        if grace >= timesteps:
+            raise ValueError(f"prune_grace rounded up to eval_freq = {int(align)} is {grace}, not "
+                             f"below the trial's {timesteps} env steps: give fewer --prune-grace "
+                             "steps, a smaller eval_freq or more timesteps")
     out, k = [], 0
     while grace * factor ** k < timesteps:
         out.append(int(ceil(grace * factor ** k)))

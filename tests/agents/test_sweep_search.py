@@ -53,6 +53,8 @@ def test_keep_best_milestones_fall_on_evaluation_steps_and_stay_ashas_rungs():
     assert search_milestones(150_000, None, 3, align=10_000) == [20_000, 60_000]
     assert search_milestones(1000, 300, 3, align=400) == [400]  # 1,200 is past the end
     assert search_milestones(900_000, None, 3, align=None) == [100_000, 300_000]
+    with pytest.raises(ValueError, match="prune_grace rounded up to eval_freq = 65536"):
+        search_milestones(50_000, None, 3, align=65_536)  # no evaluation before the end
 
 
 def test_the_pruning_scheduler_keeps_its_rungs_for_a_restored_driver(tmp_path):
