@@ -5,7 +5,8 @@
   fresh agent's actor head is zero (step 0 is SDRE exactly) and the actor stays frozen for the
   first ``warmup_steps`` env steps while the critic learns;
 - ``ppo_bc`` / ``sac_bc``: before reinforcement learning, SDRE-alpha plays ``bc_steps`` steps of
-  every copy of the run's own training env (its own reset seeds) and :func:`.warm_start.clone`
+  every copy of the run's own training env (its own reset seeds; at least one whole episode each,
+  else a ValueError) and :func:`.warm_start.clone`
   fits the actor to its actions and the critic to its returns (SAC: the transitions also fill
   the replay buffer); ``warmup_steps`` may freeze the actor afterwards as for a residual. The
   teacher plays through the run's reward normalization (PPO's ``normalize: reward``), so the
@@ -75,6 +76,14 @@ def warm_start(model, venv, base_env, env_id: str, hp: dict, seed: int) -> dict:
     lr = float(hp.get("bc_learning_rate", 1e-3))
     teacher = SDREPolicy(base_env, alpha=alpha)
     data = collect(venv, teacher, n_steps)
+    unfinished = int((~data.dones.any(axis=0)).sum())
+    if unfinished:
+        # a copy that ends no episode has no known return to fit the critic to, and its clone
+        # sees only the episode's first steps
+        raise ValueError(
+            f"bc_steps = {n_steps}: {unfinished} of {data.dones.shape[1]} env copies ended no "
+            f"episode in the teacher's {n_steps} steps; bc_steps must be an integer at least the "
+            f"training env's episode length (its env_kwargs episode_steps)")
     report = clone(model, data, gamma=float(hp.get("gamma", 0.99)), epochs=epochs,
                    batch_size=batch, learning_rate=lr, seed=int(seed))
     return {"teacher": {"base": "sdre", "alpha": alpha}, "steps_per_copy": n_steps,

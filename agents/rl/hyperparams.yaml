@@ -144,7 +144,8 @@ defaults:
     residual_scale: 0.3
     warmup_steps: 10000       # the actor moves 5,000 steps after the critic starts learning
   ppo_bc:                     # SDRE-alpha's rollouts cloned, then PPO
-    bc_steps: 360             # per copy: 2 training episodes of 180 steps (128 x 360 = 46,080)
+    bc_steps: 360             # per copy: 2 training episodes of 180 steps (128 x 360 = 46,080);
+                              # at least one whole training episode (else a ValueError)
     bc_epochs: 20
     bc_batch_size: 2048
     bc_learning_rate: 1.0e-3
@@ -311,6 +312,12 @@ tasks:
       gae_lambda: 0.96036
       clip_range: 0.14208
       ent_coef: 3.279e-6
+      bc_steps: 3590          # one whole 3,590-step episode per copy (128 x 3,590 = 459,520
+                              # teacher steps): the clone's held-out cost 301.7 at step 0 against
+                              # SDRE-alpha's 299.2 on the 20 validation starts (seed 0); 360 steps
+                              # fitted the critic to no return and the actor to the first 10%
+                              # of the episode only (the search above ran so)
+      warmup_steps: 65536     # 8 updates with the clone frozen while the critic adapts
     ppo_shaped:               # the reward shaped by SDRE-alpha's LQR value, a long horizon:
       # one run of these settings (`python train.py --env tss_gym/Suppression-A-v1 --algo
       # ppo_shaped --seed 0`, its held-out cost on the 20 validation starts; not yet a search's
@@ -367,6 +374,18 @@ tasks:
       n_epochs: 5
       ent_coef: 0.0
       clip_range: 0.2         # the run's (then the task's ppo entry's, SB3's default)
+    ppo_bc:                   # Suppression-A-v1's entry (its search's rollout, batch and values)
+      n_timesteps: 1500000
+      n_steps: 64
+      batch_size: 2048
+      learning_rate: 1.073e-3
+      n_epochs: 3
+      gamma: 0.99300
+      gae_lambda: 0.96036
+      clip_range: 0.14208
+      ent_coef: 3.279e-6
+      bc_steps: 3590          # one whole episode per copy
+      warmup_steps: 65536
     sac:                      # the Optuna search (docs/tuning.md, docs/data/tuning/
       # sac_Suppression-C-v1.json: 12 trials of 150k env steps with keep_best, 10 pruned, trial
       # seed 100) chose its first point, the defaults: validation cost 1,401 against SDRE-alpha's

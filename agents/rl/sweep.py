@@ -88,7 +88,18 @@ SEARCH_SPACES = {
             "clip_range": ("uniform", 0.1, 0.3), "ent_coef": ("log", 1e-6, 1e-2)},
     "sac": {"learning_rate": ("log", 1e-4, 3e-3), "batch_size": ("choice", (256, 512, 1024)),
             "gamma": ("uniform", 0.98, 0.999), "tau": ("log", 1e-3, 5e-2)},
+    # fine-tuning SDRE-alpha's clone: PPO's space with steps ten times smaller allowed (a step
+    # of PPO's own range can undo the clone in one update) and clipping down to 0.05
+    "ppo_bc": {"learning_rate": ("log", 1e-5, 1e-3), "n_epochs": ("int", 3, 15),
+               "1-gamma": ("log", 1e-4, 2e-2), "1-gae_lambda": ("log", 1e-3, 1e-1),
+               "clip_range": ("uniform", 0.05, 0.3), "ent_coef": ("log", 1e-7, 1e-3)},
 }
+
+
+def search_space(algo: str) -> dict:
+    """The search space of ``algo``: its own entry of :data:`SEARCH_SPACES`, else its base
+    algorithm's."""
+    return SEARCH_SPACES.get(algo) or SEARCH_SPACES[base_algo(algo)]
 
 
 def incumbent_point(env_id: str, algo: str, hyperparams: dict | None = None):
@@ -97,7 +108,7 @@ def incumbent_point(env_id: str, algo: str, hyperparams: dict | None = None):
     first trial, so a search never chooses worse than the settings it started from. Returns
     ``(point, clipped)``, ``clipped``: ``{key: [value, clipped value]}`` for the values moved (an
     ``ent_coef`` of 0 onto the log range's lower end, ...)."""
-    space = SEARCH_SPACES[base_algo(algo)]
+    space = search_space(algo)
     values = sample_of_hyperparams(get_hyperparams(env_id, algo, hyperparams or {}), space)
     point, clipped = {}, {}
     for key, (kind, *args) in space.items():
@@ -130,7 +141,7 @@ def _tune_trainable(config):
 def _search_space(algo: str):
     from ray import tune
     space = {}
-    for key, (kind, *args) in SEARCH_SPACES[base_algo(algo)].items():
+    for key, (kind, *args) in search_space(algo).items():
         if kind == "log":
             space[key] = tune.loguniform(*args)
         elif kind == "uniform":
@@ -146,7 +157,7 @@ def _space_spec(algo: str) -> dict:
     """The search space of ``algo`` as recorded: ``{key: [kind, low, high]}`` or
     ``{key: ["choice", [values]]}``."""
     return {k: [kind, *args] if kind != "choice" else [kind, list(args[0])]
-            for k, (kind, *args) in SEARCH_SPACES[base_algo(algo)].items()}
+            for k, (kind, *args) in search_space(algo).items()}
 
 
 def search_milestones(timesteps: int, grace: int | None = None, factor: float = 3,

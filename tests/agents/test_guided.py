@@ -192,6 +192,17 @@ def test_warm_started_runs_record_their_teacher(tmp_path, algo):
         assert model.replay_buffer.size() == 60 + 256 // 2
 
 
+def test_a_warm_start_that_ends_no_episode_is_an_error(tmp_path):
+    """Teacher steps shorter than an episode leave every return unknown: named, not fitted."""
+    import train as train_cli
+    hp = [f"{k}={v}" for k, v in SMALL["ppo"].items() if k != "policy_kwargs"]
+    with pytest.raises(ValueError, match=r"bc_steps = 40: 2 of 2 env copies ended no episode"):
+        train_cli.main(["--env", ENV, "--algo", "ppo_bc", "--timesteps", "256", "--seed", "4",
+                        "--out", str(tmp_path / "run"), "--env-kwargs", "episode_steps=50",
+                        "--hyperparams", *hp, "bc_steps=40", "bc_epochs=1",
+                        "--eval-episodes", "2", "--no-progress", "--eval-freq", "0"])
+
+
 def test_residual_from_train_py_compares_the_combined_policy(tmp_path):
     import train as train_cli
     out = tmp_path / "run"
