@@ -301,22 +301,24 @@ tasks:
       clip_range: 0.19230
       ent_coef: 1.325e-3
     ppo_bc:                   # the Optuna search's choice (docs/data/tuning/ppo_bc_
-      # Suppression-A-v1.json: 10 trials, 7 pruned): validation cost 696.5 against SDRE-alpha's
-      # 299.2 on the same 20 starts (its best early point: 378.9 at 172k steps)
+      # Suppression-A-v1.json: 12 trials of 1.5M env steps, trial seed 100, ppo_bc's own space):
+      # validation cost 300.17 against SDRE-alpha's 299.21 and the clone's 301.90 at step 0 on
+      # the same 20 starts, at 65,536 steps (the critic's warm-up); every trial's cost rose once
+      # PPO moved the clone (the lowest of the 12 curves after 131k steps: 313)
       n_timesteps: 1500000
       n_steps: 64             # the search's rollout and batch (the task's ppo entry differs)
       batch_size: 2048
-      learning_rate: 1.073e-3
-      n_epochs: 3
-      gamma: 0.99300
-      gae_lambda: 0.96036
-      clip_range: 0.14208
-      ent_coef: 3.279e-6
+      learning_rate: 1.694e-5
+      n_epochs: 5
+      gamma: 0.999850         # the sampled 1-gamma 1.5014e-4
+      gae_lambda: 0.998361    # the sampled 1-gae_lambda 1.6394e-3
+      clip_range: 0.24325
+      ent_coef: 5.181e-7
       bc_steps: 3590          # one whole 3,590-step episode per copy (128 x 3,590 = 459,520
                               # teacher steps): the clone's held-out cost 301.7 at step 0 against
                               # SDRE-alpha's 299.2 on the 20 validation starts (seed 0); 360 steps
                               # fitted the critic to no return and the actor to the first 10%
-                              # of the episode only (the search above ran so)
+                              # of the episode only
       warmup_steps: 65536     # 8 updates with the clone frozen while the critic adapts
     ppo_shaped:               # the reward shaped by SDRE-alpha's LQR value, a long horizon:
       # one run of these settings (`python train.py --env tss_gym/Suppression-A-v1 --algo
@@ -374,7 +376,10 @@ tasks:
       n_epochs: 5
       ent_coef: 0.0
       clip_range: 0.2         # the run's (then the task's ppo entry's, SB3's default)
-    ppo_bc:                   # Suppression-A-v1's entry (its search's rollout, batch and values)
+    ppo_bc:                   # the Optuna search (docs/data/tuning/ppo_bc_Suppression-C-v1.json:
+      # 12 trials of 1.5M env steps, trial seed 100): every trial's lowest validation cost is
+      # the clone's at step 0, 58.90 against SDRE-alpha's 58.69 on the same 20 starts, so the
+      # entry's values stay (Suppression-A-v1's first search's, the search's first point)
       n_timesteps: 1500000
       n_steps: 64
       batch_size: 2048

@@ -136,7 +136,8 @@ _NAMES = {"zero": "zero torque", "pd": "PD", "pd_tuned": "tuned PD", "sdre": "SD
           "sdre_tuned": "tuned SDRE",
           "mpc": "MPC", "ppo": "PPO", "sac": "SAC", "optimal": "optimum",
           "ppo_residual": "PPO residual on SDRE", "sac_residual": "SAC residual on SDRE",
-          "ppo_bc": "PPO from SDRE's clone", "sac_bc": "SAC from SDRE's clone"}
+          "ppo_bc": "PPO from SDRE's clone", "sac_bc": "SAC from SDRE's clone",
+          "ppo_shaped": "PPO on SDRE-shaped reward", "sac_shaped": "SAC on SDRE-shaped reward"}
 
 
 def log_ratio_table(rows) -> str:
@@ -375,9 +376,8 @@ def goals_table(goals: list[dict], searches: dict) -> str:
         p, lo, hi = b["ratio"]
         ratio = f"{p:.3g}" if math.isnan(lo) else f"{p:.3g} [{lo:.3g}, {hi:.3g}]"
         found = "; ".join(f"{lab} ({n}, {h:.2f})" for lab, n, h, _ in searches.get(g["task"], []))
-        left = "".join(f"; not counted: {_NAMES.get(a, a)}, every run ships its untrained policy"
-                       + (" (SDRE-alpha itself)" if "residual" in a else "")
-                       for a in g["untrained"])
+        left = "".join(f"; not counted: {_NAMES.get(a, a)}, every run ships its policy at "
+                       "step 0" + _STEP0.get(a.split("_", 1)[-1], "") for a in g["untrained"])
         lines.append(f"| {g['task']} | {_NAMES.get(b['algo'], b['algo'])} ({b['runs']}){left} | {ratio} | "
                      f"{b['success']:.0%} ({g['sdre_success']:.0%}) | "
                      f"{'yes' if g['met'] else '**no**'} | {found or 'none'} |")
@@ -390,6 +390,10 @@ def goals_table(goals: list[dict], searches: dict) -> str:
         "searches: every committed hyperparameter search of the task's learners, whatever it "
         "chose ([tuning.md](tuning.md): each one's space, trials, budget and the chosen trial's "
         "curve).")
+
+
+#: what a guided learner's policy at step 0 is, by guidance
+_STEP0 = {"residual": " (SDRE-alpha itself)", "bc": " (SDRE-alpha's clone)"}
 
 
 def _coverage(h: dict) -> str:
