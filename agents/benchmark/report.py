@@ -16,6 +16,7 @@ and the figure of docs/benchmark.md and the README.
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -176,17 +177,50 @@ def _sort_key(key: str):
 GOAL_RATIO = 1.01
 
 
+@dataclass(frozen=True)
+class Goal:
+    """What the best learned policy of a task must reach: the upper bound of its IQM cost's 95%
+    interval at most ``ratio`` times tuned SDRE's cost (below it, ``strict``), and with
+    ``success`` a success rate at least tuned SDRE's."""
+
+    ratio: float = GOAL_RATIO
+    strict: bool = False
+    success: bool = False
+
+    def met(self, upper: float, success: float, sdre_success: float) -> bool:
+        within = upper < self.ratio if self.strict else upper <= self.ratio
+        return within and (not self.success or success >= sdre_success)
+
+    def describe(self) -> str:
+        text = f"upper {'<' if self.strict else '<='} {self.ratio:g}x"
+        return text + (", success >= SDRE's" if self.success else "")
+
+
+#: the paper's own task asks more (by task family, the ID without its version): a success rate
+#: at least tuned SDRE's, and on Suppression-A, whose optimum lies about 10% below SDRE-alpha,
+#: a cost below SDRE's with the interval excluding it
+TASK_GOALS = {"Suppression-A": Goal(1.0, strict=True, success=True),
+              "Suppression-C": Goal(GOAL_RATIO, success=True)}
+
+
+def goal_of(task: str, bound: float = GOAL_RATIO) -> Goal:
+    """The goal of ``task`` (an ID's name, e.g. ``Suppression-A-v1``): :data:`TASK_GOALS`' entry
+    of its family, else the upper bound at most ``bound`` x tuned SDRE's cost."""
+    return TASK_GOALS.get(task.rsplit("-v", 1)[0], Goal(bound))
+
+
 def goals(rows, n_boot: int = 2000, bound: float = GOAL_RATIO, untrained=()) -> list[dict]:
-    """Per task, the learned policy of the lowest IQM over its runs of their mean test costs, that
-    IQM with its 95% bootstrap interval over the runs and as a ratio to tuned SDRE's mean cost on
-    the same episodes, its success rate beside tuned SDRE's, and whether it meets the goal: the
-    interval's upper bound (the point, for one run) at most ``bound`` times tuned SDRE's cost.
-    ``untrained``: (task, algo) pairs whose every run ships its untrained policy (a residual
-    learner's is SDRE-alpha itself): listed, never the best.
+    """Per task, the learned policy of the lowest IQM over its runs of their mean test costs,
+    that IQM with its 95% bootstrap interval over the runs and as a ratio to tuned SDRE's mean
+    cost on the same episodes, its success rate beside tuned SDRE's, and whether it meets the
+    task's goal (:func:`goal_of`; elsewhere the interval's upper bound, the point for one run,
+    at most ``bound`` times tuned SDRE's cost). ``untrained``: (task, algo) pairs whose every run
+    ships its untrained policy (a residual learner's is SDRE-alpha itself): listed, never the
+    best.
 
     Returns [{"task", "sdre_cost", "sdre_success", "learned" (policies with rows), "untrained"
     (those left out), "best": None or {"algo", "runs", "iqm" (point, low, high), "ratio" (point,
-    low, high), "success"}, "met"}].
+    low, high), "success"}, "goal" (:class:`Goal`), "met"}].
     """
     scores, success = run_scores(rows)
     untrained = {tuple(k) for k in untrained}
@@ -206,11 +240,13 @@ def goals(rows, n_boot: int = 2000, bound: float = GOAL_RATIO, untrained=()) -> 
         best = min(cands, key=lambda c: c["iqm"][0]) if cands else None
         upper = None if best is None else (best["ratio"][0] if math.isnan(best["ratio"][2])
                                            else best["ratio"][2])
+        goal = goal_of(t, bound)
         out.append({"task": t, "sdre_cost": ref, "sdre_success": success[(t, REFERENCE)],
                     "learned": [c["algo"] for c in cands],
                     "untrained": [a for a in LEARNED if (t, a) in untrained and (t, a) in scores],
-                    "best": best,
-                    "met": upper is not None and upper <= bound})
+                    "best": best, "goal": goal,
+                    "met": upper is not None and goal.met(upper, best["success"],
+                                                          success[(t, REFERENCE)])})
     return out
 
 

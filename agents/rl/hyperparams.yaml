@@ -137,7 +137,8 @@ defaults:
   # rl-zoo3 cannot express a base controller: these learners have no hyperparams/*.yml entry.
   ppo_residual:               # action = clip(SDRE-alpha(obs) + 0.3 x clip(PPO(obs)), -1, 1)
     residual_scale: 0.3
-    warmup_steps: 65536       # 8 updates of 128 x 64 steps with the actor frozen
+    warmup_steps: 65536       # the actor frozen until 65,536 steps are collected: the first 7
+                              # updates of 128 x 64 steps (the 8th, on steps 57k-66k, moves it)
     policy_kwargs:
       log_std_init: -1.5      # exploration std 0.22 of the residual bound = 0.067 of the torque
   sac_residual:
@@ -303,8 +304,9 @@ tasks:
     ppo_bc:                   # the Optuna search's choice (docs/data/tuning/ppo_bc_
       # Suppression-A-v1.json: 12 trials of 1.5M env steps, trial seed 100, ppo_bc's own space):
       # validation cost 300.17 against SDRE-alpha's 299.21 and the clone's 301.90 at step 0 on
-      # the same 20 starts, at 65,536 steps (the critic's warm-up); every trial's cost rose once
-      # PPO moved the clone (the lowest of the 12 curves after 131k steps: 313)
+      # the same 20 starts, at 65,536 steps (after the first update that moves the clone);
+      # every trial's cost rose with the next ones (the lowest of the 12 curves after 131k
+      # steps: 313)
       n_timesteps: 1500000
       n_steps: 64             # the search's rollout and batch (the task's ppo entry differs)
       batch_size: 2048
@@ -319,7 +321,7 @@ tasks:
                               # SDRE-alpha's 299.2 on the 20 validation starts (seed 0); 360 steps
                               # fitted the critic to no return and the actor to the first 10%
                               # of the episode only
-      warmup_steps: 65536     # 8 updates with the clone frozen while the critic adapts
+      warmup_steps: 65536     # the clone frozen for 7 updates while the critic adapts
     ppo_shaped:               # the reward shaped by SDRE-alpha's LQR value, a long horizon:
       # one run of these settings (`python train.py --env tss_gym/Suppression-A-v1 --algo
       # ppo_shaped --seed 0`, its held-out cost on the 20 validation starts; not yet a search's

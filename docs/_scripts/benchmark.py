@@ -366,12 +366,13 @@ def goals_table(goals: list[dict], searches: dict) -> str:
     and the searches behind the task's learners (``searches``: {task: [(tuning label, trials,
     core-h, choice)]}, docs/tuning.md's budget rows)."""
     lines = ["| task | best learned (runs) | IQM cost [95% CI] / tuned SDRE | success (tuned SDRE's) "
-             f"| at most {bench_report.GOAL_RATIO:g}x | searches of the task (trials, core-h) |",
-             "|---|---|---|---|---|---|"]
+             "| goal | met | searches of the task (trials, core-h) |",
+             "|---|---|---|---|---|---|---|"]
     for g in goals:
         b = g["best"]
         if b is None:
-            lines.append(f"| {g['task']} | - | - | - ({g['sdre_success']:.0%}) | no | - |")
+            lines.append(f"| {g['task']} | - | - | - ({g['sdre_success']:.0%}) | "
+                         f"{g['goal'].describe()} | no | - |")
             continue
         p, lo, hi = b["ratio"]
         ratio = f"{p:.3g}" if math.isnan(lo) else f"{p:.3g} [{lo:.3g}, {hi:.3g}]"
@@ -379,14 +380,16 @@ def goals_table(goals: list[dict], searches: dict) -> str:
         left = "".join(f"; not counted: {_NAMES.get(a, a)}, every run ships its policy at "
                        "step 0" + _STEP0.get(a.split("_", 1)[-1], "") for a in g["untrained"])
         lines.append(f"| {g['task']} | {_NAMES.get(b['algo'], b['algo'])} ({b['runs']}){left} | {ratio} | "
-                     f"{b['success']:.0%} ({g['sdre_success']:.0%}) | "
+                     f"{b['success']:.0%} ({g['sdre_success']:.0%}) | {g['goal'].describe()} | "
                      f"{'yes' if g['met'] else '**no**'} | {found or 'none'} |")
     met = sum(g["met"] for g in goals)
     return "\n".join(lines) + (
         f"\n\nMet on {met} of {len(goals)} tasks. Best learned: the learned policy of the lowest "
         "IQM over its runs of their mean test costs (all 100 test episodes); its interval: 95% "
         "bootstrap over the runs, divided by tuned SDRE's mean cost on the same episodes; the "
-        "goal: the upper bound at most that multiple. Success: over every (run, episode). The "
+        "goal: that interval's upper bound against a multiple of tuned SDRE's cost (<: strictly "
+        "below), on Suppression a success rate at least tuned SDRE's too "
+        "(`agents.benchmark.report.TASK_GOALS`). Success: over every (run, episode). The "
         "searches: every committed hyperparameter search of the task's learners, whatever it "
         "chose ([tuning.md](tuning.md): each one's space, trials, budget and the chosen trial's "
         "curve).")

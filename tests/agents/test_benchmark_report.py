@@ -154,6 +154,30 @@ def test_goals_take_the_best_learner_and_its_upper_bound():
     assert spread["best"]["ratio"][2] > 1.01 and not spread["met"]
 
 
+def test_suppression_asks_for_sdre_s_success_and_on_a_a_cost_below_it():
+    """The same learner (0.97x tuned SDRE's cost, interval below 0.99x) meets the goal of a plain
+    task, on Suppression-C only with SDRE's success rate, on Suppression-A only with its interval
+    below 1x and that success."""
+    below, near = [95.0, 96.0, 97.0, 98.0, 99.0], [99.8, 100.0, 100.3, 100.5, 100.7]
+
+    def met(task, costs=below, success=1):
+        rows = [_row(task, "sdre_tuned", -1, e, 100.0, success=1) for e in range(2)]
+        for s, c in enumerate(costs):
+            rows += [_row(task, "ppo", s, e, c, success=success) for e in range(2)]
+        (g,) = breport.goals(rows, n_boot=200)
+        return g["met"], g["goal"], g["best"]["ratio"]
+
+    assert met("Libration-A-v0", success=0)[0] and met("Suppression-C-v1", success=1)[0]
+    assert not met("Suppression-C-v1", success=0)[0]
+    ok, goal, _ = met("Suppression-A-v1")
+    assert ok and goal.strict and goal.describe() == "upper < 1x, success >= SDRE's"
+    assert not met("Suppression-A-v1", success=0)[0]
+    # an interval above 1x and within 1.01x: met elsewhere, not below SDRE on Suppression-A
+    ok, _, (p, lo, hi) = met("Libration-A-v0", near)
+    assert ok and 1.0 < p and hi <= 1.01
+    assert not met("Suppression-A-v1", near)[0]
+
+
 def test_a_learner_that_ships_its_untrained_policy_is_never_the_best():
     """A residual learner whose runs all ship step 0 plays SDRE-alpha exactly: named, left out
     of the best, so the goal is not met by SDRE itself."""

@@ -336,6 +336,18 @@ def test_the_first_point_is_the_entry_clipped_into_the_space():
     assert point["batch_size"] == 256 and clipped == {"batch_size": [300, 256]}  # the nearest choice
 
 
+def test_a_learner_with_its_own_space_is_searched_there():
+    """ppo_bc has its own space (steps below PPO's range); the other guided learners take their
+    base algorithm's."""
+    from agents.rl.sweep import search_space
+    assert search_space("ppo_bc") is SEARCH_SPACES["ppo_bc"]
+    assert search_space("ppo_residual") is SEARCH_SPACES["ppo"]
+    assert SEARCH_SPACES["ppo_bc"]["learning_rate"][1] < SEARCH_SPACES["ppo"]["learning_rate"][1]
+    point, clipped = incumbent_point("tss_gym/Suppression-A-v1", "ppo_bc",
+                                     {"learning_rate": 3e-3})
+    assert clipped["learning_rate"] == [3e-3, SEARCH_SPACES["ppo_bc"]["learning_rate"][2]]
+
+
 def test_a_searched_complement_becomes_its_key():
     from agents.rl.hyperparams import hyperparams_of_sample
     assert hyperparams_of_sample({"1-gamma": 0.001, "n_epochs": 5}) == {
