@@ -380,8 +380,9 @@ tasks:
       clip_range: 0.2         # the run's (then the task's ppo entry's, SB3's default)
     ppo_bc:                   # the Optuna search (docs/data/tuning/ppo_bc_Suppression-C-v1.json:
       # 12 trials of 1.5M env steps, trial seed 100): every trial's lowest validation cost is
-      # the clone's at step 0, 58.90 against SDRE-alpha's 58.69 on the same 20 starts, so the
-      # entry's values stay (Suppression-A-v1's first search's, the search's first point)
+      # the clone's at step 0, 58.90 against SDRE-alpha's 58.69 on the same 20 starts; the tie
+      # keeps the search's first point, these values (Suppression-A-v1's first search's, the
+      # learning rate there clipped into the space's 1e-3)
       n_timesteps: 1500000
       n_steps: 64
       batch_size: 2048

@@ -9,6 +9,7 @@ the search's scheduler at ``num_timesteps`` steps; its ``validation_cost`` is th
 from __future__ import annotations
 
 import json
+import math
 import os
 from pathlib import Path
 
@@ -147,6 +148,15 @@ def reference_costs(env_id: str, n_episodes: int, env_kwargs: dict | None = None
     return out
 
 
+def _same_point(sampled, point) -> bool:
+    """Whether a trial's sampled values are the search's ``point`` (floats to 1e-12 relative)."""
+    if not sampled or not point or set(sampled) != set(point):
+        return False
+    return all(math.isclose(float(sampled[k]), float(point[k]), rel_tol=1e-12)
+               if isinstance(point[k], (int, float)) and not isinstance(point[k], bool)
+               else sampled[k] == point[k] for k in point)
+
+
 def summary(out, references: bool = True) -> dict:
     """The committable summary of the sweep directory ``out`` (its ``sweep.json``): per
     experiment its settings (search space, pruning, validation episodes), every trial's sampled
@@ -167,11 +177,15 @@ def summary(out, references: bool = True) -> dict:
                   if (r.get("experiment") or "unrecorded") == name]
         finished = [t for t in trials if t["status"] == "finished"
                     and t["validation_cost"] is not None]
-        chosen = min(finished, key=lambda t: t["validation_cost"]) if finished else None
+        spec = specs.get(name, {})
+        first = (spec.get("first_point") or {}).get("point")
+        # a tie keeps the settings the search started from (its first point), then the earliest
+        chosen = min(finished, key=lambda t: (t["validation_cost"],
+                                              not _same_point(t.get("sampled"), first))
+                     ) if finished else None
         counts = {}
         for t in trials:
             counts[t["status"]] = counts.get(t["status"], 0) + 1
-        spec = specs.get(name, {})
         env_ids = sorted({t["env_id"] for t in data["trials"] if t.get("env_id")
                           and (t.get("experiment") or "unrecorded") == name})
         refs = None

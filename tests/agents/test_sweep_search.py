@@ -348,6 +348,25 @@ def test_a_learner_with_its_own_space_is_searched_there():
     assert clipped["learning_rate"] == [3e-3, SEARCH_SPACES["ppo_bc"]["learning_rate"][2]]
 
 
+def test_a_tie_keeps_the_point_the_search_started_from(tmp_path):
+    """Trials of equal validation cost (each shipping its step-0 policy): the chosen one is the
+    search's first point, not whichever the searcher listed first; a lower cost still wins."""
+    from agents.rl.sweep_records import summary
+    first = {"learning_rate": 1e-3, "n_epochs": 3}
+    trial = lambda run, lr, cost: {"experiment": "e", "run_dir": str(tmp_path / run),  # noqa: E731
+                                   "env_id": "tss_gym/Libration-A-v0", "status": "finished",
+                                   "sampled": {"learning_rate": lr, "n_epochs": 3},
+                                   "validation_cost": cost, "num_timesteps": 10, "cpu_s": 1.0}
+    def chosen(trials):
+        (tmp_path / "sweep.json").write_text(json.dumps({
+            "experiments": {"e": {"mode": "search", "first_point": {"point": first}}},
+            "trials": trials}))
+        return summary(tmp_path, references=False)["experiments"][0]["chosen"]
+    assert chosen([trial("a", 2e-4, 5.0), trial("b", 1e-3, 5.0), trial("c", 3e-4, 5.0)]) == "b"
+    assert chosen([trial("a", 2e-4, 4.9), trial("b", 1e-3, 5.0)]) == "a"
+    assert chosen([trial("a", 2e-4, 5.0), trial("c", 3e-4, 5.0)]) == "a"
+
+
 def test_a_searched_complement_becomes_its_key():
     from agents.rl.hyperparams import hyperparams_of_sample
     assert hyperparams_of_sample({"1-gamma": 0.001, "n_epochs": 5}) == {
