@@ -12,9 +12,10 @@ Test seeds are never touched here (``agents.benchmark`` reports on them).
 Grid mode (default): every task (by default :data:`agents.evaluation.envs.BENCHMARK_IDS`, each task
 at its newest version) x algorithm x seed, with the yaml defaults
 (``agents/rl/hyperparams.yaml``). Search mode (``--search optuna``): ``--samples`` trials of one
-(task, algorithm) drawn by Tune's Optuna searcher over :data:`SEARCH_SPACES`, minimising the
-validation cost; the first is the yaml entry's own settings (:func:`incumbent_point`, recorded
-as the experiment's ``first_point``), so a search is never worse than where it started.
+(task, algorithm) drawn by Tune's Optuna searcher over the algorithm's space
+(:func:`search_space`), minimising the validation cost; the first is the yaml entry's own
+settings (:func:`incumbent_point`, recorded as the experiment's ``first_point``), so a search is
+never worse than where it started (a tie keeps it, :func:`.sweep_records.summary`).
 
 Seeds of a trial (search mode): one (the first of ``--seeds``) by default; ``--trial-seeds K``:
 a trial that is not pruned then trains the next ``K - 1`` seeds too, each its own run, and its
