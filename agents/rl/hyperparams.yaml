@@ -346,6 +346,8 @@ tasks:
       n_timesteps: 300000     # 300k: the search's; 3,590-step episodes, ~10 per copy
       env_kwargs:
         episode_steps: null
+    sac_bc:                   # whole episodes, as the task's sac entry trains on
+      bc_steps: 3590          # one whole 3,590-step episode per copy (8 x 3,590 = 28,720)
   Suppression-C-v1:
     sdre_alpha: 3.646e-6
     ppo:                      # full 3,590-step episodes: the observed clock is the time
@@ -400,6 +402,8 @@ tasks:
       # 58.7 on the same 20 starts; the search did not reach SDRE
       env_kwargs:
         episode_steps: null
+    sac_bc:                   # whole episodes, as the task's sac entry trains on
+      bc_steps: 3590          # one whole 3,590-step episode per copy (8 x 3,590 = 28,720)
   ClimberTransfer-A-v1:         # the -v0 task with the climber checked at every RK4 stage: -v0's entry
     sdre_alpha: 0.0
     ppo:                      # the Optuna search's choice (docs/tuning.md, docs/data/tuning/

@@ -203,6 +203,17 @@ def test_a_warm_start_that_ends_no_episode_is_an_error(tmp_path):
                         "--eval-episodes", "2", "--no-progress", "--eval-freq", "0"])
 
 
+@pytest.mark.parametrize("algo", ["ppo_bc", "sac_bc"])
+def test_every_task_s_warm_start_covers_a_whole_training_episode(algo):
+    """The yaml's bc_steps per copy reach the end of the training env's episode on every
+    benchmark task (a shorter warm start is the ValueError above)."""
+    from agents.evaluation.envs import BENCHMARK_IDS, make_env
+    for env_id in BENCHMARK_IDS:
+        hp = get_hyperparams(env_id, algo)
+        env = make_env(env_id, hp.get("env_kwargs"))
+        assert hp["bc_steps"] >= env.unwrapped.episode_steps, (env_id, algo)
+
+
 def test_residual_from_train_py_compares_the_combined_policy(tmp_path):
     import train as train_cli
     out = tmp_path / "run"
