@@ -305,8 +305,8 @@ tasks:
       # Suppression-A-v1.json: 12 trials of 1.5M env steps, trial seed 100, ppo_bc's own space):
       # validation cost 300.17 against SDRE-alpha's 299.21 and the clone's 301.90 at step 0 on
       # the same 20 starts, at 65,536 steps (after the first update that moves the clone);
-      # every trial's cost rose with the next ones (the lowest of the 12 curves after 131k
-      # steps: 313)
+      # every trial's cost rose with the next ones (no point of the 12 curves after 65,536
+      # steps below 306.7)
       n_timesteps: 1500000
       n_steps: 64             # the search's rollout and batch (the task's ppo entry differs)
       batch_size: 2048
