@@ -35,7 +35,7 @@ ENV = "tss_gym/Libration-A-v0"
 TASK = "Libration-A-v0"
 TASK_KW = {"episode_steps": 40}
 HP = {"n_envs": 4, "n_steps": 32, "batch_size": 64, "n_epochs": 1, "eval_freq": 0,
-      "warmup_steps": 0, "bc_steps": 32, "bc_epochs": 1, "bc_batch_size": 64}
+      "warmup_steps": 0, "bc_steps": 40, "bc_epochs": 1, "bc_batch_size": 64}  # one episode
 N_TEST = 2
 
 
