@@ -23,6 +23,7 @@ import numpy as np
 from ..control.mpc.defaults import DEFAULT_MPC_HORIZON, MPC_COUNTS, PROTOCOL_MPC_VALIDATION_EPISODES
 from ..evaluation import seeds as seed_ranges
 from ..evaluation import stats
+from ..evaluation.envs import task_family
 from ..rl.hyperparams import base_algo
 from .config import DEFAULT_MPC_EPISODES, LEARNED, MPC, OPTIMAL, REPORT_ORDER
 from .store import ROUTE_NAMES, read_rows
@@ -197,8 +198,8 @@ class Goal:
 
 
 #: the paper's own task asks more (by task family, the ID without its version): a success rate
-#: at least tuned SDRE's, and on Suppression-A, whose optimum lies about 10% below SDRE-alpha,
-#: a cost below SDRE's with the interval excluding it
+#: at least tuned SDRE's, and on Suppression-A, whose optimum lies below SDRE-alpha's cost, a
+#: cost below SDRE's with the interval excluding it
 TASK_GOALS = {"Suppression-A": Goal(1.0, strict=True, success=True),
               "Suppression-C": Goal(GOAL_RATIO, success=True)}
 
@@ -206,7 +207,7 @@ TASK_GOALS = {"Suppression-A": Goal(1.0, strict=True, success=True),
 def goal_of(task: str, bound: float = GOAL_RATIO) -> Goal:
     """The goal of ``task`` (an ID's name, e.g. ``Suppression-A-v1``): :data:`TASK_GOALS`' entry
     of its family, else the upper bound at most ``bound`` x tuned SDRE's cost."""
-    return TASK_GOALS.get(task.rsplit("-v", 1)[0], Goal(bound))
+    return TASK_GOALS.get(task_family(task), Goal(bound))
 
 
 def goals(rows, n_boot: int = 2000, bound: float = GOAL_RATIO, untrained=()) -> list[dict]:

@@ -41,6 +41,11 @@ def task_name(env_id: str) -> str:
     return env_id.split("/")[-1]
 
 
+def task_family(task: str) -> str:
+    """``Suppression-A-v1`` (or its ID) -> ``Suppression-A``: the task without its version."""
+    return task_name(task).rsplit("-v", 1)[0]
+
+
 def _task(env):
     return getattr(env.unwrapped, "task", None)
 

@@ -24,6 +24,8 @@ from agents.benchmark import report as bench_report
 from agents.benchmark.config import MPC, OPTIMAL, REPORT_ORDER
 from agents.benchmark.store import ROUTE_NAMES, read_rows
 from agents.evaluation import seeds as seed_ranges
+from agents.evaluation.envs import task_family
+from agents.rl.hyperparams import guidance_of
 
 PAGE = "benchmark.md"
 PROFILE_PNG = "docs/figures/benchmark_profile.png"
@@ -378,7 +380,7 @@ def goals_table(goals: list[dict], searches: dict) -> str:
         ratio = f"{p:.3g}" if math.isnan(lo) else f"{p:.3g} [{lo:.3g}, {hi:.3g}]"
         found = "; ".join(f"{lab} ({n}, {h:.2f})" for lab, n, h, _ in searches.get(g["task"], []))
         left = "".join(f"; not counted: {_NAMES.get(a, a)}, every run ships its policy at "
-                       "step 0" + _STEP0.get(a.split("_", 1)[-1], "") for a in g["untrained"])
+                       "step 0" + _STEP0.get(guidance_of(a), "") for a in g["untrained"])
         lines.append(f"| {g['task']} | {_NAMES.get(b['algo'], b['algo'])} ({b['runs']}){left} | {ratio} | "
                      f"{b['success']:.0%} ({g['sdre_success']:.0%}) | {g['goal'].describe()} | "
                      f"{'yes' if g['met'] else '**no**'} | {found or 'none'} |")
@@ -566,9 +568,9 @@ def same_family_mpc_times(tasks, other_csv: Path) -> dict:
     <- FullOrbit-A-v0, the same dynamics), each with ``"from"``: the task measured."""
     times = bench_report.mpc_episode_times(read_rows(other_csv),
                                            _load_json(other_csv.parent / "mpc_tuning.json"))
-    family = {t.rsplit("-v", 1)[0]: (t, v) for t, v in times.items()}
+    family = {task_family(t): (t, v) for t, v in times.items()}
     return {t: {**family[f][1], "from": family[f][0]} for t in tasks
-            if (f := t.rsplit("-v", 1)[0]) in family and family[f][0] != t}
+            if (f := task_family(t)) in family and family[f][0] != t}
 
 
 def _searches(root) -> dict:
