@@ -53,7 +53,10 @@ def build_parser():
     ap.add_argument("--env", default=None, help="Gymnasium ID (default tss_gym/Libration-A-v0)")
     ap.add_argument("--algo", choices=ALGOS, default=None,
                     help="default ppo; ppo_residual / sac_residual: a bounded residual on "
-                         "SDRE-alpha; ppo_bc / sac_bc: a warm start from SDRE-alpha's rollouts")
+                         "SDRE-alpha; ppo_bc / sac_bc: a warm start from SDRE-alpha's rollouts; "
+                         "ppo_shaped / sac_shaped: SDRE-alpha's value as a shaping potential; "
+                         "ppo_imitation: a residual on SDRE-alpha cloned from the trajectory "
+                         "optimum first")
     ap.add_argument("--timesteps", type=int, default=None,
                     help="total env steps (default: hyperparams.yaml n_timesteps, or the "
                          "default run's length when no argument is given)")

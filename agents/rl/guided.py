@@ -12,6 +12,10 @@
   teacher plays through the run's reward normalization (PPO's ``normalize: reward``), so the
   critic is fitted to the returns PPO goes on to learn, and those statistics start from the
   teacher's episodes. The held-out cost at step 0 is the clone's;
+- ``ppo_imitation``: a residual learner as above whose actor is first fitted to the trajectory
+  optimum's corrections to SDRE-alpha on ``bc_episodes`` of the run's own training starts
+  (:mod:`.imitation`; on a task with a success criterion, the optimum among the episodes that
+  succeed with the margin ``bc_success_fraction``); step 0 is that clone, not SDRE;
 - ``ppo_shaped`` / ``sac_shaped``: the trainer's reward plus ``gamma Phi(s') - Phi(s)`` with
   ``Phi`` minus the cost-to-go of SDRE-alpha's LQR at the reference (:mod:`.shaping`; the optimal
   policies are unchanged); the agent acts on the observations alone.
@@ -25,9 +29,9 @@ from .hyperparams import guidance_of, sdre_alpha_for
 
 
 def residual_spec(env_id: str, algo: str, hp: dict) -> ResidualSpec | None:
-    """The base a residual learner adds its output to (None for the others): SDRE at the task's
-    ``sdre_alpha`` (1/s), bounded by the entry's ``residual_scale`` (default 0.3)."""
-    if guidance_of(algo) != "residual":
+    """The base a residual (or imitation) learner adds its output to (None for the others): SDRE
+    at the task's ``sdre_alpha`` (1/s), bounded by the entry's ``residual_scale`` (default 0.3)."""
+    if guidance_of(algo) not in ("residual", "imitation"):
         return None
     return ResidualSpec(base="sdre", alpha=sdre_alpha_for(env_id),
                         scale=float(hp.get("residual_scale", DEFAULT_SCALE)))

@@ -13,10 +13,11 @@ HYPERPARAMS = Path(__file__).with_name("hyperparams.yaml")
 
 
 #: the learners a run can train: plain PPO / SAC, residuals on SDRE-alpha (``*_residual``),
-#: warm starts from SDRE-alpha's rollouts (``*_bc``) and rewards shaped by SDRE-alpha's value
-#: (``*_shaped``, :mod:`agents.rl.shaping`)
+#: warm starts from SDRE-alpha's rollouts (``*_bc``), rewards shaped by SDRE-alpha's value
+#: (``*_shaped``, :mod:`agents.rl.shaping`) and a residual on SDRE-alpha cloned from the trajectory
+#: optimum first (``ppo_imitation``, :mod:`agents.rl.imitation`)
 ALGOS = ("ppo", "sac", "ppo_residual", "sac_residual", "ppo_bc", "sac_bc", "ppo_shaped",
-         "sac_shaped")
+         "sac_shaped", "ppo_imitation")
 
 
 def base_algo(algo: str) -> str:
@@ -28,8 +29,9 @@ def base_algo(algo: str) -> str:
 
 def guidance_of(algo: str) -> str | None:
     """None (plain RL), ``'residual'`` (a bounded correction to SDRE-alpha), ``'bc'`` (behaviour
-    cloning of SDRE-alpha before RL continues) or ``'shaped'`` (the reward shaped by a potential
-    from SDRE-alpha's Riccati solution)."""
+    cloning of SDRE-alpha before RL continues), ``'shaped'`` (the reward shaped by a potential
+    from SDRE-alpha's Riccati solution) or ``'imitation'`` (a residual on SDRE-alpha whose actor
+    first clones the trajectory optimum's corrections)."""
     if algo not in ALGOS:
         raise ValueError(f"algo = {algo!r} is not one of {ALGOS}")
     return algo.partition("_")[2] or None
@@ -37,9 +39,9 @@ def guidance_of(algo: str) -> str | None:
 
 #: keys of a hyperparams.yaml entry that are not SB3 constructor arguments (the guided learners':
 #: residual_scale, warmup_steps, bc_steps, bc_epochs, bc_batch_size, bc_learning_rate,
-#: shaping_scale)
+#: shaping_scale; the imitation learner's bc_episodes and bc_success_fraction)
 GUIDED_KEYS = ("residual_scale", "warmup_steps", "bc_steps", "bc_epochs", "bc_batch_size",
-               "bc_learning_rate", "shaping_scale")
+               "bc_learning_rate", "shaping_scale", "bc_episodes", "bc_success_fraction")
 META_KEYS = ("n_envs", "n_timesteps", "normalize", "policy", "sdre_alpha", "env_kwargs",
              "checkpoint_freq", "vec", "eval_freq", "eval_episodes", "keep_best",
              "algo_class") + GUIDED_KEYS

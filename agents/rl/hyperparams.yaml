@@ -165,6 +165,17 @@ defaults:
                               # credit of a damping torque given at its step
   sac_shaped:
     shaping_scale: 1.0
+  ppo_imitation:              # a residual on SDRE-alpha (as ppo_residual) whose actor first clones
+    residual_scale: 0.3       # the trajectory optimum's corrections (agents/rl/imitation.py)
+    bc_episodes: 8            # optimum episodes on the run's own first training starts
+    bc_success_fraction: null # tasks with a success criterion: the optimum that succeeds with
+                              # this margin (last orbit's angles <= fraction x success_angle)
+    bc_epochs: 60
+    bc_batch_size: 256
+    bc_learning_rate: 1.0e-3
+    warmup_steps: 65536       # the clone frozen while the critic learns, as ppo_residual's
+    policy_kwargs:
+      log_std_init: -1.5
 
 tasks:
   Libration-A-v0:
@@ -348,6 +359,18 @@ tasks:
         episode_steps: null
     sac_bc:                   # whole episodes, as the task's sac entry trains on
       bc_steps: 3590          # one whole 3,590-step episode per copy (8 x 3,590 = 28,720)
+    ppo_imitation:            # ppo_residual's searched settings; the teacher succeeds with margin
+      n_timesteps: 1500000
+      n_steps: 64
+      batch_size: 2048
+      learning_rate: 1.411e-3
+      n_epochs: 14
+      gamma: 0.99908
+      gae_lambda: 0.97192
+      clip_range: 0.19230
+      ent_coef: 1.325e-3
+      bc_episodes: 16         # 16 x 3,590 = 57,440 demonstrated steps, ~40 s of IPOPT each
+      bc_success_fraction: 0.75
   Suppression-C-v1:
     sdre_alpha: 3.646e-6
     ppo:                      # full 3,590-step episodes: the observed clock is the time

@@ -175,6 +175,9 @@ def train(config: TrainConfig, callbacks=None, printer=print, milestones=None):
     if guidance == "bc" and state is None:
         warm = warm_start(model, venv, base_env, env_id, hp, seed)  # learning time: on the clock
         venv.seed(reset_seeds[0])  # RL starts from the run's first reset seeds, as without it
+    if guidance == "imitation" and state is None:
+        from .imitation import imitation_warm_start
+        warm = imitation_warm_start(model, base_env, hp, seed, spec)  # on the clock as well
     commit_at_start, commit_note = (((state or {}).get("git_commit_at_start"), None)
                                     if (state or {}).get("git_commit_at_start")
                                     else git_commit_or_reason())

@@ -146,3 +146,41 @@ def clone(model, data: Rollouts, gamma: float, epochs: int = 20, batch_size: int
                                         data.rewards[t], data.dones[t], [{} for _ in range(N)])
     return WarmStartReport(int(ok.size), int((~ok).sum()), (actor_losses[0], actor_losses[-1]),
                            (critic_losses[0], critic_losses[-1]))
+
+
+def clone_actor(model, obs: np.ndarray, actions: np.ndarray, epochs: int = 60,
+                batch_size: int = 256, learning_rate: float = 1e-3, seed: int = 0) -> tuple:
+    """Fit only ``model``'s actor to demonstrations: observations (M, obs_dim) and the actions
+    (M, n_act) in [-1, 1] that the agent should output there (PPO: the Gaussian mean; SAC / TQC:
+    the squashed deterministic action). The critic is left to the reinforcement learning that
+    follows (a residual learner's ``warmup_steps``). Returns the fit's (first, last) epoch loss."""
+    import torch
+    import torch.nn.functional as F
+
+    obs = np.asarray(obs, dtype=np.float32)
+    actions = np.asarray(actions, dtype=np.float32)
+    if obs.ndim != 2 or actions.ndim != 2 or len(obs) != len(actions) or not len(obs):
+        raise ValueError(f"obs {obs.shape} and actions {actions.shape} must be (M, obs_dim) and "
+                         "(M, n_act) with the same M >= 1")
+    policy = model.policy
+    device = policy.device
+    to = lambda a: torch.as_tensor(a, dtype=torch.float32, device=device)  # noqa: E731
+    on_policy = hasattr(policy, "action_net")
+    params = list(policy.parameters()) if on_policy else list(policy.actor.parameters())
+    opt = torch.optim.Adam(params, lr=learning_rate)
+    target = np.clip(actions, -1 + 1e-3, 1 - 1e-3)  # reachable by a squashed actor
+    rng = np.random.default_rng(seed)
+    losses = []
+    for _ in range(epochs):
+        total = 0.0
+        for b in _batches(len(obs), batch_size, rng):
+            o, a = to(obs[b]), to(target[b])
+            out = (policy.get_distribution(o).distribution.mean if on_policy
+                   else policy.actor(o, deterministic=True))
+            loss = F.mse_loss(out, a)
+            opt.zero_grad()
+            loss.backward()
+            opt.step()
+            total += float(loss.detach()) * len(b)
+        losses.append(total / len(obs))
+    return losses[0], losses[-1]

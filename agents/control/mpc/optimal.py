@@ -184,14 +184,18 @@ class ShootingNLP:
     the plan leaves the climber able to stop inside its limits at that deceleration, i.e. its
     stopping point ``l1_N + v_N |v_N| / (2 climber_brake)`` (``|v|`` smoothed by 1e-3 m/s) inside
     the climber bounds. None: no such constraint (the episode problem needs none: the episode ends
-    at its last node)."""
+    at its last node).
+
+    ``final_angle_bound`` ``(nodes, angle)``: the angles of the last ``nodes`` nodes bounded by
+    ``angle`` (rad) as well (``solve_optimal``'s ``success_fraction``: an episode that meets the
+    task's success criterion); None: only ``angle_bound``."""
 
     #: speed (m/s) that smooths ``|v|`` in the stopping-point constraint
     BRAKE_SPEED_SMOOTHING = 1e-3
 
     def __init__(self, task, steps: int, angle_bound, l_min: float, params=None,
                  ipopt_options: dict | None = None, alpha: float = 0.0, expand: bool = False,
-                 climber_brake: float | None = None):
+                 climber_brake: float | None = None, final_angle_bound=None):
         import casadi as ca
 
         from tss_gym.dynamics.casadi_model import CasadiModel
@@ -257,6 +261,16 @@ class ShootingNLP:
         if angle_bound is not None:
             for i in task.angle_index:
                 lo[i, 1:], hi[i, 1:] = -keep * angle_bound / self.scale[i], keep * angle_bound / self.scale[i]
+        if final_angle_bound is not None:
+            nodes, angle = int(final_angle_bound[0]), float(final_angle_bound[1])
+            if not 1 <= nodes <= N or not (np.isfinite(angle) and angle > 0):
+                raise ValueError(f"final_angle_bound = {final_angle_bound!r} must be (nodes in "
+                                 f"[1, {N}], angle in (0, inf) rad)")
+            for i in task.angle_index:
+                b = keep * angle / self.scale[i]
+                lo[i, N - nodes + 1:] = np.maximum(lo[i, N - nodes + 1:], -b)
+                hi[i, N - nodes + 1:] = np.minimum(hi[i, N - nodes + 1:], b)
+        self.final_angle_bound = final_angle_bound
         if task.climber_index is not None:
             i = task.climber_index[0]
             lo[i, 1:], hi[i, 1:] = climber_lo / self.scale[i], climber_hi / self.scale[i]
@@ -346,19 +360,46 @@ class ShootingNLP:
 _NLP_CACHE: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()
 
 
-def episode_nlp(env, steps=None, ipopt_options: dict | None = None) -> ShootingNLP:
-    """The (cached) NLP of this env's task and horizon."""
+def success_window(env, success_fraction: float | None):
+    """``(nodes, angle)`` of the success criterion scaled by ``success_fraction`` (the last
+    ``success_steps`` states' angles at most ``success_fraction * success_angle``), or None for
+    ``success_fraction`` None; a ValueError for a task without a success criterion or a
+    fraction outside (0, 1]."""
+    if success_fraction is None:
+        return None
+    f = success_fraction
+    if isinstance(f, bool) or not isinstance(f, (int, float)) or not 0.0 < f <= 1.0:
+        raise ValueError(f"success_fraction = {f!r} must be a real number in (0, 1] or None")
+    rules = env.unwrapped.rules
+    if rules.success_angle is None:
+        raise ValueError(f"success_fraction = {f!r}: {getattr(env.spec, 'id', env)} has no success "
+                         "criterion (success_angle None); use None")
+    return int(rules.success_steps), float(f) * float(rules.success_angle)
+
+
+def episode_nlp(env, steps=None, ipopt_options: dict | None = None,
+                success_fraction: float | None = None) -> ShootingNLP:
+    """The (cached) NLP of this env's task and horizon (``success_fraction``: see
+    :func:`success_window`)."""
     u = env.unwrapped
     steps = u.episode_steps if steps is None else int(steps)
     # the env's cost weight exp(2 stability_alpha t), t from the reset (Suppression's default)
     alpha = float(u.task.stability_alpha)
+    window = success_window(env, success_fraction)
     key = (steps, u.angle_bound, float(u.params.l_min), alpha,
-           tuple(sorted((ipopt_options or {}).items())))
+           tuple(sorted((ipopt_options or {}).items())), window)
     per_task = _NLP_CACHE.setdefault(u.task, {})
     if key not in per_task:
         per_task[key] = ShootingNLP(u.task, steps, u.angle_bound, u.params.l_min,
-                                    ipopt_options=ipopt_options, alpha=alpha)
+                                    ipopt_options=ipopt_options, alpha=alpha,
+                                    final_angle_bound=window)
     return per_task[key]
+
+
+def _final_angle(task, states, nodes: int) -> float:
+    """The largest |angle| (rad) of the last ``nodes`` states of a replay."""
+    S = np.asarray(states, dtype=float)[-nodes:]
+    return float(np.max(np.abs(S[:, list(task.angle_index)])))
 
 
 def _padded(states, actions, steps):
@@ -373,13 +414,19 @@ def _padded(states, actions, steps):
 
 
 def solve_optimal(env, seed=None, state=None, target=None, policies=None, use_ppo: bool = True,
-                  ipopt_options: dict | None = None) -> OptimalResult:
+                  ipopt_options: dict | None = None,
+                  success_fraction: float | None = None) -> OptimalResult:
     """The optimum of one episode of ``env`` (see the module docstring).
 
     The start: ``env.reset(seed=seed)`` (the evaluation's held-out start for ``seed``), or the
     exact ``state`` (SI, the env's state vector) and climber ``target`` (m) when given.
     ``policies``: extra ``(label, policy)`` warm-start candidates (SB3 ``predict``).
     ``ipopt_options``: overrides of ``IPOPT_OPTIONS`` for this solve (e.g. ``max_iter``).
+    ``success_fraction`` (in (0, 1], tasks with a success criterion): the optimum among the
+    episodes that succeed with that margin, the last orbit's angles at most ``success_fraction *
+    success_angle`` (the env's own optimum may trade the success criterion for cost); rollouts
+    outside that window seed the NLP only when none is inside it, and a result outside it is a
+    fallback (``status`` says so).
     """
     u = env.unwrapped
     if state is None:
@@ -405,8 +452,14 @@ def solve_optimal(env, seed=None, state=None, target=None, policies=None, use_pp
     runs = {}
     for label, pol in cands:
         runs[label] = replay(env, x0, target, policy=pol)
-    best = min(runs, key=lambda lab: runs[lab][0])
-    nlp = episode_nlp(env, ipopt_options=ipopt_options)
+    window = success_window(env, success_fraction)
+
+    def inside(run) -> bool:  # the rollout meets the success window (always, without one)
+        return window is None or (not run[3] and _final_angle(u.task, run[2], window[0])
+                                  <= window[1])
+    pool = [lab for lab in runs if inside(runs[lab])] or list(runs)
+    best = min(pool, key=lambda lab: runs[lab][0])
+    nlp = episode_nlp(env, ipopt_options=ipopt_options, success_fraction=success_fraction)
     build = nlp.build_time
     nlp.build_time = 0.0  # reported once
     gs, ga = _padded(runs[best][2], runs[best][1], steps)
@@ -421,11 +474,15 @@ def solve_optimal(env, seed=None, state=None, target=None, policies=None, use_pp
     cost, acts, states, term, clipped = replay_tracking(env, x0, target, Xp, U,
                                                         tracking_gains(A, B), nlp.scale)
     ok = success or rstatus == "Solved_To_Acceptable_Level"
-    if ok and not term and cost < runs[best][0]:
+    met = inside((None, None, states, term))
+    better = cost < runs[best][0] or not inside(runs[best])
+    if ok and not term and met and better:
         status, fallback = ("optimal" if rstatus == "Solve_Succeeded" else "acceptable"), False
     else:
         why = ("IPOPT " + rstatus) if not ok else (
-            "the optimised actions end the episode early" if term else "IPOPT's result is not better")
+            "the optimised actions end the episode early" if term else
+            "the optimised actions leave the success window" if not met else
+            "IPOPT's result is not better")
         status, fallback = f"warm start kept: {why}", True
         cost, acts, states, term = runs[best]
     return OptimalResult(cost=float(cost), actions=np.asarray(acts), states=np.asarray(states),
