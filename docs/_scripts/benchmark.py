@@ -139,7 +139,8 @@ _NAMES = {"zero": "zero torque", "pd": "PD", "pd_tuned": "tuned PD", "sdre": "SD
           "mpc": "MPC", "ppo": "PPO", "sac": "SAC", "optimal": "optimum",
           "ppo_residual": "PPO residual on SDRE", "sac_residual": "SAC residual on SDRE",
           "ppo_bc": "PPO from SDRE's clone", "sac_bc": "SAC from SDRE's clone",
-          "ppo_shaped": "PPO on SDRE-shaped reward", "sac_shaped": "SAC on SDRE-shaped reward"}
+          "ppo_shaped": "PPO on SDRE-shaped reward", "sac_shaped": "SAC on SDRE-shaped reward",
+          "ppo_imitation": "PPO residual from the optimum's clone"}
 
 
 def log_ratio_table(rows) -> str:
@@ -553,10 +554,13 @@ def write_docs(rep: dict, tuning: dict | None, command: str, root=None,
 
 def untrained_learners(sweep_dir: Path) -> set:
     """{(task, algo)} of the compact sweep whose every run ships the policy it started from
-    (``keep_best`` selected step 0)."""
+    (``keep_best`` selected step 0) when that policy is SDRE-alpha or its clone; an imitation
+    learner's step 0 is its fit to the optimum's demonstrations, a learned policy (counted)."""
     steps: dict = {}
     for rj in Path(sweep_dir).glob("runs/*/run.json"):
         r = json.loads(rj.read_text())
+        if guidance_of(r["algo"]) == "imitation":
+            continue
         steps.setdefault((r["env_id"].split("/")[-1], r["algo"]), []).append(
             (r.get("selected") or {}).get("steps"))
     return {k for k, v in steps.items() if all(s == 0 for s in v)}

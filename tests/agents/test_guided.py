@@ -19,7 +19,7 @@ from tests._interrupt import Interrupt, InterruptAt  # noqa: E402
 
 import tss_gym  # noqa: F401,E402
 from agents import SDREPolicy  # noqa: E402
-from agents.control.residual import ResidualPolicy  # noqa: E402
+from agents.control.residual import ResidualPolicy, combine  # noqa: E402
 from agents.evaluation import seeds  # noqa: E402
 from agents.evaluation.heldout import heldout_costs  # noqa: E402
 from agents.evaluation.loading import load_agent  # noqa: E402
@@ -73,9 +73,9 @@ def _sdre_cost(n):
 
 # --------------------------------------------------------------------------- the algorithms
 def test_guided_names_resolve_to_their_base_and_its_task_settings():
-    assert [base_algo(a) for a in ALGOS] == ["ppo", "sac"] * 4
+    assert [base_algo(a) for a in ALGOS] == ["ppo", "sac"] * 4 + ["ppo"]
     assert [guidance_of(a) for a in ALGOS] == [None, None, "residual", "residual", "bc", "bc",
-                                               "shaped", "shaped"]
+                                               "shaped", "shaped", "imitation"]
     table = load_hyperparams_file()
     for algo in ALGOS[2:]:
         assert algo in table["defaults"], algo  # each has its documented defaults block
@@ -190,6 +190,40 @@ def test_warm_started_runs_record_their_teacher(tmp_path, algo):
         model.load_replay_buffer(read_checkpoint(out)["replay_buffer"])
         # the teacher's transitions, then the run's own (vector steps of 2 copies)
         assert model.replay_buffer.size() == 60 + 256 // 2
+
+
+def test_an_imitation_run_starts_from_the_optimum_s_clone(tmp_path):
+    """ppo_imitation: the trajectory optimum on the run's own first training starts, its
+    corrections to SDRE-alpha cloned into the residual's actor: the shipped policy (frozen by the
+    warm-up) is closer to the optimum's actions than SDRE on those starts, and it is not SDRE."""
+    pytest.importorskip("casadi")
+    from agents.rl.imitation import demonstration
+    # a bound of 1 reaches the optimum's actions (SDRE's differ from them by up to 1 here)
+    hp = {**SMALL["ppo"], "warmup_steps": 512, "bc_episodes": 2, "bc_epochs": 1000,
+          "bc_batch_size": 50, "residual_scale": 1.0}
+    model, info = train(ENV, "ppo_imitation", 256, seed=3, out_dir=tmp_path / "run",
+                        env_kwargs=SHORT, hyperparams=hp, checkpoint_freq=0, eval_freq=256,
+                        eval_episodes=3)
+    ws = info["warm_start"]
+    block = 3 * seeds.RUN_BLOCK
+    assert ws["teacher"] == {"base": "optimal", "success_fraction": None, "episodes": 2,
+                             "reset_seeds": [block, block + 1]}
+    assert ws["env_steps"] == 2 * 50 and ws["teacher_fallbacks"] == 0
+    for ep in ws["episodes"]:  # the optimum is never worse than the residual's base
+        assert ep["cost"] < ep["sdre_alpha_cost"]
+    assert info["residual"] == {"base": "sdre", "alpha": 0.0, "scale": 1.0}
+    assert info["curve"][0]["cost"] != pytest.approx(_sdre_cost(3).mean(), rel=1e-6)
+    assert info["curve"][-1]["cost"] == info["curve"][0]["cost"]  # the actor stayed frozen
+    policy = load_agent(tmp_path / "run" / info["model"], gym.make(ENV, **SHORT))
+    assert isinstance(policy, ResidualPolicy)
+    env = gym.make(ENV, **SHORT)
+    for s in (block, block + 1):
+        obs, optimum, base, _, _ = demonstration(env, s, None, 0.0)
+        clone = policy.predict(obs)[0]
+        # the closest a bounded residual gets: its target clipped to [-1, 1]
+        floor = np.abs(combine(base, optimum - base, 1.0) - optimum).mean()
+        gap = np.abs(clone - optimum).mean() - floor
+        assert gap < 0.25 * (np.abs(base - optimum).mean() - floor), (s, gap, floor)
 
 
 def test_a_warm_start_that_ends_no_episode_is_an_error(tmp_path):

@@ -2,7 +2,8 @@
 (replaying the actions from the same reset gives it to 1e-6 relative), it equals the NLP's objective
 (the NLP is the env's problem), it is never worse than the rollouts that seed it (SDRE, zero), and
 it keeps inside the bounds (no early end, no penalty), on both formulations, the free orbit and a
-weighted cost (Suppression's exp(2 stability_alpha t)). Short episodes keep the file fast."""
+weighted cost (Suppression's exp(2 stability_alpha t)); with ``success_fraction`` it keeps the last
+orbit inside the success window. Short episodes keep the file fast."""
 import gymnasium as gym
 import numpy as np
 import pytest
@@ -10,7 +11,9 @@ import pytest
 pytest.importorskip("casadi", reason="casadi is not installed (extra 'control')")
 
 import tss_gym  # noqa: E402,F401
-from agents.control.mpc.optimal import replay, solve_optimal  # noqa: E402
+from agents.control.baselines import ZeroPolicy  # noqa: E402
+from agents.control.mpc.optimal import replay, solve_optimal, success_window  # noqa: E402
+from agents.control.sdre.policy import SDREPolicy  # noqa: E402
 
 TEST_START = 1_100_000_000  # agents.evaluation.seeds.TEST.start
 # (id, episode_steps, seeds, env kwargs); Suppression's weight at 2e-4 1/s grows by
@@ -84,3 +87,44 @@ def test_a_failed_solve_keeps_the_best_rollout():
     assert r.fallback and r.status.startswith("warm start kept")
     assert r.cost == min(r.candidates.values())
     assert r.cost == pytest.approx(replay(env, r.states[0], r.target, actions=r.actions)[0], rel=1e-12)
+
+
+def _last_orbit_angle(env, states):
+    """The success rule's angle, recomputed from a replay: the largest |theta| (rad) over the
+    states after the last ``success_steps`` steps."""
+    u = env.unwrapped
+    return float(np.abs(np.asarray(states)[-u.rules.success_steps:][:, list(u.task.angle_index)]).max())
+
+
+def test_the_success_window_bounds_the_last_orbit():
+    """Two orbits of Suppression from a small start (seed 4): the env's own optimum ends above
+    half the success angle, the optimum with ``success_fraction=0.5`` ends inside it, costs
+    more (a constraint added), and its replay succeeds by the env's own rule."""
+    env = gym.make("tss_gym/Suppression-A-v1", episode_steps=718, init_angle=0.005)
+    bound = 0.5 * env.unwrapped.rules.success_angle
+    free = solve_optimal(env, seed=4, use_ppo=False)
+    held = solve_optimal(env, seed=4, use_ppo=False, success_fraction=0.5)
+    assert not free.fallback and _last_orbit_angle(env, free.states) > bound
+    assert not held.fallback, held.status
+    assert _last_orbit_angle(env, held.states) <= bound
+    assert held.cost > free.cost
+    # no rollout met the window, so the result is accepted above the best rollout's cost
+    assert all(_last_orbit_angle(env, replay(env, held.states[0], None, policy=p)[2]) > bound
+               for p in (SDREPolicy(env), ZeroPolicy(env)))
+    obs, info = env.reset(options={"state": held.states[0]})
+    for a in held.actions:
+        obs, _, term, trunc, info = env.step(a)
+    assert trunc and not term and info["success"]
+
+
+def test_a_success_fraction_is_checked():
+    sup = gym.make("tss_gym/Suppression-A-v1")
+    for bad in (0, 1.5, -0.1, True, "0.5", float("nan")):
+        with pytest.raises(ValueError, match=r"success_fraction = .* must be a real number in \(0, 1\]"):
+            success_window(sup, bad)
+    assert success_window(sup, None) is None
+    nodes, angle = success_window(sup, 0.5)
+    assert nodes == sup.unwrapped.rules.success_steps and angle == 0.5 * sup.unwrapped.rules.success_angle
+    with pytest.raises(ValueError, match="success_fraction = 0.5: tss_gym/Libration-A-v0 has no success"):
+        solve_optimal(gym.make("tss_gym/Libration-A-v0", episode_steps=30), seed=0, use_ppo=False,
+                      success_fraction=0.5)

@@ -45,6 +45,9 @@ from ..sdre.policy import SDREPolicy
 
 #: relative margin inside the angle and climber bounds (replay by other arithmetic stays inside)
 BOUND_MARGIN = 1e-6
+#: relative margin inside a success window's angle bound: that bound is small (tenths of a
+#: degree), where IPOPT's bound relaxation (1e-8 in scaled units) exceeds BOUND_MARGIN
+WINDOW_MARGIN = 1e-4
 IPOPT_OPTIONS = {"tol": 1e-9, "acceptable_tol": 1e-6, "max_iter": 500, "print_level": 0, "sb": "yes",
                  "mu_strategy": "adaptive"}
 
@@ -267,7 +270,7 @@ class ShootingNLP:
                 raise ValueError(f"final_angle_bound = {final_angle_bound!r} must be (nodes in "
                                  f"[1, {N}], angle in (0, inf) rad)")
             for i in task.angle_index:
-                b = keep * angle / self.scale[i]
+                b = (1.0 - WINDOW_MARGIN) * angle / self.scale[i]
                 lo[i, N - nodes + 1:] = np.maximum(lo[i, N - nodes + 1:], -b)
                 hi[i, N - nodes + 1:] = np.minimum(hi[i, N - nodes + 1:], b)
         self.final_angle_bound = final_angle_bound
@@ -429,6 +432,7 @@ def solve_optimal(env, seed=None, state=None, target=None, policies=None, use_pp
     fallback (``status`` says so).
     """
     u = env.unwrapped
+    window = success_window(env, success_fraction)  # checked before any rollout
     if state is None:
         _, info = env.reset(seed=seed)
         x0 = np.array(info["state"], dtype=float)
@@ -452,7 +456,6 @@ def solve_optimal(env, seed=None, state=None, target=None, policies=None, use_pp
     runs = {}
     for label, pol in cands:
         runs[label] = replay(env, x0, target, policy=pol)
-    window = success_window(env, success_fraction)
 
     def inside(run) -> bool:  # the rollout meets the success window (always, without one)
         return window is None or (not run[3] and _final_angle(u.task, run[2], window[0])
