@@ -359,7 +359,14 @@ tasks:
         episode_steps: null
     sac_bc:                   # whole episodes, as the task's sac entry trains on
       bc_steps: 3590          # one whole 3,590-step episode per copy (8 x 3,590 = 28,720)
-    ppo_imitation:            # ppo_residual's searched settings; the teacher succeeds with margin
+    ppo_imitation:            # ppo_residual's searched settings (not searched for this learner);
+      # the teacher: `python train.py --env tss_gym/Suppression-A-v1 --algo ppo_imitation
+      # --timesteps 8192 --seed 900 --eval-freq 8192 --hyperparams bc_episodes=8`: the clone's
+      # validation cost 295.9 at step 0 against SDRE-alpha's 299.2 on the 20 validation starts
+      # (its 8 teacher episodes 4.6% below SDRE-alpha on their starts, 316 core-s of IPOPT).
+      # The benchmark's 5 seeds with 16 teacher episodes: validation 289.9 / 292.1 / 291.9 /
+      # 289.4 / 295.2 at step 0, each run's lowest point (after it, PPO raised every curve:
+      # lowest 291.5-307.1, last 307-360); 621-789 core-s of IPOPT per run
       n_timesteps: 1500000
       n_steps: 64
       batch_size: 2048

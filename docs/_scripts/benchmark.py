@@ -140,7 +140,7 @@ _NAMES = {"zero": "zero torque", "pd": "PD", "pd_tuned": "tuned PD", "sdre": "SD
           "ppo_residual": "PPO residual on SDRE", "sac_residual": "SAC residual on SDRE",
           "ppo_bc": "PPO from SDRE's clone", "sac_bc": "SAC from SDRE's clone",
           "ppo_shaped": "PPO on SDRE-shaped reward", "sac_shaped": "SAC on SDRE-shaped reward",
-          "ppo_imitation": "PPO residual from the optimum's clone"}
+          "ppo_imitation": "PPO imitating the optimum"}
 
 
 def log_ratio_table(rows) -> str:
@@ -374,7 +374,7 @@ def goals_table(goals: list[dict], searches: dict) -> str:
     for g in goals:
         b = g["best"]
         if b is None:
-            lines.append(f"| {g['task']} | - | - | - ({g['sdre_success']:.0%}) | "
+            lines.append(f"| {g['task']} | - | - | - ({g['sdre_success']:.1%}) | "
                          f"{g['goal'].describe()} | no | - |")
             continue
         p, lo, hi = b["ratio"]
@@ -383,7 +383,7 @@ def goals_table(goals: list[dict], searches: dict) -> str:
         left = "".join(f"; not counted: {_NAMES.get(a, a)}, every run ships its policy at "
                        "step 0" + _STEP0.get(guidance_of(a), "") for a in g["untrained"])
         lines.append(f"| {g['task']} | {_NAMES.get(b['algo'], b['algo'])} ({b['runs']}){left} | {ratio} | "
-                     f"{b['success']:.0%} ({g['sdre_success']:.0%}) | {g['goal'].describe()} | "
+                     f"{b['success']:.1%} ({g['sdre_success']:.1%}) | {g['goal'].describe()} | "
                      f"{'yes' if g['met'] else '**no**'} | {found or 'none'} |")
     met = sum(g["met"] for g in goals)
     return "\n".join(lines) + (
