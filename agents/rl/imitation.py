@@ -22,13 +22,7 @@ import time
 import numpy as np
 
 from ..evaluation.seeds import RUN_BLOCK, check_training_block
-
-
-def _positive_int(hp: dict, key: str, default: int) -> int:
-    n = hp.get(key, default)
-    if isinstance(n, bool) or not isinstance(n, int) or n < 1:
-        raise ValueError(f"{key} = {n!r} must be an integer in [1, inf)")
-    return n
+from .guided import _positive_int
 
 
 def demonstration(env, seed: int, success_fraction, alpha: float):
@@ -56,6 +50,7 @@ def imitation_warm_start(model, base_env, hp: dict, seed: int, spec) -> dict:
     """Clone the optimum's corrections to SDRE-alpha into ``model``'s actor (see the module doc);
     returns the record (teacher, its episodes' costs against SDRE-alpha's, solve times,
     fallbacks, clipped targets, the fit's first and last losses)."""
+    from ..control.mpc.optimal import success_window
     from .warm_start import clone_actor
 
     episodes = _positive_int(hp, "bc_episodes", 8)
@@ -63,6 +58,10 @@ def imitation_warm_start(model, base_env, hp: dict, seed: int, spec) -> dict:
     batch = _positive_int(hp, "bc_batch_size", 256)
     lr = float(hp.get("bc_learning_rate", 1e-3))
     fraction = hp.get("bc_success_fraction")
+    try:  # before any solve: the yaml key the user set is named
+        success_window(base_env, fraction)
+    except ValueError as err:
+        raise ValueError(f"bc_success_fraction: {err}") from None
     check_training_block(seed, episodes)  # the run's own starts, no other run's
     seeds = [int(seed) * RUN_BLOCK + i for i in range(episodes)]
     obs, targets, per_episode = [], [], []

@@ -217,6 +217,12 @@ def test_an_imitation_run_starts_from_the_optimum_s_clone(tmp_path):
     policy = load_agent(tmp_path / "run" / info["model"], gym.make(ENV, **SHORT))
     assert isinstance(policy, ResidualPolicy)
     env = gym.make(ENV, **SHORT)
+    for key, value, message in (("bc_episodes", 0, r"bc_episodes = 0 must be an integer in \[1, inf\)"),
+                                ("bc_success_fraction", 0.5, "bc_success_fraction: success_fraction "
+                                 "= 0.5: tss_gym/Libration-A-v0 has no success criterion")):
+        with pytest.raises(ValueError, match=message):
+            train(ENV, "ppo_imitation", 256, seed=3, out_dir=tmp_path / key, env_kwargs=SHORT,
+                  hyperparams={**hp, key: value}, checkpoint_freq=0, eval_freq=0)
     for s in (block, block + 1):
         obs, optimum, base, _, _ = demonstration(env, s, None, 0.0)
         clone = policy.predict(obs)[0]
