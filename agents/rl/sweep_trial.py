@@ -11,7 +11,8 @@ Files of a trial, beside the run's own (``run.json``, ``checkpoints/``, the agen
   checkpoint's step count), reports them again and measures only the later ones;
   a milestone its checkpoint or finished run has already passed unmeasured is listed in
   ``missing_milestones``, never filled with a later policy's cost.
-- ``validation.json``: the finished run's validation cost.
+- ``validation.json``: the finished run's validation cost, its per-episode costs and, on a task
+  with a success criterion, each episode's success (``validation_success``: their rate).
 
 Budget: ``cpu_s`` is the trial's CPU core-seconds, the process CPU time (``time.process_time``)
 of training (the run's ``cpu_s``, over every invocation up to its last checkpoint), of the
@@ -28,7 +29,7 @@ from pathlib import Path
 
 from ..control.residual import ResidualSpec
 from ..evaluation import seeds as seed_ranges
-from ..evaluation.heldout import heldout_costs
+from ..evaluation.heldout import heldout_costs, heldout_episodes
 from ..evaluation.loading import algo_class
 from ..evaluation.seeds import DEFAULT_VALIDATION_EPISODES
 from .checkpoints import read_checkpoint
@@ -171,8 +172,9 @@ def run_trial(config: dict, report=None) -> dict:
                                                                    device="cpu")
     residual = ResidualSpec.from_dict(info["residual"]) if info.get("residual") else None
     cpu0 = time.process_time()
-    costs = heldout_costs(model, env_id, n_val, first_seed, config.get("env_kwargs"),
-                          residual=residual)
+    scored = heldout_episodes(model, env_id, n_val, first_seed, config.get("env_kwargs"),
+                              residual=residual)
+    costs, success = scored["costs"], scored["success"]
     validation_cpu_s = time.process_time() - cpu0
     metrics = {"validation_cost": float(costs.mean()), "validation_episodes": n_val,
                "num_timesteps": int(info["num_timesteps"]), "wall_s": float(info.get("wall_s", 0)),
@@ -181,7 +183,11 @@ def run_trial(config: dict, report=None) -> dict:
                "eval_cpu_s": float(info.get("eval_cpu_s", 0.0)),
                "validation_cpu_s": round(validation_cpu_s, 3), "milestone": timesteps,
                "finished": True, "run_dir": str(run), "reused": reused, "nice": nice}
+    if success is not None:  # the task's success criterion on the same starts
+        metrics["validation_success"] = float(success.mean())
     _write_json(run / "validation.json", {**metrics, "costs": costs.tolist(),
+                                          "success": None if success is None
+                                          else [int(v) for v in success],
                                           "first_seed": first_seed})
     k = int(config.get("trial_seeds") or 1)
     if k > 1:  # the trial's other seeds, each its own (resumable) run, scored the same way

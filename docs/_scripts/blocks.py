@@ -49,6 +49,7 @@ BLOCKS = {
     "robustness": ("robustness.md", "python docs/_scripts/robustness.py"),
     "tuning": ("tuning.md", "python docs/_scripts/tuning.py"),
     "tuning-budget": ("tuning.md", "python docs/_scripts/tuning.py"),
+    "imitation-margin": ("tuning.md", "python docs/_scripts/tuning.py"),
     "residual-probes": ("tuning.md", "python docs/_scripts/residual_probes.py"),
 }
 

@@ -183,6 +183,7 @@ def test_a_killed_search_resumes_without_retraining_and_exports(tmp_path):
             assert 0.98 <= hp["gamma"] <= 0.9999
             val = json.loads((Path(t["run_dir"]) / "validation.json").read_text())
             assert val["first_seed"] == seeds.VALIDATION.start and len(val["costs"]) == 2
+            assert val["success"] is None and "validation_success" not in val  # no criterion
             assert t["milestones"][-1]["validation_cost"] == t["validation_cost"]
     _export_and_render(out, tmp_path, trials)
 

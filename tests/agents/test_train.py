@@ -220,6 +220,43 @@ def test_batched_heldout_costs_equal_the_evaluation_episodes():
         heldout_costs(model, ENV, 0)
 
 
+def test_heldout_success_is_each_episodes_own_criterion():
+    """The batched held-out scoring reports each episode's success as the single env's last
+    info["success"]: a policy that plays SDRE-alpha on even copies and zero torque on odd ones
+    succeeds on the even ones only (Suppression-C-v1, full episodes); no criterion: None."""
+    import gymnasium as gym
+    from agents import SDREPolicy
+    from agents.evaluation.heldout import heldout_episodes
+    env_id, alpha = "tss_gym/Suppression-C-v1", 3.64605e-6  # the alpha tuned on validation
+
+    class EvenSDRE:
+        def __init__(self, env):
+            self.sdre = SDREPolicy(env, alpha=alpha)
+
+        def predict(self, obs, deterministic=True):
+            a = np.stack([self.sdre.predict(o)[0] for o in np.atleast_2d(obs)])
+            a[1::2] = 0.0
+            return a, None
+
+    env = gym.make(env_id)
+    policy = EvenSDRE(env)
+    got = heldout_episodes(policy, env_id, 4, seed=10_000)
+    single = []
+    for i in range(4):
+        obs, _ = env.reset(seed=10_000 + i)
+        done = False
+        while not done:
+            a = policy.predict(obs)[0][0] if i % 2 == 0 else np.zeros(env.action_space.shape,
+                                                                       np.float32)
+            obs, _, terminated, truncated, info = env.step(a)
+            done = terminated or truncated
+        single.append(bool(info["success"]))
+    assert got["success"].tolist() == single
+    assert any(single) and not all(single)  # both outcomes occur: not a constant
+    lib = SDREPolicy(make_env(ENV, SHORT))
+    assert heldout_episodes(lib, ENV, 2, seed=10_000, env_kwargs=SHORT)["success"] is None
+
+
 def test_periodic_evaluation_curve_in_run_json(tmp_path):
     lines = []
     model, info = train(ENV, "ppo", 2048, seed=6, out_dir=tmp_path, env_kwargs=SHORT,
