@@ -434,6 +434,24 @@ tasks:
         episode_steps: null
     sac_bc:                   # whole episodes, as the task's sac entry trains on
       bc_steps: 3590          # one whole 3,590-step episode per copy (8 x 3,590 = 28,720)
+    ppo_imitation:            # Suppression-A-v1's entry (ppo_residual's settings searched there;
+      # not searched on this task). The probe `python -m agents.sweep --env
+      # tss_gym/Suppression-C-v1 --algo ppo_imitation --seeds 900 --timesteps 8192 --hyperparams
+      # bc_episodes=8`: its 8 teacher episodes 1.3% below SDRE-alpha on their starts (46.01
+      # against 46.62; 372 core-s of IPOPT, no fallback), the clone's validation cost 59.62
+      # against SDRE-alpha's 58.69 on the 20 validation starts, success 20 of 20 (SDRE-alpha
+      # 20): the clone's error exceeds the optimum's margin here, so no benchmark rows
+      n_timesteps: 1500000
+      n_steps: 64
+      batch_size: 2048
+      learning_rate: 1.411e-3
+      n_epochs: 14
+      gamma: 0.99908
+      gae_lambda: 0.97192
+      clip_range: 0.19230
+      ent_coef: 1.325e-3
+      bc_episodes: 16
+      bc_success_fraction: 0.75
   ClimberTransfer-A-v1:         # the -v0 task with the climber checked at every RK4 stage: -v0's entry
     sdre_alpha: 0.0
     ppo:                      # the Optuna search's choice (docs/tuning.md, docs/data/tuning/
