@@ -35,6 +35,7 @@ BLOCKS = {
     "optimal-solves": ("optimal.md", "python docs/_scripts/optimal.py"),
     "optimal-mpc-free-orbit": ("optimal.md", "python docs/_scripts/optimal.py"),
     "optimal-success": ("optimal.md", "python docs/_scripts/optimal.py"),
+    "optimal-precision": ("optimal.md", "python docs/_scripts/optimal.py"),
     "mpc-speed": ("optimal.md", "python docs/_scripts/mpc_speed.py"),
     "benchmark-tasks": ("benchmark.md", "python docs/_scripts/benchmark.py"),
     "benchmark-same-episodes": ("benchmark.md", "python docs/_scripts/benchmark.py"),

@@ -54,6 +54,35 @@ def test_optimum_beats_sdre_and_replays(solved, env_id):
         assert abs(r.nlp_cost - r.cost) <= 1e-6 * r.cost
 
 
+@pytest.mark.parametrize("env_id", [c[0] for c in CASES])
+def test_the_tracking_law_is_the_returned_episode_and_rejects_a_disturbance(solved, env_id):
+    """``result.tracking`` acts as the returned episode did (its action at each returned state is
+    the returned action; played in float32 it keeps the cost to 1e-6), and it is feedback: from a
+    start moved off the plan its states end nearer the plan than the open-loop actions' do."""
+    from agents.control.mpc.optimal import replay_tracking
+    env, results = solved[env_id]
+    r = results[0]
+    law = r.tracking
+    assert law is not None and law.gains.shape == (len(r.actions), r.actions.shape[1],
+                                                   r.states.shape[1])
+    for k in range(len(r.actions)):
+        np.testing.assert_array_equal(law.action(k, r.states[k]), r.actions[k])
+    cost32, acts32, _, term32, _ = replay_tracking(env, r.states[0], r.target, law,
+                                                   dtype=np.float32)
+    assert not term32 and abs(cost32 - r.cost) <= 1e-6 * r.cost
+    assert np.all(acts32 == acts32.astype(np.float32))  # the actions stepped were float32
+    with pytest.raises(ValueError, match="outside the plan's steps"):
+        law.action(len(r.actions), r.states[-1])
+    # a start off the plan: 1% of each rate's scale added to every rate (q first, then q_dot)
+    x0 = np.array(r.states[0], dtype=float)
+    n_half = len(x0) // 2
+    x0[n_half:] += 1e-2 * law.scale[n_half:]
+    _, _, open_states, _ = replay(env, x0, r.target, actions=r.actions)
+    _, _, fb_states, _, _ = replay_tracking(env, x0, r.target, law)
+    off = lambda s: np.abs((s[-1] - law.plan_states[-1]) / law.scale).max()  # noqa: E731
+    assert off(fb_states) < off(open_states)
+
+
 def test_weighted_cost_is_the_envs():
     """The episode NLP weights its cost as the env does: the per-node weights are the env's
     ``cost_weight`` at the node times (t from the reset)."""

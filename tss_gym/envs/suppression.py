@@ -47,8 +47,9 @@ class SuppressionEnv(TSSEnv):
     As LibrationEnv, with each step's cost terms weighted by ``w(t) = exp(2 stability_alpha t)``
     (trapezoid: ``-(omega0 dt) (w(t0) c(t0) + w(t1) c(t1)) / 2``; the early-end penalty is the same
     trapezoid of ``c_bound`` over the steps left): the episode's cost is the discretized
-    ``int e^{2 alpha t} (e'Qe + a'Ra) d tau``, for which SDRE with a prescribed degree of stability
-    ``alpha`` is the locally optimal feedback. Default ``stability_alpha = 0.05 omega0``
+    ``int e^{2 alpha t} (e'Qe + a'Ra) d tau``, whose frozen state-dependent linear-quadratic
+    problem SDRE with a prescribed degree of stability ``alpha`` solves at each state (optimal for
+    the linearisation at the target only). Default ``stability_alpha = 0.05 omega0``
     (3.6e-6 1/s): the smallest of the paper's alphas, at which SDRE settles within the ten
     orbits; the weight grows by ``e^(2 pi) ~ 535`` over the episode, so libration left at the end
     costs far more than at the start, while the first orbits still count (at 0.2 omega0 the weight

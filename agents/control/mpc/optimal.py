@@ -1,4 +1,4 @@
-"""The best achievable cost of one episode: trajectory optimisation of the env's own problem.
+"""The optimum of one episode: trajectory optimisation of the env's own problem (a local optimum).
 
 ``solve_optimal(env, seed=None, state=None, target=None)`` solves, by direct multiple shooting with
 IPOPT (CasADi), exactly the discrete problem the environment scores:
@@ -15,10 +15,10 @@ equations are the generated CasADi twin of the env's model (``tss_gym.dynamics.c
 Decision variables are the states in scaled units ``x / scale`` and the actions; the defects are
 scaled the same way.
 
-What the number is. An open-loop optimum with perfect knowledge of the start and the model: on that
-start no feedback policy (SDRE, MPC, a learned agent) can do better, up to local optimality (IPOPT
-finds a local minimum of a nonconvex problem; the result is never worse than the rollouts that seed
-it, see below). The bounds are constraints with a relative margin ``BOUND_MARGIN``, so the optimum
+What the number is. An open-loop optimum with perfect knowledge of the start and the model, and a
+local one: IPOPT finds a local minimum of a nonconvex problem, so it is a reference, not a bound (a
+feedback policy, SDRE, MPC or a learned agent, may cost less on a start); it is never worse than
+the rollouts that seed it (see below). The bounds are constraints with a relative margin ``BOUND_MARGIN``, so the optimum
 never ends early and pays no penalty.
 
 Warm start and guarantee. The NLP starts from the best rollout at hand on the same start: the SDRE
@@ -28,6 +28,12 @@ exists and stable-baselines3 is installed, zero action, and any ``policies`` giv
 ``cost`` is always that of REPLAYING the actions in the env from the same reset (so it is the env's
 number); if IPOPT fails or its replayed actions are not better than the best rollout, that rollout
 is returned, with ``status`` saying so (``fallback=True``).
+
+Precision. ``actions`` reproduce ``cost`` in the float64 arithmetic of that replay. Cast to the
+action space's float32, each action moves by up to half a float32 ulp and the tasks' unstable
+open loops amplify it over an episode; ``tracking`` (:class:`TrackingLaw`, the plan with a
+time-varying LQR correction on the env's ``info["state"]``) reproduces the cost in float32 too
+(``python -m studies.optimum_precision`` measures both, docs/optimal.md).
 """
 from __future__ import annotations
 
@@ -52,6 +58,34 @@ IPOPT_OPTIONS = {"tol": 1e-9, "acceptable_tol": 1e-6, "max_iter": 500, "print_le
                  "mu_strategy": "adaptive"}
 
 
+@dataclasses.dataclass(frozen=True)
+class TrackingLaw:
+    """The optimum's plan as a feedback law: ``a_k = clip(U_k - K_k (x_k - X_k) / scale, -1, 1)``,
+    the planned actions ``U`` (steps, n_act) with time-varying LQR gains ``K`` (steps, n_act,
+    state_dim) on the drift of the state ``x_k`` (SI, the env's ``info["state"]``) from the
+    planned states ``X`` (steps + 1, state_dim, SI), in the NLP's scaled units ``scale``
+    (state_dim,).
+
+    Why it is offered: the open-loop ``actions`` reproduce the optimum's cost only in the
+    float64 arithmetic they were replayed in; the tasks' open loops are unstable, so the
+    rounding of a cast to the action space's float32 grows over the episode, while this law
+    corrects it at every step (``docs/optimal.md`` measures both)."""
+
+    plan_states: np.ndarray
+    plan_actions: np.ndarray
+    gains: np.ndarray
+    scale: np.ndarray
+
+    def action(self, k: int, state) -> np.ndarray:
+        """The action (float64, in [-1, 1]) at step ``k`` of the episode in state ``state``."""
+        if not 0 <= int(k) < len(self.plan_actions):
+            raise ValueError(f"k = {k!r} is outside the plan's steps "
+                             f"[0, {len(self.plan_actions)})")
+        x = np.asarray(state, dtype=float)
+        a = self.plan_actions[k] - self.gains[k] @ ((x - self.plan_states[k]) / self.scale)
+        return np.clip(a, -1.0, 1.0)
+
+
 @dataclasses.dataclass
 class OptimalResult:
     """One episode's optimum (see the module docstring).
@@ -67,6 +101,10 @@ class OptimalResult:
     terminated: whether the replay ended early (never for an accepted optimum).
     clipped_corrections: steps where the tracking correction (see ``replay_tracking``) was
         clipped to the action box.
+    tracking: the :class:`TrackingLaw` whose episode ``actions`` and ``cost`` are (None for a
+        fallback: its ``actions`` are a rollout's). Play it with actions of another precision
+        (the action space's float32) and the cost stays the optimum's, where the open-loop
+        ``actions`` drift.
     """
 
     cost: float
@@ -84,6 +122,7 @@ class OptimalResult:
     fallback: bool
     target: float | None = None
     clipped_corrections: int = 0
+    tracking: TrackingLaw | None = None
 
 
 # ------------------------------------------------------------------------------- rollouts
@@ -132,20 +171,21 @@ def tracking_gains(A, B, q: float = 1e2, r: float = 1.0):
     return K
 
 
-def replay_tracking(env, x0, target, states, actions, gains, scale):
-    """The episode from ``(x0, target)`` applying ``a_k = clip(U_k - K_k (x_k - X_k) / scale)``:
-    the planned actions with a time-varying LQR correction of the drift from the planned states
-    (on an unstable open loop the plan alone diverges from IPOPT's tolerance). Returns (cost,
-    applied actions, states, terminated, number of clipped actions)."""
+def replay_tracking(env, x0, target, law: TrackingLaw, dtype=np.float64):
+    """The episode from ``(x0, target)`` applying ``law`` (:class:`TrackingLaw`: the planned
+    actions with a time-varying LQR correction of the drift from the planned states; on an
+    unstable open loop the plan alone diverges from IPOPT's tolerance), each action cast to
+    ``dtype`` before the step. Returns (cost, applied actions, states, terminated, number of
+    actions the correction pushed outside [-1, 1] and the law clipped)."""
     obs, info = _reset(env, x0, target)
     x = np.asarray(info["state"], dtype=float)
     out_s, out_a, cost, clipped = [x], [], 0.0, 0
     terminated = truncated = False
     k = 0
     while not (terminated or truncated):
-        a = actions[k] - gains[k] @ ((x - states[k]) / scale)
-        c = np.clip(a, -1.0, 1.0)
-        clipped += int(np.any(c != a))
+        a = law.plan_actions[k] - law.gains[k] @ ((x - law.plan_states[k]) / law.scale)
+        c = np.clip(a, -1.0, 1.0).astype(dtype)
+        clipped += int(np.any(np.abs(a) > 1.0))
         obs, reward, terminated, truncated, info = env.step(c)
         cost -= float(reward)
         x = np.asarray(info["state"], dtype=float)
@@ -474,8 +514,9 @@ def solve_optimal(env, seed=None, state=None, target=None, policies=None, use_pp
     # loop (the free climber, the eccentric orbit) amplifies that, so the plan is applied with a
     # time-varying LQR correction towards the planned states (the applied actions are returned).
     A, B = nlp.linearization(Xp, U, target)
-    cost, acts, states, term, clipped = replay_tracking(env, x0, target, Xp, U,
-                                                        tracking_gains(A, B), nlp.scale)
+    law = TrackingLaw(np.asarray(Xp, dtype=float), np.asarray(U, dtype=float),
+                      tracking_gains(A, B), np.asarray(nlp.scale, dtype=float))
+    cost, acts, states, term, clipped = replay_tracking(env, x0, target, law)
     ok = success or rstatus == "Solved_To_Acceptable_Level"
     met = inside((None, None, states, term))
     better = cost < runs[best][0] or not inside(runs[best])
@@ -493,4 +534,5 @@ def solve_optimal(env, seed=None, state=None, target=None, policies=None, use_pp
                          warm_start=best, candidates={k: float(v[0]) for k, v in runs.items()},
                          nlp_cost=nlp_cost, iterations=iters, terminated=term, fallback=fallback,
                          target=None if target is None else float(target),
-                         clipped_corrections=0 if fallback else clipped)
+                         clipped_corrections=0 if fallback else clipped,
+                         tracking=None if fallback else law)
