@@ -48,7 +48,7 @@ WRITTEN = ("benchmark-headline", "results", "benchmark-tasks", "benchmark-same-e
            "benchmark-aggregate", "benchmark-sdre", "benchmark-solvers",
            "benchmark-mpc-protocol", "benchmark-goals", "benchmark-runs", "benchmark-v0",
            "optimal-solves",
-           "optimal-mpc-free-orbit", "optimal-success")
+           "optimal-mpc-free-orbit", "optimal-success", "optimal-precision")
 #: the scripts this test runs; the other data scripts' blocks: tests/test_docs.py (``RENDERED``,
 #: the curves' script while its data is exported)
 SCRIPTS = ("benchmark", "agents_page", "optimal")

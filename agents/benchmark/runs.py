@@ -10,7 +10,8 @@ from pathlib import Path
 from ..evaluation.envs import make_env, task_name
 from ..evaluation.loading import algo_class
 from ..pretrained import PRETRAINED
-from ..pretrained.manifest import write_manifest
+from ..pretrained.manifest import is_shipped, verify, write_manifest
+from ..pretrained.sb3_zip import load_for_acting
 from ..rl.hyperparams import ALGOS, base_algo
 from ..rl.ship import ship as ship_run
 from ..rl.training import acting_policy
@@ -44,18 +45,20 @@ def finished_runs(sweep_dir) -> list[dict]:
 
 
 def run_policy(run: dict, env_kwargs=None):
-    """(the policy a finished run acts with, the SB3 class of its model): the model loaded by the
-    class its hyperparameters name (a guided learner's: its base algorithm's), and for a residual
+    """(the policy a finished run acts with, the SB3 class of its model): the model rebuilt for
+    acting without unpickling (:func:`agents.pretrained.sb3_zip.load_for_acting`; a committed
+    run's zip checked against the manifest first) by the class its hyperparameters name (a guided learner's: its base algorithm's), and for a residual
     run (``run["residual"]``) :class:`~agents.control.residual.ResidualPolicy` on the SDRE-alpha
     base the run trained on (its record's spec, never the yaml's current ``sdre_alpha``)."""
     cls = algo_class(base_algo(run["algo"]), (run.get("hyperparams") or {}).get("algo_class"))
-    model = cls.load(Path(run["run_dir"]) / run["model"], device="cpu")
-    env = make_env(run["env_id"], env_kwargs) if run.get("residual") else None
-    try:
-        return acting_policy(model, run, env), cls
+    path = Path(run["run_dir"]) / run["model"]
+    if is_shipped(path):  # a committed run: its bytes must be the manifest's
+        verify(path)
+    env = make_env(run["env_id"], env_kwargs)
+    try:  # rebuilt for acting, nothing unpickled; the env's spaces must be the saved ones
+        return acting_policy(load_for_acting(path, cls, env), run, env), cls
     finally:
-        if env is not None:
-            env.close()
+        env.close()
 
 
 def pick_by_validation(runs: list[dict]) -> dict:

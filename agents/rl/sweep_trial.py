@@ -29,9 +29,11 @@ from pathlib import Path
 
 from ..control.residual import ResidualSpec
 from ..evaluation import seeds as seed_ranges
+from ..evaluation.envs import make_env
 from ..evaluation.heldout import heldout_costs, heldout_episodes
 from ..evaluation.loading import algo_class
 from ..evaluation.seeds import DEFAULT_VALIDATION_EPISODES
+from ..pretrained.sb3_zip import load_for_acting
 from .checkpoints import read_checkpoint
 from .config import TrainConfig
 from .guided import residual_spec
@@ -168,8 +170,10 @@ def run_trial(config: dict, report=None) -> dict:
                         printer=lambda *a, **k: None,
                         milestones=Milestones(tuple(pending), measure, on_milestone)
                         if pending else None)
-    model = algo_class(base_algo(algo), hp.get("algo_class")).load(run / info["model"],
-                                                                   device="cpu")
+    spaces = make_env(env_id, config.get("env_kwargs"))
+    model = load_for_acting(run / info["model"], algo_class(base_algo(algo), hp.get("algo_class")),
+                            spaces)  # rebuilt for acting: nothing unpickled
+    spaces.close()
     residual = ResidualSpec.from_dict(info["residual"]) if info.get("residual") else None
     cpu0 = time.process_time()
     scored = heldout_episodes(model, env_id, n_val, first_seed, config.get("env_kwargs"),

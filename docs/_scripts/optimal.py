@@ -163,9 +163,8 @@ def main(argv=None) -> int:
                       free_orbit_mpc(json.loads((root / MPC_TUNING).read_text())), root=root)
     blocks.update_doc("optimal.md", "optimal-success",
                       success_optimum(json.loads((root / SUCCESS).read_text())), root=root)
-    if (root / PRECISION).exists():
-        blocks.update_doc("optimal.md", "optimal-precision",
-                          precision(json.loads((root / PRECISION).read_text())), root=root)
+    blocks.update_doc("optimal.md", "optimal-precision",
+                      precision(json.loads((root / PRECISION).read_text())), root=root)
     print(f"wrote {page}")
     return 0
 

@@ -29,9 +29,8 @@ unit of ``tau`` is ``c(t, x, a) = e'Qe + a'Ra`` and a step's reward is
 ``-(omega0 dt) * (w(t0) c(t0, x0, a) + w(t1) c(t1, x1, a)) / 2`` (trapezoid of the weighted rate,
 action held over the step) with the weight ``w(t) = exp(2 stability_alpha t)`` (1 where
 ``stability_alpha = 0``, the default of every task but Suppression): the cost
-``int e^{2 alpha t} (e'Qe + a'Ra) d tau``, whose frozen state-dependent linear-quadratic
-problem SDRE with a prescribed degree of stability ``alpha`` solves at each state (optimal for
-the linearisation at the target only).
+``int e^{2 alpha t} (e'Qe + a'Ra) d tau``, whose frozen linear-quadratic problem SDRE of degree
+of stability ``alpha`` solves at each state (optimal for the linearisation at the target only).
 """
 from __future__ import annotations
 
