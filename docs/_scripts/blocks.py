@@ -20,7 +20,7 @@ DOCS = ROOT / "docs"
 #: ``docs/``; ``docs/CONTRIBUTING.md`` lists the same commands.
 BLOCKS = {
     "tasks": ("README.md", "python docs/_scripts/envs.py"),
-    "results": ("README.md", "python docs/_scripts/agents_page.py"),
+    "results": ("agents.md", "python docs/_scripts/agents_page.py"),
     "benchmark-headline": ("README.md", "python docs/_scripts/benchmark.py"),
     "model-parameters": ("MODEL.md", "python docs/_scripts/paper.py"),
     "paper": ("paper.md", "python docs/_scripts/paper.py"),

@@ -157,3 +157,24 @@ def test_a_success_fraction_is_checked():
     with pytest.raises(ValueError, match="success_fraction = 0.5: tss_gym/Libration-A-v0 has no success"):
         solve_optimal(gym.make("tss_gym/Libration-A-v0", episode_steps=30), seed=0, use_ppo=False,
                       success_fraction=0.5)
+
+
+def test_the_warm_start_checks_the_shipped_agent_against_the_manifest(tmp_path, monkeypatch):
+    """The optimum's PPO warm start loads a shipped zip only when its bytes are the manifest's:
+    the same file loads, one changed byte is refused before anything is read from it."""
+    import functools
+
+    from agents.control.mpc import optimal
+    from agents.pretrained import PRETRAINED, manifest
+    src = PRETRAINED / "ppo_Libration-A-v0.zip"
+    (tmp_path / manifest.MANIFEST_NAME).write_text(f"{manifest.sha256(src)}  {src.name}\n")
+    monkeypatch.setattr(optimal, "PRETRAINED", tmp_path)
+    monkeypatch.setattr(optimal, "verify", functools.partial(manifest.verify, root=tmp_path))
+    env = gym.make("tss_gym/Libration-A-v0")
+    (tmp_path / src.name).write_bytes(src.read_bytes())
+    assert optimal.shipped_ppo(env) is not None
+    changed = bytearray(src.read_bytes())
+    changed[len(changed) // 2] ^= 0xFF
+    (tmp_path / src.name).write_bytes(bytes(changed))
+    with pytest.raises(manifest.ManifestError, match="differs from the manifest"):
+        optimal.shipped_ppo(env)
