@@ -88,3 +88,25 @@ def test_evaluate_task_scores_every_condition():
     assert heavy[0]["costs"] != pytest.approx(heavy[1]["costs"], rel=1e-9)
     text = rb_docs.markdown(rows, 2)
     assert "SDRE (true model)" in text and "Break-even" in text
+
+
+@pytest.mark.parametrize("task", ["Libration-A-v0", "ClimberTransfer-A-v0"])
+def test_the_shipped_robust_agent_replays_its_committed_cost(task):
+    """The robust-trained agent (``agents/pretrained/ppo_Robust<Task>.zip``, loaded with the
+    manifest check and without unpickling) replays the committed study's first episode on the
+    nominal task (the mismatch axes' factor 1) to its recorded cost."""
+    import json
+
+    pytest.importorskip("stable_baselines3")
+    from agents.evaluation.loading import load_agent
+    from agents.evaluation.rollout import rollout
+    from agents.evaluation.seeds import TEST
+    from agents.pretrained import PRETRAINED
+
+    data = json.loads((rb.ROOT / "docs" / "data" / "robustness.json").read_text())
+    (row,) = [r for r in data if r["task"] == task and r["policy"] == "PPO (robust-trained)"
+              and r["axis"] == "m_B" and r["condition"] == "1"]
+    env = gym.make(f"tss_gym/{task}")
+    agent = load_agent(str(PRETRAINED / f"ppo_Robust{task}.zip"), env)
+    cost = rollout(agent, env, TEST.start)["cost"]
+    assert cost == pytest.approx(row["costs"][0], rel=1e-6)
