@@ -460,8 +460,25 @@ def headline(csv_path, n_boot: int = 2000) -> str:
     return text + (
         "\n\nMean cost on exactly those starts; in parentheses the mean gap to the optimum "
         "there, (cost - optimal) / optimal. The optimum: open loop, full knowledge, a local "
-        "optimum: a reference, not a bound. MPC: at the horizon validated per task. Every "
+        "optimum: a reference, not a bound. MPC: at the horizon validated per task"
+        + _mpc_shortfall_note(same[MPC], [t["task"] for t in h["tasks"]]) + ". Every "
         "policy on these episodes: [docs/benchmark.md](docs/benchmark.md).")
+
+
+def _mpc_shortfall_note(mpc_tasks, every_task) -> str:
+    """Where MPC has fewer test episodes than the protocol's, said beside its numbers."""
+    from agents.benchmark.config import DEFAULT_MPC_EPISODES
+
+    played = {t["task"]: len(t["episodes"]) for t in (mpc_tasks or [])}
+    short = [f"{task} ({n})" for task, n in sorted(played.items()) if n < DEFAULT_MPC_EPISODES]
+    none = [task for task in every_task if task not in played]
+    parts = ([f"fewer than the protocol's {DEFAULT_MPC_EPISODES} test episodes on "
+              + ", ".join(short)] if short else []) + (
+        [f"no rows on {len(none)} of {len(every_task)} tasks"] if none else [])
+    if not parts:
+        return ""
+    return ("; " + " and ".join(parts) + " (compute not yet spent: [docs/benchmark.md]"
+            "(docs/benchmark.md#mpc-against-the-protocols-episode-counts))")
 
 
 def runs_compute_table(sweep_dir: Path) -> str:
