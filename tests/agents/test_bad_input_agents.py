@@ -38,3 +38,21 @@ def test_sdre_names_a_nan_observation():
         SDREPolicy(env).predict(bad)
     with pytest.raises(ValueError, match=r"row 1"):
         SDREPolicy(env).predict(np.stack([obs, bad]))
+
+
+def test_a_broken_hyperparameter_file_stops_the_evaluation(tmp_path, monkeypatch):
+    """agents.evaluate reads SDRE's alpha from the yaml: a file that does not parse is an error
+    the user sees, never a silent alpha of 0 (which would score Suppression's untuned SDRE)."""
+    import yaml
+
+    from agents import evaluate
+    from agents.rl import hyperparams
+
+    broken = tmp_path / "hyperparams.yaml"
+    broken.write_text("tasks: {Suppression-A-v1: {sdre_alpha: [unclosed\n")
+    monkeypatch.setattr(hyperparams, "load_hyperparams_file",
+                        lambda path=broken: yaml.safe_load(open(path)))
+    with pytest.raises(yaml.YAMLError):
+        evaluate.main(["--env", "tss_gym/Suppression-A-v1", "--sdre", "--episodes", "1",
+                       "--out", str(tmp_path / "out")])
+    assert not (tmp_path / "out").exists()  # nothing scored
