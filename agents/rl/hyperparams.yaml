@@ -505,7 +505,14 @@ tasks:
       # ppo_residual_FullOrbit-A-v2.json: 12 trials, 10 pruned) chose its first point, the
       # task's ppo settings: validation cost 1,143.6 against SDRE-alpha's 1,073 (the residual's
       # own cost at step 0) and PD's 969; every trial's cost rose from SDRE's
-    sac: {}
+    sac:                      # the Optuna search's choice (docs/tuning.md, docs/data/tuning/
+      # sac_FullOrbit-A-v2.json: 12 trials of 150k env steps, 8 pruned, trial seed 100, apart
+      # from the benchmark's 0-4): validation cost 939.2 against SDRE-alpha's 1,073.1 and PD's
+      # 969.4 on the same 20 starts (the defaults' trial: 985.0)
+      learning_rate: 7.235e-4
+      batch_size: 1024
+      gamma: 0.99461
+      tau: 2.666e-3
   FullOrbit-C-v2:               # -v1's entry
     sdre_alpha: 0.0
     ppo:                      # the choice of the Optuna search over 3 seeds with keep_best
