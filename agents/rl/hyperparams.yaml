@@ -364,9 +364,11 @@ tasks:
       # --timesteps 8192 --seed 900 --eval-freq 8192 --hyperparams bc_episodes=8`: the clone's
       # validation cost 295.9 at step 0 against SDRE-alpha's 299.2 on the 20 validation starts
       # (its 8 teacher episodes 4.6% below SDRE-alpha on their starts, 316 core-s of IPOPT).
-      # The benchmark's 5 seeds with 16 teacher episodes: validation 289.9 / 292.1 / 291.9 /
-      # 289.4 / 295.2 at step 0, each run's lowest point (after it, PPO raised every curve:
-      # lowest 291.5-307.1, last 307-360); 621-789 core-s of IPOPT per run
+      # The benchmark's 5 seeds with 16 teacher episodes, the teacher's margin chosen on
+      # validation cost and success (docs/tuning.md, docs/data/imitation_margin.json:
+      # `python -m studies.imitation_margin`): margin 0.75 cost 291.7, success 97.0%; margin 0.5
+      # cost 296.3, success 100.0% (SDRE-alpha 299.2, 100%), each run's pick at step 0 (after
+      # it PPO raised every curve); 620-790 core-s of IPOPT per run
       n_timesteps: 1500000
       n_steps: 64
       batch_size: 2048
@@ -377,7 +379,7 @@ tasks:
       clip_range: 0.19230
       ent_coef: 1.325e-3
       bc_episodes: 16         # 16 x 3,590 = 57,440 demonstrated steps, ~40 s of IPOPT each
-      bc_success_fraction: 0.75
+      bc_success_fraction: 0.5
   Suppression-C-v1:
     sdre_alpha: 3.646e-6
     ppo:                      # full 3,590-step episodes: the observed clock is the time

@@ -37,7 +37,8 @@ def test_a_run_is_replayed_to_its_recorded_validation_costs(tmp_path, monkeypatc
     assert row["validation_cost"] == pytest.approx(record["validation_cost"], rel=1e-12)
     assert len(row["successes"]) == record["validation_episodes"] == 20
     assert row["validation_success"] == sum(row["successes"]) / 20
-    assert row["bc_success_fraction"] == 0.75 and row["seed"] == 3
+    assert row["bc_success_fraction"] == json.loads((RUN / "run.json").read_text())[
+        "hyperparams"]["bc_success_fraction"] and row["seed"] == 3
     import numpy as np
 
     from agents.evaluation import heldout
