@@ -273,14 +273,14 @@ tss_gym/ClimberTransfer-C-v1:
   tau: 0.01
   train_freq: 1
 tss_gym/FullOrbit-A-v2:
-  batch_size: 256
+  batch_size: 1024
   buffer_size: 300000
   ent_coef: auto
   env_kwargs:
     episode_steps: 180
-  gamma: 0.995
+  gamma: 0.99461
   gradient_steps: 2
-  learning_rate: 0.001
+  learning_rate: 0.0007235
   learning_starts: 5000
   n_envs: 8
   n_steps: 3
@@ -288,7 +288,7 @@ tss_gym/FullOrbit-A-v2:
   policy: MlpPolicy
   policy_kwargs: dict(net_arch=[64, 64])
   target_entropy: -6.0
-  tau: 0.01
+  tau: 0.002666
   train_freq: 1
 tss_gym/FullOrbit-C-v2:
   batch_size: 256

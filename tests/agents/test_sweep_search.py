@@ -225,7 +225,8 @@ def _export_and_render(out: Path, tmp_path: Path, trials: list[dict]):
                               if curve else None)
     (repo / "docs" / "tuning.md").write_text(
         "# t\n<!-- BEGIN tuning-budget -->\n<!-- END tuning-budget -->\n"
-        "<!-- BEGIN tuning -->\n<!-- END tuning -->\n")
+        "<!-- BEGIN tuning -->\n<!-- END tuning -->\n"
+        "<!-- BEGIN imitation-margin -->\n<!-- END imitation-margin -->\n")
     tuning = load_script("tuning")
     assert tuning.FORMAT == summary["format"]
     empty = tuning.render(tmp_path)[("tuning.md", "tuning")]
@@ -233,6 +234,7 @@ def _export_and_render(out: Path, tmp_path: Path, trials: list[dict]):
     tuning.main(["--root", str(repo)])
     page = (repo / "docs" / "tuning.md").read_text()
     assert "No searches committed yet" not in page
+    assert "Not measured yet: `docs/data/imitation_margin.json`" in page  # no such file here
     budget = [line for line in page.splitlines() if line.startswith("| Libration-A-v0 | ppo search")]
     assert len(budget) == 1 and f"| 3 | 2 | {exp['total_steps']:,} |" in budget[0]
     rows = [line for line in page.splitlines() if line[:3] in {f"| {i}" for i in range(1, 10)}]
