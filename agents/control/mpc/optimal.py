@@ -76,14 +76,17 @@ class TrackingLaw:
     gains: np.ndarray
     scale: np.ndarray
 
-    def action(self, k: int, state) -> np.ndarray:
-        """The action (float64, in [-1, 1]) at step ``k`` of the episode in state ``state``."""
+    def unclipped(self, k: int, state) -> np.ndarray:
+        """``U_k - K_k (x - X_k) / scale`` at step ``k`` in state ``state`` (SI), before the clip."""
         if not 0 <= int(k) < len(self.plan_actions):
             raise ValueError(f"k = {k!r} is outside the plan's steps "
                              f"[0, {len(self.plan_actions)})")
         x = np.asarray(state, dtype=float)
-        a = self.plan_actions[k] - self.gains[k] @ ((x - self.plan_states[k]) / self.scale)
-        return np.clip(a, -1.0, 1.0)
+        return self.plan_actions[k] - self.gains[k] @ ((x - self.plan_states[k]) / self.scale)
+
+    def action(self, k: int, state) -> np.ndarray:
+        """The action (float64, in [-1, 1]) at step ``k`` of the episode in state ``state``."""
+        return np.clip(self.unclipped(k, state), -1.0, 1.0)
 
 
 @dataclasses.dataclass
@@ -183,7 +186,7 @@ def replay_tracking(env, x0, target, law: TrackingLaw, dtype=np.float64):
     terminated = truncated = False
     k = 0
     while not (terminated or truncated):
-        a = law.plan_actions[k] - law.gains[k] @ ((x - law.plan_states[k]) / law.scale)
+        a = law.unclipped(k, x)
         c = np.clip(a, -1.0, 1.0).astype(dtype)
         clipped += int(np.any(np.abs(a) > 1.0))
         obs, reward, terminated, truncated, info = env.step(c)
