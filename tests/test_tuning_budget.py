@@ -56,3 +56,39 @@ def test_baseline_grids_are_listed_with_their_sizes(rows, folder, suffix):
         row = one(task, "MPC: horizons (IPOPT time)")
         assert row[5] == pytest.approx(sum(p["solve_s"] for p in t["points"]))
         assert row[4] == sum(p["decisions"] for p in t["points"])
+
+
+def _write_run(root: Path, name: str, seed: int, curve: list[tuple[int, float]], keep_best=True):
+    run = {"env_id": "tss_gym/Libration-A-v0", "algo": "ppo", "seed": seed, "keep_best": keep_best,
+           "num_timesteps": curve[-1][0],
+           "curve": [{"steps": s, "cost": c} for s, c in curve]}
+    path = root / "agents" / "pretrained" / "rerun" / "sweep" / "runs" / name / "run.json"
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(json.dumps(run))
+
+
+def test_training_budget_splits_each_curve_at_the_searchs_trained_steps(tmp_path):
+    """Per seed, the best validation cost among the checkpoints within the steps the search's
+    trials trained (its 3 trial seeds' steps divided among them) and over the whole run; a run
+    without keep_best (its agent is its last policy) is left out."""
+    tuning = load_script("tuning")
+    exp = {"mode": "search", "timesteps": 1000, "env_ids": ["tss_gym/Libration-A-v0"],
+           "algos": ["ppo"], "trial_seeds": [100, 101, 102],
+           "trials": [{"steps": 3 * 1024}, {"steps": 512}]}
+    data = tmp_path / "docs" / "data" / "tuning"
+    data.mkdir(parents=True)
+    (data / "s.json").write_text(json.dumps({"experiments": [exp]}))
+    assert tuning.search_trial_steps(tmp_path) == {("Libration-A-v0", "ppo"): 1024}
+    _write_run(tmp_path, "a", 0, [(0, 9.0), (512, 5.0), (1024, 6.0), (2048, 4.0), (3072, 4.5)])
+    _write_run(tmp_path, "b", 1, [(0, 9.0), (1024, 3.0), (2048, 7.0)])
+    _write_run(tmp_path, "c", 2, [(0, 1.0), (2048, 0.5)], keep_best=False)
+    text = tuning.training_budget_text(tmp_path)
+    (row,) = [line for line in text.splitlines() if line.startswith("| Libration-A-v0 | ppo |")]
+    cells = [c.strip() for c in row.strip("|").split("|")]
+    assert cells[2] == "0, 1"  # seed 2 ships its last policy: not a keep_best run
+    assert cells[3] == "1,024" and cells[4] == "2,048 / 3,072"
+    assert cells[5] == "5 / 3"  # seed 0's 4.0 comes after 1,024 steps
+    assert cells[6] == "4 (2,048) / 3 (1,024)"
+    assert cells[7] == "4 / 3.5"
+    # ties keep the earlier checkpoint, as keep_best does
+    assert tuning.best_within([{"steps": 0, "cost": 2.0}, {"steps": 9, "cost": 2.0}])["steps"] == 0

@@ -51,6 +51,7 @@ BLOCKS = {
     "tuning": ("tuning.md", "python docs/_scripts/tuning.py"),
     "tuning-budget": ("tuning.md", "python docs/_scripts/tuning.py"),
     "imitation-margin": ("tuning.md", "python docs/_scripts/tuning.py"),
+    "training-budget": ("tuning.md", "python docs/_scripts/tuning.py"),
     "residual-probes": ("tuning.md", "python docs/_scripts/residual_probes.py"),
 }
 

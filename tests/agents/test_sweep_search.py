@@ -226,7 +226,8 @@ def _export_and_render(out: Path, tmp_path: Path, trials: list[dict]):
     (repo / "docs" / "tuning.md").write_text(
         "# t\n<!-- BEGIN tuning-budget -->\n<!-- END tuning-budget -->\n"
         "<!-- BEGIN tuning -->\n<!-- END tuning -->\n"
-        "<!-- BEGIN imitation-margin -->\n<!-- END imitation-margin -->\n")
+        "<!-- BEGIN imitation-margin -->\n<!-- END imitation-margin -->\n"
+        "<!-- BEGIN training-budget -->\n<!-- END training-budget -->\n")
     tuning = load_script("tuning")
     assert tuning.FORMAT == summary["format"]
     empty = tuning.render(tmp_path)[("tuning.md", "tuning")]
