@@ -86,7 +86,9 @@ def build_parser():
                          "(default: yaml eval_freq; 0 = none)")
     ap.add_argument("--keep-best", action=argparse.BooleanOptionalAction, default=None,
                     help="write the policy of the lowest held-out cost during training instead "
-                         "of the last (default: yaml keep_best; needs --eval-freq > 0)")
+                         "of the last (the yaml's keep_best_rule success: of the highest held-out "
+                         "success rate, ties by the cost; default: yaml keep_best; needs "
+                         "--eval-freq > 0)")
     ap.add_argument("--init-from", default=None, metavar="ZIP",
                     help="start the policy from this agent's weights (same algo, spaces and "
                          "net_arch; e.g. a nominal task's shipped agent, trained further on its robust "
@@ -142,8 +144,9 @@ def main(argv=None):
           flush=True)
     if info.get("selected"):
         sel = info["selected"]
-        print(f"the agent is the policy at {sel['steps']:,} steps: the lowest held-out cost of "
-              f"the curve ({sel['cost']:.4g} on its validation starts)", flush=True)
+        success = f", success {sel['success']:.0%}" if "success" in sel else ""
+        print(f"the agent is the policy at {sel['steps']:,} steps by the rule '{sel['rule']}' "
+              f"({sel['cost']:.4g}{success} on its validation starts)", flush=True)
     if args.no_compare:
         return info
     # a residual run acts with its base plus the residual

@@ -44,7 +44,7 @@ GUIDED_KEYS = ("residual_scale", "warmup_steps", "bc_steps", "bc_epochs", "bc_ba
                "bc_learning_rate", "shaping_scale", "bc_episodes", "bc_success_fraction")
 META_KEYS = ("n_envs", "n_timesteps", "normalize", "policy", "sdre_alpha", "env_kwargs",
              "checkpoint_freq", "vec", "eval_freq", "eval_episodes", "keep_best",
-             "algo_class") + GUIDED_KEYS
+             "keep_best_rule", "algo_class") + GUIDED_KEYS
 
 
 

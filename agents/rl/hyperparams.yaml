@@ -4,7 +4,8 @@
 # Keys that are not SB3 constructor arguments: n_envs, n_timesteps, normalize, policy,
 # vec (dummy | subproc | native: the vector env), eval_freq (env steps between the held-out
 # evaluations printed during training; 0 = none), eval_episodes, keep_best (the run's agent is
-# the policy of its lowest held-out evaluation, not the last; needs eval_freq), algo_class (for sac: SAC, or
+# the policy of its lowest held-out evaluation, not the last; needs eval_freq), keep_best_rule
+# (cost, the default, or success: the highest held-out success rate, ties by the cost), algo_class (for sac: SAC, or
 # sb3-contrib's CrossQ / TQC), checkpoint_freq, env_kwargs (training-only gym.make kwargs, e.g. shorter training episodes; the
 # evaluation always uses the task as train.py's --env-kwargs define it), sdre_alpha (the SDRE baseline's alpha used in
 # the comparison: SDREPolicy(env, alpha=sdre_alpha), 1/s). sdre_alpha = 0 everywhere: plain SDRE

@@ -11,7 +11,7 @@ from typing import Callable
 
 import numpy as np
 
-from ..evaluation.heldout import heldout_costs
+from ..evaluation.heldout import heldout_episodes
 
 def _fmt_s(seconds: float) -> str:
     seconds = max(0.0, float(seconds))
@@ -61,8 +61,9 @@ def make_eval_callback(env_id: str, freq: int, n_episodes: int, timesteps: int, 
                        env_kwargs: dict | None = None, reference: tuple | None = None,
                        curve: list | None = None, printer=print, residual=None, on_point=None):
     """Every ``freq`` env steps (at the start of a rollout collection) and at the end: the
-    held-out cost of the current deterministic policy (:func:`heldout_costs`), appended to
-    ``curve`` as ``{"steps", "learn_s", "cost"}`` and printed with the steps/s, the ETA and, if
+    held-out cost of the current deterministic policy (:func:`heldout_episodes`), appended to
+    ``curve`` as ``{"steps", "learn_s", "learn_cpu_s", "cost"}`` (and ``"success"``, the fraction
+    of the episodes that met the task's success criterion, on a task that has one) and printed with the steps/s, the ETA and, if
     ``reference = (label, cost)`` is given, the ratio to that cost. TensorBoard:
     ``eval/heldout_cost``. ``residual``: the :class:`~agents.control.residual.ResidualSpec` of a
     residual run, whose acting policy (base + residual) is scored, not the bare residual.
@@ -98,11 +99,16 @@ def make_eval_callback(env_id: str, freq: int, n_episodes: int, timesteps: int, 
         def evaluate(self):
             n_steps, learn_s = int(self.model.num_timesteps), clock.learning_s()
             cpu_s = clock.learning_cpu_s()
-            cost = float(np.mean(clock.timed_eval(lambda: heldout_costs(
-                self.model, env_id, n_episodes, env_kwargs=env_kwargs, residual=residual))))
+            got = clock.timed_eval(lambda: heldout_episodes(
+                self.model, env_id, n_episodes, env_kwargs=env_kwargs, residual=residual))
+            cost = float(np.mean(got["costs"]))
             self.last = n_steps
-            self.curve.append({"steps": n_steps, "learn_s": round(learn_s, 2),
-                               "learn_cpu_s": round(cpu_s, 2), "cost": cost})
+            point = {"steps": n_steps, "learn_s": round(learn_s, 2),
+                     "learn_cpu_s": round(cpu_s, 2), "cost": cost}
+            if got["success"] is not None:
+                point["success"] = float(np.mean(got["success"]))
+                self.logger.record("eval/heldout_success", point["success"])
+            self.curve.append(point)
             self.logger.record("eval/heldout_cost", cost)
             if on_point is not None:
                 on_point(self.model, self.curve[-1])
@@ -114,6 +120,8 @@ def make_eval_callback(env_id: str, freq: int, n_episodes: int, timesteps: int, 
             if rate:
                 msg += f"  {rate:,.0f} steps/s  ETA {_fmt_s((timesteps - n_steps) / rate)}"
             msg += f"  held-out cost {cost:.4g}"
+            if "success" in point:
+                msg += f", success {point['success']:.0%}"
             if reference:
                 msg += f"  ({reference[0]} {reference[1]:.4g}: x{cost / reference[1]:.3f})"
             printer(msg, flush=True)

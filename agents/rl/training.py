@@ -25,6 +25,20 @@ from .provenance import git_commit_or_reason
 from .residual import make_critic_warmup, make_residual_vec_env, zero_residual_head
 from .vec import make_vec
 
+#: keep_best's rules (the hyperparameter ``keep_best_rule``) -> how ``run.json`` names them. A
+#: task whose goal counts success (Suppression) can select on it; ties are broken by the cost,
+#: then by the earlier checkpoint.
+KEEP_BEST_RULES = {"cost": "lowest held-out cost",
+                   "success": "highest held-out success rate, then lowest held-out cost"}
+
+
+def _rank(point: dict, rule: str) -> tuple:
+    """A curve point's place under ``rule`` (lower is better)."""
+    if rule == "success":
+        return (-float(point["success"]), float(point["cost"]))
+    return (float(point["cost"]),)
+
+
 class Interrupted(Exception):
     """Training stopped by a signal after writing a checkpoint (continue with resume=True)."""
 
@@ -46,7 +60,9 @@ def train(config: TrainConfig, callbacks=None, printer=print, milestones=None):
     (:func:`make_eval_callback`; ``reference = (label, cost)`` is printed beside it), and
     ``run_info["curve"]`` holds the points. With ``keep_best`` the agent saved (and returned) is
     the policy of the curve's lowest point (``run_info["selected"]``: its ``steps`` and ``cost``;
-    ``num_timesteps`` stays the steps trained); the checkpoints keep training the last one.
+    ``num_timesteps`` stays the steps trained); the checkpoints keep training the last one. The
+    hyperparameter ``keep_best_rule`` (:data:`KEEP_BEST_RULES`) makes it the point of the highest
+    held-out success rate instead, ties by the cost (tasks with a success criterion only).
     ``milestones``' report then also gets ``keep_best_cost`` in its clock state: the cost of the
     policy the run would ship if it stopped there (the curve's lowest point so far; the
     evaluations run before the milestones at the same instant). ``run_info["wall_s"]`` is the
@@ -89,6 +105,10 @@ def train(config: TrainConfig, callbacks=None, printer=print, milestones=None):
     if keep_best and eval_freq <= 0:
         raise ValueError(f"keep_best = True selects among the held-out evaluations: it needs "
                          f"eval_freq > 0 (env steps between them), got eval_freq = {eval_freq}")
+    keep_best_rule = hp.get("keep_best_rule", "cost")
+    if keep_best_rule not in KEEP_BEST_RULES:
+        raise ValueError(f"keep_best_rule = {keep_best_rule!r} is not one of "
+                         f"{tuple(KEEP_BEST_RULES)}")
     normalize = hp.get("normalize", None)
     if normalize not in (None, False, "none", "reward"):
         raise ValueError(f"normalize = {normalize!r} is not one of (none, reward): shipped "
@@ -144,10 +164,15 @@ def train(config: TrainConfig, callbacks=None, printer=print, milestones=None):
                                 f"in {out_dir / 'best'}")
 
     def keep_if_best(model, point):
-        if not best or point["cost"] < best["cost"]:
+        if keep_best_rule == "success" and "success" not in point:
+            raise ValueError(f"keep_best_rule = 'success': {env_id} has no success criterion "
+                             "(use keep_best_rule = 'cost')")
+        if not best or _rank(point, keep_best_rule) < _rank(best, keep_best_rule):
             name = f"model_{int(point['steps'])}.zip"
             _save_agent(model, out_dir / "best" / name)
             best.update(model=name, steps=int(point["steps"]), cost=float(point["cost"]))
+            if "success" in point:
+                best["success"] = float(point["success"])
     if state:
         model = cls.load(state["model"], env=venv, device="cpu", tensorboard_log=tb)
         if state.get("replay_buffer") and hasattr(model, "load_replay_buffer"):
@@ -261,8 +286,9 @@ def train(config: TrainConfig, callbacks=None, printer=print, milestones=None):
             if f.name != best["model"]:
                 f.unlink()
         model = cls.load(final, env=venv, device="cpu", tensorboard_log=tb)
-        settings["selected"] = {"rule": "lowest held-out cost", "steps": best["steps"],
-                                "cost": best["cost"]}
+        settings["selected"] = {"rule": KEEP_BEST_RULES[keep_best_rule],
+                                "steps": best["steps"], "cost": best["cost"],
+                                **({"success": best["success"]} if "success" in best else {})}
     else:
         _save_agent(model, final)
     info = {**settings, "num_timesteps": trained_steps,

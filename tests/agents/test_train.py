@@ -318,6 +318,48 @@ def test_keep_best_ships_the_lowest_point_of_the_curve(tmp_path):
     assert json.loads((tmp_path / "run.json").read_text())["selected"] == info["selected"]
 
 
+@pytest.mark.parametrize("rule", ["cost", "success"])
+def test_keep_best_rule_success_ranks_by_success_then_cost(tmp_path, monkeypatch, rule):
+    """keep_best_rule: with 'success' the agent is the evaluation of the highest success rate,
+    ties by the lower cost; with 'cost' the lowest cost whatever its success. The held-out
+    scores are scripted (a task with a success criterion trains too slowly for a test) so that
+    the two rules pick different evaluations; the shipped model is that evaluation's policy."""
+    import agents.rl.monitor as monitor
+    script = iter([(5.0, 0.5), (3.0, 0.25), (4.0, 0.75), (2.0, 0.75), (1.0, 0.5), (6.0, 0.75),
+                   (7.0, 0.0)])
+
+    def scripted(model, env_id, n_episodes, seed=None, env_kwargs=None, residual=None):
+        cost, success = next(script)
+        return {"costs": np.full(n_episodes, cost), "success": np.arange(4) < 4 * success}
+
+    monkeypatch.setattr(monitor, "heldout_episodes", scripted)
+    hp = {**SMALL["ppo"], "vec": "native", "keep_best_rule": rule}
+    model, info = train(ENV, "ppo", 3072, seed=8, out_dir=tmp_path, env_kwargs=SHORT,
+                        hyperparams=hp, checkpoint_freq=0, eval_freq=512, eval_episodes=4,
+                        keep_best=True, printer=lambda *a, **k: None)
+    curve = info["curve"]
+    assert [(p["cost"], p["success"]) for p in curve] == [
+        (5.0, 0.5), (3.0, 0.25), (4.0, 0.75), (2.0, 0.75), (1.0, 0.5), (6.0, 0.75), (7.0, 0.0)]
+    want = curve[3] if rule == "success" else curve[4]
+    assert info["selected"] == {"rule": rl_training.KEEP_BEST_RULES[rule], "steps": want["steps"],
+                                "cost": want["cost"], "success": want["success"]}
+    assert PPO.load(tmp_path / info["model"], device="cpu").num_timesteps == want["steps"]
+
+
+def test_keep_best_rule_is_checked(tmp_path):
+    """An unknown rule, and the success rule on a task without a success criterion, stop the
+    run with the parameter's name."""
+    hp = {**SMALL["ppo"], "vec": "native"}
+    kw = dict(env_kwargs=SHORT, checkpoint_freq=0, eval_freq=512, eval_episodes=1,
+              keep_best=True, printer=lambda *a, **k: None)
+    with pytest.raises(ValueError, match="keep_best_rule = 'lowest'"):
+        train(ENV, "ppo", 1024, seed=8, out_dir=tmp_path / "a",
+              hyperparams={**hp, "keep_best_rule": "lowest"}, **kw)
+    with pytest.raises(ValueError, match="keep_best_rule = 'success'.*no success criterion"):
+        train(ENV, "ppo", 1024, seed=8, out_dir=tmp_path / "b",
+              hyperparams={**hp, "keep_best_rule": "success"}, **kw)
+
+
 def test_keep_best_resumes_with_the_best_so_far(tmp_path):
     """An interrupted keep_best run resumes with the best policy its checkpoint names: the
     selected point is the lowest of the whole curve, before and after the interruption."""
