@@ -1,11 +1,11 @@
-"""Score saved agents against SDRE, zero torque, MPC and the optimum on held-out starts:
+"""Score saved agents against SDRE, zero torque, PD, MPC and the optimum on held-out starts:
 ``python -m agents.evaluate``.
 
 Command line::
 
     python -m agents.evaluate --env tss_gym/Libration-A-v0 \\
         --agents agents/pretrained/ppo_Libration-A-v0.zip agents/pretrained/sac_Libration-A-v0.zip \\
-        --sdre --zero --episodes 20 --out results/eval
+        --sdre --zero --pd --episodes 20 --out results/eval
 
 writes ``OUT/<task>.md`` (the table), ``OUT/<task>.json`` (every result and the command) and
 ``OUT/<task>.png`` (libration angles and torques of every policy on held-out case 0).
@@ -16,6 +16,7 @@ docs/agents.md and the README. The functions are in :mod:`agents.evaluation` (me
 from __future__ import annotations
 
 import argparse
+import math
 import shlex
 import sys
 from pathlib import Path
@@ -38,6 +39,12 @@ def build_parser():
                     help="SDRE alpha(s), 1/s, one SDRE row each (default: agents/rl/hyperparams."
                          "yaml's sdre_alpha, else 0)")
     ap.add_argument("--zero", action="store_true", help="include zero torque")
+    ap.add_argument("--pd", action="store_true",
+                    help="include the PD law at its default gains (agents.PDPolicy)")
+    ap.add_argument("--pd-scales", type=float, nargs=2, default=None, metavar=("KP", "KD"),
+                    help="a PD row with the default gains scaled (proportional x KP, derivative "
+                         "x KD; both > 0), e.g. the benchmark's tuned PD "
+                         "(agents/pretrained/rerun/pd_tuning.json)")
     ap.add_argument("--mpc", type=int, nargs="*", default=[], metavar="HORIZON",
                     help="MPCPolicy rows, one per horizon (control intervals); needs casadi")
     ap.add_argument("--mpc-episodes", type=int, default=None, metavar="N",
@@ -67,8 +74,11 @@ def main(argv=None):
             ap.error(f"--agents: {path} does not exist")
         policies.append((Path(path).stem.split("_")[0].upper(), load_agent(path)))
     alphas = [sdre_alpha_for(args.env)] if args.alpha is None else args.alpha
+    if args.pd_scales is not None and not all(math.isfinite(v) and v > 0 for v in args.pd_scales):
+        ap.error(f"--pd-scales {' '.join(map(str, args.pd_scales))}: both scales must be real "
+                 "numbers > 0")
     policies += reference_policies(args.env, env_kwargs, sdre=args.sdre, zero=args.zero,
-                                   alpha=alphas)
+                                   alpha=alphas, pd=args.pd, pd_scales=args.pd_scales)
     if args.mpc:
         from agents.control.mpc.mpc import MPCPolicy  # casadi: the optional 'control' extra
         menv = make_env(args.env, env_kwargs)
@@ -78,7 +88,7 @@ def main(argv=None):
             lab = f"{a / w:.3g} omega0" if a else "0"
             policies.append((f"MPC (horizon {h}, alpha={lab})", MPCPolicy(menv, horizon=h, alpha=a)))
     if not policies:
-        ap.error("nothing to evaluate: give --agents and/or --sdre/--zero/--mpc")
+        ap.error("nothing to evaluate: give --agents and/or --sdre/--zero/--pd/--mpc")
     slow = ({lab: args.mpc_episodes for lab, _ in policies if lab.startswith("MPC")}
             if args.mpc_episodes else None)
     command = "python -m agents.evaluate " + " ".join(shlex.quote(a) for a in argv)

@@ -198,3 +198,25 @@ def test_headline_table_keeps_the_optimum_apart(tmp_path):
     row = next(line for line in table.splitlines() if "Libration-A" in line)
     assert "**100 (90)**, +50%" in row and "120 (95), +25%" in row and row.endswith("60 (N = 3) |")
     assert "first N = 3 episodes" in table
+
+
+def test_the_command_line_scores_pd_at_default_and_scaled_gains(tmp_path, capsys):
+    """``--pd`` and ``--pd-scales KP KD``: PD rows whose costs are those of PDPolicy and
+    PDPolicy.scaled played on the same starts (the scaled law is another policy: its cost
+    differs); a scale that is not > 0 stops with the option's name."""
+    from agents.control.baselines import PDPolicy
+    from agents.evaluate import main
+    env = make_env(ENV, SHORT)
+    results = main(["--env", ENV, "--pd", "--pd-scales", "2", "0.5", "--episodes", "3",
+                    "--env-kwargs", "episode_steps=60", "--out", str(tmp_path)])
+    by_label = dict(results)  # [(label, result)]
+    want = evaluate_policy_on(PDPolicy(env), ENV, 3, env_kwargs=SHORT)
+    scaled = evaluate_policy_on(PDPolicy.scaled(env, 2.0, 0.5), ENV, 3, env_kwargs=SHORT)
+    got = {label: [e["cost"] for e in r["episodes"]] for label, r in by_label.items()}
+    assert got["PD"] == pytest.approx([e["cost"] for e in want["episodes"]], rel=1e-9)
+    assert got["PD (gains x 2, 0.5)"] == pytest.approx(
+        [e["cost"] for e in scaled["episodes"]], rel=1e-9)
+    assert got["PD"] != pytest.approx(got["PD (gains x 2, 0.5)"], rel=1e-3)
+    with pytest.raises(SystemExit):
+        main(["--env", ENV, "--pd-scales", "0", "1", "--out", str(tmp_path)])
+    assert "--pd-scales 0.0 1.0: both scales must be real numbers > 0" in capsys.readouterr().err
