@@ -15,7 +15,7 @@ tss_gym/Libration-A-v0:
   n_envs: 128
   n_epochs: 14
   n_steps: 64
-  n_timesteps: 900000.0
+  n_timesteps: 3000000.0
   normalize: dict(norm_obs=False, norm_reward=True)
   policy: MlpPolicy
   policy_kwargs: dict(net_arch=[64, 64], log_std_init=-0.5, activation_fn=nn.ReLU)
@@ -33,7 +33,7 @@ tss_gym/Libration-C-v0:
   n_envs: 128
   n_epochs: 14
   n_steps: 64
-  n_timesteps: 900000.0
+  n_timesteps: 3000000.0
   normalize: dict(norm_obs=False, norm_reward=True)
   policy: MlpPolicy
   policy_kwargs: dict(net_arch=[64, 64], log_std_init=-0.5, activation_fn=nn.ReLU)
@@ -51,7 +51,7 @@ tss_gym/ClimberTransit-A-v0:
   n_envs: 128
   n_epochs: 13
   n_steps: 64
-  n_timesteps: 900000.0
+  n_timesteps: 3000000.0
   normalize: dict(norm_obs=False, norm_reward=True)
   policy: MlpPolicy
   policy_kwargs: dict(net_arch=[64, 64], log_std_init=-0.5, activation_fn=nn.ReLU)
@@ -69,7 +69,7 @@ tss_gym/ClimberTransit-C-v0:
   n_envs: 128
   n_epochs: 14
   n_steps: 64
-  n_timesteps: 900000.0
+  n_timesteps: 3000000.0
   normalize: dict(norm_obs=False, norm_reward=True)
   policy: MlpPolicy
   policy_kwargs: dict(net_arch=[64, 64], log_std_init=-0.5, activation_fn=nn.ReLU)
@@ -267,7 +267,7 @@ tss_gym/ClimberTransfer-A-v1:
   n_envs: 128
   n_epochs: 4
   n_steps: 64
-  n_timesteps: 900000.0
+  n_timesteps: 3000000.0
   normalize: dict(norm_obs=False, norm_reward=True)
   policy: MlpPolicy
   policy_kwargs: dict(net_arch=[64, 64], log_std_init=-0.5, activation_fn=nn.ReLU)
@@ -285,7 +285,7 @@ tss_gym/ClimberTransfer-C-v1:
   n_envs: 128
   n_epochs: 14
   n_steps: 64
-  n_timesteps: 900000.0
+  n_timesteps: 3000000.0
   normalize: dict(norm_obs=False, norm_reward=True)
   policy: MlpPolicy
   policy_kwargs: dict(net_arch=[64, 64], log_std_init=-0.5, activation_fn=nn.ReLU)
@@ -303,7 +303,7 @@ tss_gym/FullOrbit-A-v2:
   n_envs: 128
   n_epochs: 14
   n_steps: 64
-  n_timesteps: 900000.0
+  n_timesteps: 3000000.0
   normalize: dict(norm_obs=False, norm_reward=True)
   policy: MlpPolicy
   policy_kwargs: dict(net_arch=[64, 64], log_std_init=-0.5, activation_fn=nn.ReLU)
@@ -321,7 +321,7 @@ tss_gym/FullOrbit-C-v2:
   n_envs: 128
   n_epochs: 3
   n_steps: 64
-  n_timesteps: 900000.0
+  n_timesteps: 3000000.0
   normalize: dict(norm_obs=False, norm_reward=True)
   policy: MlpPolicy
   policy_kwargs: dict(net_arch=[64, 64], log_std_init=-0.5, activation_fn=nn.ReLU)

@@ -41,6 +41,8 @@ default_run:            # `python train.py` with no arguments (make run): the PP
   env: tss_gym/Libration-A-v0
   algo: ppo
   eval_episodes: 20
+  timesteps: 900000       # the main job's short run (the searches' trial budget); the benchmark's
+                          # runs of the task train its entry's n_timesteps
 
 # Every setting below was chosen by measurement (python benchmarks/time_to_sdre.py; runs of
 # 600k steps on Libration-A-v0 with held-out evaluations, seed 0 unless said): what each run
@@ -184,6 +186,8 @@ tasks:
     ppo:                      # the Optuna search's choice (docs/tuning.md, docs/data/tuning/
       # ppo_Libration-A-v0.json: 12 trials, 10 pruned): validation cost 531.9 against
       # SDRE-alpha's 565.2 and PD's 543.5 on the same 20 starts (the other finished trial: 538.9)
+      n_timesteps: 3000000    # the benchmark runs' budget, 3.3x the search's trials (docs/tuning.md:
+                              # the training-budget block)
       learning_rate: 3.488e-4
       n_epochs: 14
       gamma: 0.99164
@@ -203,6 +207,8 @@ tasks:
     ppo:                      # the Optuna search's choice (docs/tuning.md, docs/data/tuning/
       # ppo_Libration-C-v0.json: 12 trials, 9 pruned): validation cost 198.8 against
       # SDRE-alpha's 204.9 and PD's 206.4 on the same 20 starts (the other finished: 200.2, 200.9)
+      n_timesteps: 3000000    # the benchmark runs' budget, 3.3x the search's trials (docs/tuning.md:
+                              # the training-budget block)
       learning_rate: 4.430e-4
       n_epochs: 14
       gamma: 0.99879
@@ -224,6 +230,8 @@ tasks:
     ppo:                      # the Optuna search's choice (docs/tuning.md, docs/data/tuning/
       # ppo_ClimberTransit-A-v0.json: 12 trials, 8 pruned): validation cost 125.0 against
       # SDRE-alpha's 124.9 and PD's 123.2 on the same 20 starts
+      n_timesteps: 3000000    # the benchmark runs' budget, 3.3x the search's trials (docs/tuning.md:
+                              # the training-budget block)
       learning_rate: 3.607e-4
       n_epochs: 13
       gamma: 0.99019
@@ -236,6 +244,8 @@ tasks:
     ppo:                      # the Optuna search's choice (docs/tuning.md, docs/data/tuning/
       # ppo_ClimberTransit-C-v0.json: 12 trials, 10 pruned; one errored trial rerun): validation
       # cost 65.6 against SDRE-alpha's 66.5 and PD's 63.1 on the same 20 starts
+      n_timesteps: 3000000    # the benchmark runs' budget, 3.3x the search's trials (docs/tuning.md:
+                              # the training-budget block)
       learning_rate: 0.000443
       n_epochs: 14
       gamma: 0.99879
@@ -463,6 +473,8 @@ tasks:
       # seeds with keep_best (ppo_seeds3_ClimberTransfer-A-v1.json: 12 trials, 10 pruned,
       # trial seeds 100-102) chose it again: mean 112.2 (100.5 / 107.2 / 128.9) against
       # SDRE-alpha's 307.7 and PD's 452.0
+      n_timesteps: 3000000    # the benchmark runs' budget, 3.3x the search's trials (docs/tuning.md:
+                              # the training-budget block)
       learning_rate: 1.632e-3
       n_epochs: 4
       gamma: 0.991525         # the sampled 1-gamma 8.475e-3
@@ -482,6 +494,8 @@ tasks:
     ppo:                      # the Optuna search's choice (docs/tuning.md, docs/data/tuning/
       # ppo_ClimberTransfer-C-v1.json: 12 trials, 7 pruned): validation cost 50.6 against
       # SDRE-alpha's 73.0 and PD's 159.2 on the same 20 starts
+      n_timesteps: 3000000    # the benchmark runs' budget, 3.3x the search's trials (docs/tuning.md:
+                              # the training-budget block)
       learning_rate: 6.540e-4
       n_epochs: 14
       gamma: 0.986041         # the sampled 1-gamma 1.3959e-2
@@ -498,6 +512,8 @@ tasks:
       # starts; the search did not reach SDRE. The earlier single-seed search's choice
       # (ppo_FullOrbit-A-v2.json: 1,374 on seed 0; learning rate 8.019e-4, 11 epochs, gamma
       # 0.99840, GAE lambda 0.96136, clip 0.17190, entropy 5.599e-5) scored 2,851.2 there
+      n_timesteps: 3000000    # the benchmark runs' budget, 3.3x the search's trials (docs/tuning.md:
+                              # the training-budget block)
       learning_rate: 2.6443e-4
       n_epochs: 14
       gamma: 0.982481         # the sampled 1-gamma 1.75194e-2
@@ -525,6 +541,8 @@ tasks:
       # single-seed search's choice (ppo_FullOrbit-C-v2.json: 1,059 on seed 0; learning rate
       # 4.430e-4, 14 epochs, gamma 0.983503, GAE lambda 0.994154, clip 0.25835, entropy
       # 1.305e-4) scored 1,128.2 there
+      n_timesteps: 3000000    # the benchmark runs' budget, 3.3x the search's trials (docs/tuning.md:
+                              # the training-budget block)
       learning_rate: 2.8115e-3
       n_epochs: 3
       gamma: 0.988801         # the sampled 1-gamma 1.11988e-2
