@@ -20,8 +20,8 @@ ZOO_DIR = Path(__file__).resolve().parents[2] / "hyperparams"
 
 #: keys only train.py understands (the zoo builds its own DummyVecEnv, evaluates with its own
 #: EvalCallback, and takes SDRE's alpha from nowhere)
-ZOO_DROP = ("vec", "eval_freq", "eval_episodes", "keep_best", "checkpoint_freq", "sdre_alpha",
-            "algo_class")
+ZOO_DROP = ("vec", "eval_freq", "eval_episodes", "keep_best", "keep_best_rule", "checkpoint_freq",
+            "sdre_alpha", "algo_class")
 
 
 def _py_literal(v) -> str:

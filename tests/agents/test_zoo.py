@@ -45,6 +45,12 @@ def test_zoo_entry_translates_the_conventions():
     assert z["normalize"] == "dict(norm_obs=False, norm_reward=True)"
     assert z["policy_kwargs"].startswith("dict(") and "activation_fn=nn.Tanh" in z["policy_kwargs"]
     assert not {"vec", "eval_freq", "eval_episodes", "checkpoint_freq", "sdre_alpha"} & set(z)
+    # no key of train.py's own reaches the zoo, whatever the entry sets (the guided learners'
+    # keys have no zoo file)
+    from agents.rl.hyperparams import GUIDED_KEYS, META_KEYS
+    own = {k: True for k in META_KEYS if k not in GUIDED_KEYS}
+    passed = set(zoo_entry({**hp, **own})) & set(META_KEYS)
+    assert passed <= {"n_envs", "n_timesteps", "normalize", "policy", "env_kwargs"}, passed
     import torch.nn as nn
     pk = eval(z["policy_kwargs"], {"nn": nn})  # the zoo evaluates the string the same way
     assert pk["activation_fn"] is nn.Tanh and pk["net_arch"] == hp["policy_kwargs"]["net_arch"]
