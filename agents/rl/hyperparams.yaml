@@ -401,6 +401,10 @@ tasks:
       # 8,192, 9 pruned): validation cost 180.8 against SDRE-alpha's 58.7 on the same 20 starts,
       # success on all 20 (SDRE-alpha 20): the search did not reach SDRE's cost
       n_timesteps: 6000000
+      keep_best_rule: success # the goal counts success: the run ships its evaluation of the
+                              # highest validation success rate, ties by the cost (the benchmark's
+                              # 5 seeds: 50 / 60 / 50 / 50 / 50% of the 20 validation starts;
+                              # seed 1 at 3.41M steps, 222.1, where the lowest cost was 194.9)
       n_steps: 256
       batch_size: 8192
       learning_rate: 6.904e-4
