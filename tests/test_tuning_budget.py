@@ -92,3 +92,21 @@ def test_training_budget_splits_each_curve_at_the_searchs_trained_steps(tmp_path
     assert cells[7] == "4 / 3.5"
     # ties keep the earlier checkpoint, as keep_best does
     assert tuning.best_within([{"steps": 0, "cost": 2.0}, {"steps": 9, "cost": 2.0}])["steps"] == 0
+
+
+def test_the_runs_table_names_a_selection_rule_other_than_the_cost(tmp_path):
+    """docs/benchmark.md's runs table: each run's selected step, and the rule when it is not
+    keep_best's default (the lowest validation cost), which must match training's own names."""
+    from agents.rl.training import KEEP_BEST_RULES
+    bench = load_script("benchmark")
+    assert bench.COST_RULE == KEEP_BEST_RULES["cost"]
+    for seed, rule in ((0, "cost"), (1, "success")):
+        run = {"env_id": "tss_gym/Suppression-C-v1", "algo": "ppo", "seed": seed,
+               "num_timesteps": 4096, "cpu_s": 3600.0, "eval_cpu_s": 0.0,
+               "selected": {"rule": KEEP_BEST_RULES[rule], "steps": 2048 * (seed + 1)}}
+        path = tmp_path / "runs" / f"ppo_Suppression-C-v1_seed{seed}" / "run.json"
+        path.parent.mkdir(parents=True)
+        path.write_text(json.dumps(run))
+    (row,) = [line for line in bench.runs_compute_table(tmp_path).splitlines()
+              if line.startswith("| Suppression-C-v1 | ppo |")]
+    assert f"| 2k / 4k ({KEEP_BEST_RULES['success']}) | 2.00 |" in row

@@ -481,11 +481,15 @@ def _mpc_shortfall_note(mpc_tasks, every_task) -> str:
             "(docs/benchmark.md#mpc-against-the-protocols-episode-counts))")
 
 
+#: keep_best's default rule as run.json names it (``agents.rl.training.KEEP_BEST_RULES``)
+COST_RULE = "lowest held-out cost"
+
+
 def runs_compute_table(sweep_dir: Path) -> str:
     """Per (task, algo) of the benchmark's compact runs: runs, env steps per run and the CPU
     core-hours of learning and held-out evaluation (their ``run.json``), and the step of the
     policy each run ships (``keep_best``'s selection on validation starts, by seed; "last" for a
-    run that ships its last policy)."""
+    run that ships its last policy; a selection rule other than the lowest cost is named)."""
     groups: dict = {}
     for rj in sorted(Path(sweep_dir).glob("runs/*/run.json")):
         r = json.loads(rj.read_text())
@@ -499,6 +503,9 @@ def runs_compute_table(sweep_dir: Path) -> str:
         total += hours
         chosen = " / ".join(_steps_k(r["selected"]["steps"]) if r.get("selected") else "last"
                             for r in sorted(runs, key=lambda r: int(r["seed"])))
+        rules = sorted({r["selected"]["rule"] for r in runs if r.get("selected")} - {COST_RULE})
+        if rules:  # a selection other than the lowest validation cost is named
+            chosen += " (" + "; ".join(rules) + ")"
         lines.append(f"| {task} | {algo} | {len(runs)} | "
                      + " / ".join(f"{n:,}" for n in steps) + f" | {chosen} | {hours:.2f} |")
     return "\n".join(lines) + f"\n\nTotal: {total:.2f} core-h of training."
