@@ -43,7 +43,7 @@ class TrainConfig:
             ``EvalCallback(best_model_save_path=...)``) instead of the last one; needs
             ``eval_freq > 0``. None: the entry's (else False). The entry's ``keep_best_rule``
             ``"success"`` selects the highest validation success rate instead, ties by the cost
-            (``agents.rl.training.KEEP_BEST_RULES``).
+            (``agents.rl.hyperparams.KEEP_BEST_RULES``).
         reference: ``(label, cost)`` printed beside each held-out cost, or None.
         init_from: an agent zip of the same algorithm and spaces (e.g. a shipped agent of the
             nominal task) whose policy weights, actor and critic, the new run starts from instead

@@ -42,6 +42,11 @@ def guidance_of(algo: str) -> str | None:
 #: shaping_scale; the imitation learner's bc_episodes and bc_success_fraction)
 GUIDED_KEYS = ("residual_scale", "warmup_steps", "bc_steps", "bc_epochs", "bc_batch_size",
                "bc_learning_rate", "shaping_scale", "bc_episodes", "bc_success_fraction")
+#: keep_best's rules (the key ``keep_best_rule``) -> how ``run.json``'s ``selected`` names them.
+#: A task whose goal counts success (Suppression) can select on it; ties are broken by the cost,
+#: then by the earlier checkpoint.
+KEEP_BEST_RULES = {"cost": "lowest held-out cost",
+                   "success": "highest held-out success rate, then lowest held-out cost"}
 META_KEYS = ("n_envs", "n_timesteps", "normalize", "policy", "sdre_alpha", "env_kwargs",
              "checkpoint_freq", "vec", "eval_freq", "eval_episodes", "keep_best",
              "keep_best_rule", "algo_class") + GUIDED_KEYS

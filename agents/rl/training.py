@@ -19,18 +19,12 @@ from .checkpoints import make_checkpoint_callback, read_checkpoint, write_checkp
 from .config import TrainConfig
 from .fine_tune import init_policy_from
 from .guided import residual_spec, shaping_spec, warm_start, warmup_steps_of
-from .hyperparams import ALGOS, _merge, base_algo, get_hyperparams, guidance_of, sb3_kwargs
+from .hyperparams import (ALGOS, KEEP_BEST_RULES, _merge, base_algo, get_hyperparams,
+                          guidance_of, sb3_kwargs)
 from .monitor import LearningClock, make_eval_callback, make_milestone_callback
 from .provenance import git_commit_or_reason
 from .residual import make_critic_warmup, make_residual_vec_env, zero_residual_head
 from .vec import make_vec
-
-#: keep_best's rules (the hyperparameter ``keep_best_rule``) -> how ``run.json`` names them. A
-#: task whose goal counts success (Suppression) can select on it; ties are broken by the cost,
-#: then by the earlier checkpoint.
-KEEP_BEST_RULES = {"cost": "lowest held-out cost",
-                   "success": "highest held-out success rate, then lowest held-out cost"}
-
 
 def _rank(point: dict, rule: str) -> tuple:
     """A curve point's place under ``rule`` (lower is better)."""
@@ -61,7 +55,7 @@ def train(config: TrainConfig, callbacks=None, printer=print, milestones=None):
     ``run_info["curve"]`` holds the points. With ``keep_best`` the agent saved (and returned) is
     the policy of the curve's lowest point (``run_info["selected"]``: its ``steps`` and ``cost``;
     ``num_timesteps`` stays the steps trained); the checkpoints keep training the last one. The
-    hyperparameter ``keep_best_rule`` (:data:`KEEP_BEST_RULES`) makes it the point of the highest
+    hyperparameter ``keep_best_rule`` (:data:`~agents.rl.hyperparams.KEEP_BEST_RULES`) makes it the point of the highest
     held-out success rate instead, ties by the cost (tasks with a success criterion only).
     ``milestones``' report then also gets ``keep_best_cost`` in its clock state: the cost of the
     policy the run would ship if it stopped there (the curve's lowest point so far; the

@@ -25,7 +25,7 @@ from agents.benchmark.config import MPC, OPTIMAL, REPORT_ORDER
 from agents.benchmark.store import ROUTE_NAMES, read_rows
 from agents.evaluation import seeds as seed_ranges
 from agents.evaluation.envs import task_family
-from agents.rl.hyperparams import guidance_of
+from agents.rl.hyperparams import KEEP_BEST_RULES, guidance_of
 
 PAGE = "benchmark.md"
 PROFILE_PNG = "docs/figures/benchmark_profile.png"
@@ -481,8 +481,8 @@ def _mpc_shortfall_note(mpc_tasks, every_task) -> str:
             "(docs/benchmark.md#mpc-against-the-protocols-episode-counts))")
 
 
-#: keep_best's default rule as run.json names it (``agents.rl.training.KEEP_BEST_RULES``)
-COST_RULE = "lowest held-out cost"
+#: keep_best's default rule as run.json names it
+COST_RULE = KEEP_BEST_RULES["cost"]
 
 
 def runs_compute_table(sweep_dir: Path) -> str:
