@@ -49,7 +49,7 @@ KEEP_BEST_RULES = {"cost": "lowest held-out cost",
                    "success": "highest held-out success rate, then lowest held-out cost"}
 META_KEYS = ("n_envs", "n_timesteps", "normalize", "policy", "sdre_alpha", "env_kwargs",
              "checkpoint_freq", "vec", "eval_freq", "eval_episodes", "keep_best",
-             "keep_best_rule", "algo_class") + GUIDED_KEYS
+             "keep_best_rule", "algo_class", "step_cost_cap") + GUIDED_KEYS
 
 
 

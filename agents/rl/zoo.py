@@ -36,7 +36,9 @@ def zoo_entry(hp: dict) -> dict:
     """One rl-zoo3 hyperparameter entry (``ExperimentManager`` conventions) of a resolved
     :func:`get_hyperparams` dict: ``policy_kwargs`` as the python expression the zoo evaluates
     (``activation_fn=nn.ReLU``), ``normalize: reward`` as ``"dict(norm_obs=False,
-    norm_reward=True)"``, the train.py-only keys (:data:`ZOO_DROP`) left out."""
+    norm_reward=True)"``, ``step_cost_cap`` as the zoo's ``env_wrapper``
+    (:class:`~agents.rl.cost_cap.StepCostCapWrapper`), the train.py-only keys (:data:`ZOO_DROP`)
+    left out."""
     out = {k: v for k, v in hp.items() if k not in ZOO_DROP}
     norm = out.pop("normalize", None)
     if norm == "reward":
@@ -49,6 +51,9 @@ def zoo_entry(hp: dict) -> dict:
             name = {"tanh": "Tanh", "relu": "ReLU", "elu": "ELU", "leaky_relu": "LeakyReLU"}[act.lower()]
             text = text[:-1] + (", " if pk else "") + f"activation_fn=nn.{name})"
         out["policy_kwargs"] = text
+    cap = out.pop("step_cost_cap", None)
+    if cap is not None:  # the same cap on each of the zoo's single envs
+        out["env_wrapper"] = [{"agents.rl.cost_cap.StepCostCapWrapper": {"cap": float(cap)}}]
     if "n_timesteps" in out:
         out["n_timesteps"] = float(out["n_timesteps"])  # the zoo's files write 1e6 style floats
     return dict(sorted(out.items()))
