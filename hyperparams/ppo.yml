@@ -295,7 +295,10 @@ tss_gym/FullOrbit-A-v2:
   clip_range: 0.1719
   ent_coef: 0.00024856
   env_kwargs:
-    episode_steps: 180
+    episode_steps: null
+  env_wrapper:
+  - agents.rl.cost_cap.StepCostCapWrapper:
+      cap: 100000.0
   gae_lambda: 0.941155
   gamma: 0.982481
   learning_rate: 0.00026443

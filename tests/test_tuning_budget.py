@@ -4,6 +4,7 @@ points' sums, and every task's SDRE alpha grid is listed with its size."""
 from __future__ import annotations
 
 import json
+import re
 from pathlib import Path
 
 import pytest
@@ -30,8 +31,9 @@ def test_every_search_is_its_trials_sums(rows):
             want.append((exp["env_ids"][0].split("/")[-1], ", ".join(exp["algos"]),
                          len(exp["trials"]), sum(t["steps"] or 0 for t in exp["trials"]),
                          f"{sum(t['cpu_s'] or 0.0 for t in exp['trials']):.6g}"))
-    got = [(r[0], r[1].partition(" search (")[0], r[2], r[4], f"{r[5]:.6g}")
-           for r in rows if " search (" in r[1]]
+    kinds = re.compile(r"([a-z_]+(?:, [a-z_]+)*) (?:search|grid) \(")  # a grid: one setting
+    got = [(r[0], kinds.match(r[1]).group(1), r[2], r[4], f"{r[5]:.6g}")
+           for r in rows if kinds.match(r[1])]
     assert sorted(got) == sorted(want)
 
 
@@ -109,4 +111,58 @@ def test_the_runs_table_names_a_selection_rule_other_than_the_cost(tmp_path):
         path.write_text(json.dumps(run))
     (row,) = [line for line in bench.runs_compute_table(tmp_path).splitlines()
               if line.startswith("| Suppression-C-v1 | ppo |")]
-    assert f"| 2k / 4k ({KEEP_BEST_RULES['success']}) | 2.00 |" in row
+    assert f"| 2k / 4k ({KEEP_BEST_RULES['success']}) | no cap | 2.00 |" in row
+
+
+def test_the_runs_table_counts_the_capped_training_steps(tmp_path):
+    """A run with a step cost cap shows its capped steps by seed and the cap; a run without one
+    of the same row says so."""
+    bench = load_script("benchmark")
+    records = {0: {"cap": 1e5, "capped_steps": 0, "largest_capped_cost": 0.0},
+               1: None, 2: {"cap": 1e5, "capped_steps": 1234, "largest_capped_cost": 1e11}}
+    for seed, rec in records.items():
+        run = {"env_id": "tss_gym/FullOrbit-A-v2", "algo": "ppo", "seed": seed,
+               "num_timesteps": 4096, "cpu_s": 36.0, "eval_cpu_s": 0.0,
+               **({"step_cost_cap": rec} if rec else {})}
+        path = tmp_path / "runs" / f"ppo_FullOrbit-A-v2_seed{seed}" / "run.json"
+        path.parent.mkdir(parents=True)
+        path.write_text(json.dumps(run))
+    (row,) = [line for line in bench.runs_compute_table(tmp_path).splitlines()
+              if line.startswith("| FullOrbit-A-v2 | ppo |")]
+    assert "| 0 / no cap / 1,234 (cap 1e+05 per step) |" in row
+
+
+def test_a_grid_chooses_nothing_and_shows_its_seeds_mean(tmp_path):
+    """A grid (one setting on several seeds) is listed as a grid, names each trial's seed, and
+    reports the seeds' mean and worst final cost and how many lie above SDRE-alpha's: no trial
+    of it is "chosen"."""
+    tuning = load_script("tuning")
+    trials = [{"run": f"r{s}", "seed": s, "sampled": None, "status": "finished", "steps": 900,
+               "cpu_s": 10.0, "validation_cost": c, "curve": None,
+               "milestones": [{"milestone": 900, "steps": 900, "validation_cost": c,
+                               "final": True}]}
+              for s, c in ((100, 900.0), (101, 2932.0), (102, 880.0))]
+    trials.append({"run": "r103", "seed": 103, "sampled": None, "status": "error", "steps": None,
+                   "cpu_s": None, "validation_cost": None, "milestones": [], "error": "x"})
+    exp = {"name": "tune_x", "mode": "grid", "env_ids": ["tss_gym/FullOrbit-A-v2"],
+           "algos": ["ppo"], "seeds": [100, 101, 102, 103], "timesteps": 900,
+           "validation_episodes": 2,
+           "hyperparams": {"step_cost_cap": 1e5}, "trials": trials,
+           "references": {"sdre_alpha": {"alpha": 0.0, "mean_cost": 1000.0, "costs": [1, 2]},
+                          "pd": {"mean_cost": 950.0, "costs": [1, 2]}},
+           "status_counts": {"finished": 3, "error": 1}, "total_steps": 2700,
+           "total_cpu_s": 30.0, "chosen": None}
+    text = tuning.experiment_text(exp)
+    assert "(chosen)" not in text
+    num = tuning._num
+    assert (f"mean final cost {num(4712 / 3)}, worst {num(2932.0)}; 1 of 3 above SDRE-alpha's "
+            "cost." in text)
+    assert "grid: one setting on each of seeds 100, 101, 102, 103" in text
+    rows = [line for line in text.splitlines() if line.startswith("| 1 ")]
+    assert rows and rows[0].startswith("| 1 | 100 | finished |") and rows[0].endswith("| 900 |")
+    data = tmp_path / "docs" / "data" / "tuning"
+    data.mkdir(parents=True)
+    (data / "g.json").write_text(json.dumps({"experiments": [exp]}))
+    (row,) = [r for r in tuning.budget_rows(tmp_path) if r[0] == "FullOrbit-A-v2"]
+    assert row[1].startswith("ppo grid (1 error, 3 finished")
+    assert row[6] == f"mean validation cost {num(4712 / 3)} over 3 seeds"

@@ -432,6 +432,7 @@ tasks:
       # the clone's at step 0, 58.90 against SDRE-alpha's 58.69 on the same 20 starts; the tie
       # keeps the search's first point, these values (Suppression-A-v1's first search's, the
       # learning rate there clipped into the space's 1e-3)
+      keep_best_rule: cost    # what its rows trained with (the task's ppo selects by success)
       n_timesteps: 1500000
       n_steps: 64
       batch_size: 2048
@@ -516,18 +517,42 @@ tasks:
       # starts; the search did not reach SDRE. The earlier single-seed search's choice
       # (ppo_FullOrbit-A-v2.json: 1,374 on seed 0; learning rate 8.019e-4, 11 epochs, gamma
       # 0.99840, GAE lambda 0.96136, clip 0.17190, entropy 5.599e-5) scored 2,851.2 there
+      # Two grids on trial seeds 100-104 at 900k steps (docs/tuning.md,
+      # docs/data/tuning/ppo_grid_*_FullOrbit-A-v2.json) replaced the 180-step training episodes
+      # by the task's whole 718 and capped a step's cost: mean validation cost 1,300 -> 1,103
+      # (seed 101's first rollout holds a diverged step near the tether's end, cost 1.13e11,
+      # after which VecNormalize scaled every reward to ~0 and the run never learnt; capped, it
+      # learns). Whole episodes: the free orbit is not time-invariant (its second orbit's states
+      # were never trained on); the curves no longer jump between ~900 and ~2,000
       n_timesteps: 3000000    # the benchmark runs' budget, 3.3x the search's trials (docs/tuning.md:
                               # the training-budget block)
+      env_kwargs:
+        episode_steps: null   # the task's own 718 (two orbits)
+      step_cost_cap: 1.0e+5   # training only (agents/rl/cost_cap.py): 5x the largest step cost of
+                              # 128 x 800 random-action steps from seed 101's starts (1.9e4)
       learning_rate: 2.6443e-4
       n_epochs: 14
       gamma: 0.982481         # the sampled 1-gamma 1.75194e-2
       gae_lambda: 0.941155    # the sampled 1-gae_lambda 5.88446e-2
       clip_range: 0.17190
       ent_coef: 2.4856e-4
-    ppo_residual: {}          # the Optuna search (docs/tuning.md, docs/data/tuning/
+    ppo_residual:             # the Optuna search (docs/tuning.md, docs/data/tuning/
       # ppo_residual_FullOrbit-A-v2.json: 12 trials, 10 pruned) chose its first point, the
-      # task's ppo settings: validation cost 1,143.6 against SDRE-alpha's 1,073 (the residual's
-      # own cost at step 0) and PD's 969; every trial's cost rose from SDRE's
+      # task's ppo settings of then (these values, which the benchmark's rows trained with):
+      # validation cost 1,143.6 against SDRE-alpha's 1,073 (the residual's own cost at step 0)
+      # and PD's 969; every trial's cost rose from SDRE's
+      n_timesteps: 900000
+      env_kwargs:
+        episode_steps: 180
+      step_cost_cap: null
+      eval_freq: 131072
+      keep_best: false
+      learning_rate: 8.019e-4
+      n_epochs: 11
+      gamma: 0.9984
+      gae_lambda: 0.96136
+      clip_range: 0.1719
+      ent_coef: 5.599e-5
     sac:                      # the Optuna search's choice (docs/tuning.md, docs/data/tuning/
       # sac_FullOrbit-A-v2.json: 12 trials of 150k env steps, 8 pruned, trial seed 100, apart
       # from the benchmark's 0-4): validation cost 939.2 against SDRE-alpha's 1,073.1 and PD's

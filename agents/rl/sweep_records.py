@@ -162,7 +162,8 @@ def summary(out, references: bool = True) -> dict:
     experiment its settings (search space, pruning, validation episodes), every trial's sampled
     values, status, env steps, CPU core-seconds and validation cost at each milestone (a
     finished trial's held-out curve too, :func:`held_out_curve`), the
-    chosen trial (the finished one of lowest validation cost), and, for an experiment of one
+    chosen trial of a search (the finished one of lowest validation cost; a grid chooses
+    nothing), and, for an experiment of one
     task, the baselines' costs on the same validation episodes (:func:`reference_costs`;
     ``references=False`` leaves them out). No absolute paths."""
     path = Path(out) / "sweep.json"
@@ -180,9 +181,10 @@ def summary(out, references: bool = True) -> dict:
         spec = specs.get(name, {})
         first = (spec.get("first_point") or {}).get("point")
         # a tie keeps the settings the search started from (its first point), then the earliest
+        # a grid runs the settings it names on each of its seeds: it chooses nothing
         chosen = min(finished, key=lambda t: (t["validation_cost"],
                                               not _same_point(t.get("sampled"), first))
-                     ) if finished else None
+                     ) if finished and spec.get("mode") != "grid" else None
         counts = {}
         for t in trials:
             counts[t["status"]] = counts.get(t["status"], 0) + 1

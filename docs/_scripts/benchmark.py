@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import json
 import math
+import re
 import sys
 from pathlib import Path
 
@@ -489,13 +490,15 @@ def runs_compute_table(sweep_dir: Path) -> str:
     """Per (task, algo) of the benchmark's compact runs: runs, env steps per run and the CPU
     core-hours of learning and held-out evaluation (their ``run.json``), and the step of the
     policy each run ships (``keep_best``'s selection on validation starts, by seed; "last" for a
-    run that ships its last policy; a selection rule other than the lowest cost is named)."""
+    run that ships its last policy; a selection rule other than the lowest cost is named), and
+    the training steps whose cost the run capped (``step_cost_cap``), by seed."""
     groups: dict = {}
     for rj in sorted(Path(sweep_dir).glob("runs/*/run.json")):
         r = json.loads(rj.read_text())
         groups.setdefault((r["env_id"].split("/")[-1], r["algo"]), []).append(r)
     lines = ["| task | algo | runs | env steps per run | agent's policy at (steps, by seed) | "
-             "CPU core-h (learning + evaluation) |", "|---|---|---:|---:|---|---:|"]
+             "training steps of a capped cost (by seed) | CPU core-h (learning + evaluation) |",
+             "|---|---|---:|---:|---|---|---:|"]
     total = 0.0
     for (task, algo), runs in sorted(groups.items()):
         steps = sorted({int(r["num_timesteps"]) for r in runs})
@@ -507,8 +510,20 @@ def runs_compute_table(sweep_dir: Path) -> str:
         if rules:  # a selection other than the lowest validation cost is named
             chosen += " (" + "; ".join(rules) + ")"
         lines.append(f"| {task} | {algo} | {len(runs)} | "
-                     + " / ".join(f"{n:,}" for n in steps) + f" | {chosen} | {hours:.2f} |")
+                     + " / ".join(f"{n:,}" for n in steps) + f" | {chosen} | "
+                     f"{_capped(runs)} | {hours:.2f} |")
     return "\n".join(lines) + f"\n\nTotal: {total:.2f} core-h of training."
+
+
+def _capped(runs: list[dict]) -> str:
+    """The runs' capped training steps by seed and the cap (``run.json``'s ``step_cost_cap``);
+    "no cap" where none had one."""
+    records = [r.get("step_cost_cap") for r in sorted(runs, key=lambda r: int(r["seed"]))]
+    if not any(records):
+        return "no cap"
+    caps = sorted({f"{rec['cap']:.3g}" for rec in records if rec})
+    return (" / ".join(f"{rec['capped_steps']:,}" if rec else "no cap" for rec in records)
+            + f" (cap {', '.join(caps)} per step)")
 
 
 def _steps_k(n: int) -> str:
@@ -601,6 +616,11 @@ def same_family_mpc_times(tasks, other_csv: Path) -> dict:
             if (f := task_family(t)) in family and family[f][0] != t}
 
 
+#: a budget row of a learner's search or grid ("ppo search (...)", "sac grid (...)"), not a
+#: baseline's ("PD: gain grid (...)")
+LEARNER_TUNING = re.compile(r"[a-z_]+(?:, [a-z_]+)* (?:search|grid) \(")
+
+
 def _searches(root) -> dict:
     """{task: [(search label, trials, core-h, choice)]} of the committed search summaries
     (docs/tuning.md's budget rows, ``tuning.budget_rows``)."""
@@ -610,7 +630,7 @@ def _searches(root) -> dict:
         from . import tuning
     out = {}
     for task, label, trials, _, _, cpu_s, choice in tuning.budget_rows(root):
-        if " search " in label:
+        if LEARNER_TUNING.match(label):
             out.setdefault(task, []).append((label.split(" (")[0], trials,
                                              float(cpu_s or 0.0) / 3600, choice))
     return out

@@ -80,6 +80,10 @@ def experiment_text(exp: dict) -> str:
                      f"pruning: {prune['scheduler']} on `{prune['time_attr']}`, reduction factor "
                      f"{_num(prune['reduction_factor'])}, milestones "
                      f"{', '.join(_num(m) for m in milestones)} steps")
+    if exp.get("mode") == "grid":
+        facts.append(f"grid: one setting on each of seeds "
+                     f"{', '.join(str(x) for x in exp.get('seeds') or [])}, "
+                     f"{_num(exp.get('timesteps'))} env steps each")
     if len(exp.get("trial_seeds") or ()) > 1:
         facts.append(f"seeds {', '.join(str(x) for x in exp['trial_seeds'])} for every trial not "
                      "pruned (pruned on the first seed's milestones), its final cost their mean")
@@ -95,7 +99,9 @@ def experiment_text(exp: dict) -> str:
     lines = head + ([("; ".join(facts)) + ".", ""] if facts else [])
     if space:
         lines += _space_rows(space) + [""]
-    cols = (["trial"] + [f"`{k}`" for k in keys] + ["status", "env steps", "CPU core-s"]
+    grid = exp.get("mode") == "grid"
+    cols = (["trial"] + (["seed"] if grid else []) + [f"`{k}`" for k in keys]
+            + ["status", "env steps", "CPU core-s"]
             + [f"cost at {_num(m)}" for m in milestones] + ["final cost"])
     lines += ["| " + " | ".join(cols) + " |",
               "| --- | " + " | ".join("---:" for _ in cols[1:]) + " |"]
@@ -107,9 +113,10 @@ def experiment_text(exp: dict) -> str:
               for p in points if not p.get("final")}
         final = [p["validation_cost"] for p in points if p.get("final")]
         costs = [at.get(int(m), "-") for m in milestones] + [_num(final[0] if final else None)]
-        mark = " (chosen)" if t.get("run") == exp.get("chosen") else ""
+        mark = " (chosen)" if exp.get("chosen") and t.get("run") == exp["chosen"] else ""
         sampled = t.get("sampled") or {}
-        lines.append("| " + " | ".join([f"{i}{mark}"] + [_num(sampled.get(k)) for k in keys]
+        lines.append("| " + " | ".join([f"{i}{mark}"] + ([str(t.get("seed"))] if grid else [])
+                                       + [_num(sampled.get(k)) for k in keys]
                                        + [t["status"], _num(t.get("steps")), _num(t.get("cpu_s"), 3)]
                                        + costs) + " |")
     if any(p.get("shipped_cost") is not None for t in exp["trials"]
@@ -128,6 +135,13 @@ def experiment_text(exp: dict) -> str:
                   "from its last checkpoint if it has one): "
                   + "; ".join(f"{i}: `{e[:160]}`" for i, e in errors) + "."]
     refs = exp.get("references")
+    finals = [float(t["validation_cost"]) for t in exp["trials"]
+              if t["status"] == "finished" and t.get("validation_cost") is not None]
+    if grid and finals:  # the grid's settings over its seeds: their mean and each seed's
+        above = (f"; {sum(c > refs['sdre_alpha']['mean_cost'] for c in finals)} of {len(finals)} "
+                 "above SDRE-alpha's cost" if refs else "")
+        lines += ["", f"The grid's settings over its {len(finals)} finished seeds: mean final cost "
+                  f"{_num(sum(finals) / len(finals))}, worst {_num(max(finals))}{above}."]
     if refs:
         sd, pd = refs["sdre_alpha"], refs["pd"]
         chosen = [t for t in exp["trials"] if t.get("run") == exp.get("chosen")]
@@ -190,12 +204,18 @@ def budget_rows(root=ROOT) -> list[tuple]:
             for env_id in exp.get("env_ids") or []:
                 per_trial = (f"; {_num(exp['timesteps'])} env steps per trial"
                              if exp.get("timesteps") else "")
+                grid = exp.get("mode") == "grid"
+                finals = [float(t["validation_cost"]) for t in exp["trials"]
+                          if t["status"] == "finished" and t.get("validation_cost") is not None]
                 rows.append((env_id.split("/")[-1],
-                             f"{', '.join(exp.get('algos') or [])} search ({counts}{per_trial})",
+                             f"{', '.join(exp.get('algos') or [])} "
+                             f"{'grid' if grid else 'search'} ({counts}{per_trial})",
                              len(exp["trials"]), exp.get("validation_episodes"),
                              sum(int(t.get("steps") or 0) for t in exp["trials"]),
                              sum(float(t.get("cpu_s") or 0.0) for t in exp["trials"]),
-                             None if chosen is None else
+                             (f"mean validation cost {_num(sum(finals) / len(finals))} over "
+                              f"{len(finals)} seeds" if grid and finals else None)
+                             if chosen is None else
                              f"validation cost {_num(chosen.get('validation_cost'))}"))
     for folder, whose in BENCHMARKS:
         for task, t in sorted(_load(root / folder / "sdre_tuning.json").items()):
