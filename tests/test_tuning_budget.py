@@ -164,5 +164,5 @@ def test_a_grid_chooses_nothing_and_shows_its_seeds_mean(tmp_path):
     data.mkdir(parents=True)
     (data / "g.json").write_text(json.dumps({"experiments": [exp]}))
     (row,) = [r for r in tuning.budget_rows(tmp_path) if r[0] == "FullOrbit-A-v2"]
-    assert row[1].startswith("ppo grid (1 error, 3 finished")
+    assert row[1] == "ppo grid (1 error, 3 finished; 900 env steps per trial; `step_cost_cap=100000.0`)"
     assert row[6] == f"mean validation cost {num(4712 / 3)} over 3 seeds"

@@ -519,8 +519,10 @@ tasks:
       # 0.99840, GAE lambda 0.96136, clip 0.17190, entropy 5.599e-5) scored 2,851.2 there
       # Two grids on trial seeds 100-104 at 900k steps (docs/tuning.md,
       # docs/data/tuning/ppo_grid_*_FullOrbit-A-v2.json) replaced the 180-step training episodes
-      # by the task's whole 718 and capped a step's cost: mean validation cost 1,300 -> 1,103
-      # (seed 101's first rollout holds a diverged step near the tether's end, cost 1.13e11,
+      # by the task's whole 718 and capped a step's cost: mean validation cost 1,483 (3 of 5
+      # seeds above SDRE-alpha's 1,073) -> 1,300 with whole episodes (1 of 5) -> 902.9 with the
+      # cap too (none; worst 948) (seed 101's first rollout holds a diverged step near the
+      # tether's end, cost 1.13e11,
       # after which VecNormalize scaled every reward to ~0 and the run never learnt; capped, it
       # learns). Whole episodes: the free orbit is not time-invariant (its second orbit's states
       # were never trained on); the curves no longer jump between ~900 and ~2,000
@@ -528,8 +530,9 @@ tasks:
                               # the training-budget block)
       env_kwargs:
         episode_steps: null   # the task's own 718 (two orbits)
-      step_cost_cap: 1.0e+5   # training only (agents/rl/cost_cap.py): 5x the largest step cost of
-                              # 128 x 800 random-action steps from seed 101's starts (1.9e4)
+      step_cost_cap: 1.0e+5   # training only (agents/rl/cost_cap.py): far above an early-end
+                              # penalty (~1e3), far below the diverged step's 1.1e11
+                              # (tests/agents/test_cost_cap.py trains into it)
       learning_rate: 2.6443e-4
       n_epochs: 14
       gamma: 0.982481         # the sampled 1-gamma 1.75194e-2

@@ -82,8 +82,9 @@ def experiment_text(exp: dict) -> str:
                      f"{', '.join(_num(m) for m in milestones)} steps")
     if exp.get("mode") == "grid":
         facts.append(f"grid: one setting on each of seeds "
-                     f"{', '.join(str(x) for x in exp.get('seeds') or [])}, "
-                     f"{_num(exp.get('timesteps'))} env steps each")
+                     f"{', '.join(str(x) for x in exp.get('seeds') or [])}"
+                     + (f", {_num(exp['timesteps'])} env steps each" if exp.get("timesteps")
+                        else " (the entry's own env steps)"))
     if len(exp.get("trial_seeds") or ()) > 1:
         facts.append(f"seeds {', '.join(str(x) for x in exp['trial_seeds'])} for every trial not "
                      "pruned (pruned on the first seed's milestones), its final cost their mean")
@@ -192,6 +193,17 @@ def _hours(cpu_s) -> str:
     return "not recorded" if cpu_s is None else f"{float(cpu_s) / 3600:.3g}"
 
 
+def _flat(d: dict, prefix: str = "") -> dict:
+    """{"a": {"b": 1}} -> {"a.b": 1} (``--hyperparams``' dotted keys)."""
+    out = {}
+    for k, v in d.items():
+        if isinstance(v, dict) and v:
+            out.update(_flat(v, f"{prefix}{k}."))
+        else:
+            out[f"{prefix}{k}"] = v
+    return out
+
+
 def budget_rows(root=ROOT) -> list[tuple]:
     """``(task, tuning, points, validation episodes per point, env steps, CPU core-hours, what
     it chose)`` of every committed tuning record under ``root`` (None: not recorded)."""
@@ -205,6 +217,9 @@ def budget_rows(root=ROOT) -> list[tuple]:
                 per_trial = (f"; {_num(exp['timesteps'])} env steps per trial"
                              if exp.get("timesteps") else "")
                 grid = exp.get("mode") == "grid"
+                if grid and exp.get("hyperparams"):  # what tells a task's grids apart
+                    per_trial += "; " + ", ".join(f"`{k}={v}`" for k, v in
+                                                  sorted(_flat(exp["hyperparams"]).items()))
                 finals = [float(t["validation_cost"]) for t in exp["trials"]
                           if t["status"] == "finished" and t.get("validation_cost") is not None]
                 rows.append((env_id.split("/")[-1],
