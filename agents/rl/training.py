@@ -138,10 +138,11 @@ def train(config: TrainConfig, callbacks=None, printer=print, milestones=None):
     set_random_seed(seed + start_steps)
     venv = make_vec(env_id, n_envs, reset_seeds[0] if seed_scheme == "block" else
                     seed + start_steps, env_kwargs, vec)
-    if cost_cap is not None:  # on the task's own reward, before any learner's wrapper
-        kept = (state or {}).get("step_cost_cap") or {}
-        venv = VecStepCostCap(venv, cost_cap, kept.get("capped_steps", 0),
-                              kept.get("largest_capped_cost", 0.0))
+    capper = None  # on the task's own reward, before any learner's wrapper
+    if cost_cap is not None:
+        kept = (state or {}).get("step_cost_cap") or {}  # a resumed run counts on
+        venv = capper = VecStepCostCap(venv, cost_cap, kept.get("capped_steps", 0),
+                                       kept.get("largest_capped_cost", 0.0))
     base_env = make_env(env_id, env_kwargs) if guidance else None  # the base's / teacher's task
     if spec is not None:
         venv = make_residual_vec_env(venv, spec, base_env)
@@ -228,7 +229,7 @@ def train(config: TrainConfig, callbacks=None, printer=print, milestones=None):
         settings["init_from"] = init
     def checkpoint_record(times: dict) -> dict:  # what state.json holds beside the files
         return {**times, "curve": curve, **settings, **({"best": dict(best)} if keep_best else {}),
-                **_cap_record(venv)}
+                **({"step_cost_cap": capper.record()} if capper else {})}
 
     extra = lambda: checkpoint_record(clock.state())  # noqa: E731
     remaining = timesteps - model.num_timesteps
@@ -292,21 +293,13 @@ def train(config: TrainConfig, callbacks=None, printer=print, milestones=None):
                                 **({"success": best["success"]} if "success" in best else {})}
     else:
         _save_agent(model, final)
-    info = {**settings, **_cap_record(venv), "num_timesteps": trained_steps,
+    info = {**settings, **({"step_cost_cap": capper.record()} if capper else {}),
+            "num_timesteps": trained_steps,
             **{k: round(v, 3) for k, v in times.items()}, "curve": curve,
             "resumed_from": start_steps if state else None, "git_commit": commit_at_end,
             "model": final.name, "finished_at": time.strftime("%Y-%m-%dT%H:%M:%S")}
     (out_dir / "run.json").write_text(json.dumps(info, indent=1))
     return model, info
-
-
-def _cap_record(venv) -> dict:
-    """``{"step_cost_cap": its record}`` of the run's :class:`VecStepCostCap`, if it has one."""
-    while venv is not None:
-        if isinstance(venv, VecStepCostCap):
-            return {"step_cost_cap": venv.record()}
-        venv = getattr(venv, "venv", None)
-    return {}
 
 
 def _save_agent(model, path: Path):

@@ -1,4 +1,5 @@
 """The training-only cap on one env step's cost (``step_cost_cap``)."""
+import dataclasses
 import json
 import math
 
@@ -82,6 +83,12 @@ def test_a_training_run_records_its_capped_steps(tmp_path):
     assert rec == info["step_cost_cap"]
     assert rec["cap"] == 1e5 and rec["capped_steps"] >= 1
     assert rec["largest_capped_cost"] > 1e3 * rec["cap"]  # far beyond any undiverged step
+    # resumed, the run counts on from its checkpoint's record
+    more = dataclasses.replace(cfg, timesteps=2 * 8192, resume=True)
+    _, resumed = train(more, printer=lambda *a: None)
+    assert resumed["num_timesteps"] == 2 * 8192
+    assert resumed["step_cost_cap"]["capped_steps"] >= rec["capped_steps"]
+    assert resumed["step_cost_cap"]["largest_capped_cost"] >= rec["largest_capped_cost"]
 
 
 def test_the_zoo_gets_the_cap_as_its_env_wrapper():
