@@ -458,7 +458,11 @@ tasks:
       # bc_episodes=8`: its 8 teacher episodes 1.3% below SDRE-alpha on their starts (46.01
       # against 46.62; 372 core-s of IPOPT, no fallback), the clone's validation cost 59.62
       # against SDRE-alpha's 58.69 on the 20 validation starts, success 20 of 20 (SDRE-alpha
-      # 20): the clone's error exceeds the optimum's margin here, so no benchmark rows
+      # 20): the clone's error exceeded the optimum's margin. With 16 teacher episodes and
+      # Suppression-A-v1's chosen margin 0.5 (`... --hyperparams bc_episodes=16
+      # bc_success_fraction=0.5`): teacher 1.8% below SDRE-alpha on its starts (72.01 against
+      # 73.31; 717 core-s of IPOPT, no fallback), the clone's validation cost 58.30, success 20
+      # of 20: below SDRE-alpha, so the benchmark's 5 seeds run with these settings
       n_timesteps: 1500000
       n_steps: 64
       batch_size: 2048
@@ -469,7 +473,7 @@ tasks:
       clip_range: 0.19230
       ent_coef: 1.325e-3
       bc_episodes: 16
-      bc_success_fraction: 0.75
+      bc_success_fraction: 0.5
   ClimberTransfer-A-v1:         # the -v0 task with the climber checked at every RK4 stage: -v0's entry
     sdre_alpha: 0.0
     ppo:                      # the Optuna search's choice (docs/tuning.md, docs/data/tuning/
