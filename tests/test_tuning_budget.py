@@ -166,3 +166,26 @@ def test_a_grid_chooses_nothing_and_shows_its_seeds_mean(tmp_path):
     (row,) = [r for r in tuning.budget_rows(tmp_path) if r[0] == "FullOrbit-A-v2"]
     assert row[1] == "ppo grid (1 error, 3 finished; 900 env steps per trial; `step_cost_cap=100000.0`)"
     assert row[6] == f"mean validation cost {num(4712 / 3)} over 3 seeds"
+
+
+def test_the_settings_table_lists_what_the_rows_trained_otherwise_than_the_yaml(tmp_path):
+    """docs/benchmark.md's settings block: a run recorded with the yaml's settings (its env
+    steps asked for by --timesteps counted as n_timesteps) adds
+    nothing; a run whose learning rate differs is listed with both values."""
+    from agents.rl.hyperparams import get_hyperparams
+    bench = load_script("benchmark")
+    env_id = "tss_gym/Libration-C-v0"
+    hp = get_hyperparams(env_id, "ppo")
+    for seed, lr in ((0, hp["learning_rate"]), (1, 1.0e-5)):
+        run = {"env_id": env_id, "algo": "ppo", "seed": seed, "timesteps": hp["n_timesteps"],
+               "hyperparams": {**hp, "n_timesteps": 900000, "learning_rate": lr}}
+        path = tmp_path / "runs" / f"ppo_Libration-C-v0_seed{seed}" / "run.json"
+        path.parent.mkdir(parents=True)
+        path.write_text(json.dumps(run))
+    text = bench.settings_drift_table(tmp_path)
+    rows = [line for line in text.splitlines() if line.startswith("| Libration-C-v0 |")]
+    assert rows == [f"| Libration-C-v0 | ppo | `learning_rate` | {json.dumps(hp['learning_rate'])}"
+                    f" / 1e-05 | {json.dumps(hp['learning_rate'])} |"]
+    assert "1 of 1 (task, algo) groups" in text
+    (tmp_path / "runs" / "ppo_Libration-C-v0_seed1" / "run.json").unlink()
+    assert bench.settings_drift_table(tmp_path).startswith("Every one of the 1 (task, algo)")

@@ -588,7 +588,11 @@ tasks:
     ppo_residual:             # the Optuna search's choice (docs/tuning.md, docs/data/tuning/
       # ppo_residual_FullOrbit-C-v2.json: 12 trials, 10 pruned): validation cost 1,046.3 against
       # SDRE-alpha's 1,037.7 (the residual's own cost at step 0) and PD's 960.5 (1,032.1 at its
-      # 300k-step milestone); the lowest last evaluation of any trial: 1,037.6, SDRE's
+      # 300k-step milestone); the lowest last evaluation of any trial: 1,037.6, SDRE's. Its
+      # budget and selection as the benchmark's rows trained (the task's ppo entry moved on)
+      n_timesteps: 900000
+      eval_freq: 131072
+      keep_best: false
       learning_rate: 1.073e-3
       n_epochs: 3
       gamma: 0.996578         # the sampled 1-gamma 3.4218e-3

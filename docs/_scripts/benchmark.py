@@ -515,6 +515,51 @@ def runs_compute_table(sweep_dir: Path) -> str:
     return "\n".join(lines) + f"\n\nTotal: {total:.2f} core-h of training."
 
 
+#: a setting's default where a run.json or the yaml leaves it out (the same training)
+SETTING_DEFAULTS = {"keep_best": False, "keep_best_rule": "cost", "step_cost_cap": None}
+
+
+def _training_settings(hp: dict, timesteps=None) -> dict:
+    """A run's training-defining settings: its hyperparameters with the defaults of
+    :data:`SETTING_DEFAULTS` filled in and, for a run, the env steps it was asked for as
+    ``n_timesteps`` (its record keeps the entry's value beside a ``--timesteps`` override)."""
+    out = {**SETTING_DEFAULTS, **{k: v for k, v in hp.items() if v is not None}}
+    if timesteps is not None:
+        out["n_timesteps"] = int(timesteps)
+    return out
+
+
+def settings_drift_table(sweep_dir: Path) -> str:
+    """Per (task, algo) of the benchmark's runs, the settings their ``run.json`` records that
+    differ from what ``agents/rl/hyperparams.yaml`` gives that pair now: what ``python train.py``
+    would train differently from the rows."""
+    from agents.rl.hyperparams import get_hyperparams
+
+    groups: dict = {}
+    for rj in sorted(Path(sweep_dir).glob("runs/*/run.json")):
+        r = json.loads(rj.read_text())
+        groups.setdefault((r["env_id"], r["algo"]), []).append(r)
+    lines = ["| task | algo | setting | the rows' (by seed) | the yaml's now |",
+             "|---|---|---|---|---|"]
+    drifting = 0
+    for (env_id, algo), runs in sorted(groups.items()):
+        now = _training_settings(get_hyperparams(env_id, algo))
+        runs = sorted(runs, key=lambda r: int(r["seed"]))
+        rows = [_training_settings(r["hyperparams"], r.get("timesteps")) for r in runs]
+        keys = sorted({k for h in rows for k in h} | set(now))
+        diff = [k for k in keys if any(h.get(k) != now.get(k) for h in rows)]
+        drifting += bool(diff)
+        for k in diff:
+            values = [json.dumps(h.get(k)) for h in rows]
+            shown = values[0] if len(set(values)) == 1 else " / ".join(values)
+            lines.append(f"| {env_id.split('/')[-1]} | {algo} | `{k}` | {shown} | "
+                         f"{json.dumps(now.get(k))} |")
+    if not drifting:
+        return f"Every one of the {len(groups)} (task, algo) groups trained with the yaml's settings."
+    return ("\n".join(lines) + f"\n\n{drifting} of {len(groups)} (task, algo) groups of rows were "
+            "trained with settings the yaml no longer gives (`null`: not set); the others match it.")
+
+
 def _capped(runs: list[dict]) -> str:
     """The runs' capped training steps by seed and the cap (``run.json``'s ``step_cost_cap``);
     "no cap" where none had one."""
@@ -660,6 +705,9 @@ def main(argv=None) -> int:
                           _searches(root)), root=root)
     blocks.update_doc(PAGE, "benchmark-runs", f"{note} from `{BENCH}/sweep/runs/*/run.json`.\n\n"
                       + runs_compute_table(csv_path.parent / "sweep"), root=root)
+    blocks.update_doc(PAGE, "benchmark-settings", f"{note} from `{BENCH}/sweep/runs/*/run.json` "
+                      "and `agents/rl/hyperparams.yaml`.\n\n"
+                      + settings_drift_table(csv_path.parent / "sweep"), root=root)
     blocks.update_doc(PAGE, "benchmark-v0", f"{note} from `{V0_CSV}`.\n\n"
                       + v0_block(root / V0_CSV, args.n_boot), root=root)
     print(f"wrote {page} and {root / 'README.md'}")
