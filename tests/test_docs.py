@@ -108,10 +108,15 @@ def test_docs_script_reproduces_the_committed_blocks(script):
         assert rb.BLOCKS[name][1] == f"python docs/_scripts/{script}.py", name
 
 
+#: modules of docs/_scripts that are not pages' scripts: the splicer, and the runs' tables that
+#: benchmark.py writes
+HELPERS = ("blocks", "run_tables")
+
+
 def test_make_docs_runs_every_docs_script():
     make = (rb.ROOT / "Makefile").read_text()
     listed = re.search(r"^DOCS_SCRIPTS :=(.*)$", make, re.M).group(1).split()
-    present = {p.stem for p in SCRIPTS.glob("*.py")} - {"blocks"}
+    present = {p.stem for p in SCRIPTS.glob("*.py")} - set(HELPERS)
     assert present <= set(listed), sorted(present - set(listed))
 
 

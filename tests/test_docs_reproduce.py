@@ -46,7 +46,8 @@ def rendered(tmp_path_factory):
 #: other pages' blocks) are left as committed
 WRITTEN = ("benchmark-headline", "results", "benchmark-tasks", "benchmark-same-episodes",
            "benchmark-aggregate", "benchmark-sdre", "benchmark-solvers",
-           "benchmark-mpc-protocol", "benchmark-goals", "benchmark-runs", "benchmark-v0",
+           "benchmark-mpc-protocol", "benchmark-goals", "benchmark-runs", "benchmark-settings",
+           "benchmark-v0",
            "optimal-solves",
            "optimal-mpc-free-orbit", "optimal-success", "optimal-precision")
 #: the scripts this test runs; the other data scripts' blocks: tests/test_docs.py (``RENDERED``,

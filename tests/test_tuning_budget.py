@@ -100,7 +100,7 @@ def test_the_runs_table_names_a_selection_rule_other_than_the_cost(tmp_path):
     """docs/benchmark.md's runs table: each run's selected step, and the rule when it is not
     keep_best's default (the lowest validation cost), which must match training's own names."""
     from agents.rl.training import KEEP_BEST_RULES
-    bench = load_script("benchmark")
+    bench = load_script("run_tables")
     assert bench.COST_RULE == KEEP_BEST_RULES["cost"]
     for seed, rule in ((0, "cost"), (1, "success")):
         run = {"env_id": "tss_gym/Suppression-C-v1", "algo": "ppo", "seed": seed,
@@ -117,7 +117,7 @@ def test_the_runs_table_names_a_selection_rule_other_than_the_cost(tmp_path):
 def test_the_runs_table_counts_the_capped_training_steps(tmp_path):
     """A run with a step cost cap shows its capped steps by seed and the cap; a run without one
     of the same row says so."""
-    bench = load_script("benchmark")
+    bench = load_script("run_tables")
     records = {0: {"cap": 1e5, "capped_steps": 0, "largest_capped_cost": 0.0},
                1: None, 2: {"cap": 1e5, "capped_steps": 1234, "largest_capped_cost": 1e11}}
     for seed, rec in records.items():
@@ -173,7 +173,7 @@ def test_the_settings_table_lists_what_the_rows_trained_otherwise_than_the_yaml(
     steps asked for by --timesteps counted as n_timesteps) adds
     nothing; a run whose learning rate differs is listed with both values."""
     from agents.rl.hyperparams import get_hyperparams
-    bench = load_script("benchmark")
+    bench = load_script("run_tables")
     env_id = "tss_gym/Libration-C-v0"
     hp = get_hyperparams(env_id, "ppo")
     for seed, lr in ((0, hp["learning_rate"]), (1, 1.0e-5)):

@@ -18,15 +18,16 @@ from pathlib import Path
 
 if __package__ in (None, ""):  # run as a script: its sibling `blocks` is on sys.path[0]
     import blocks
+    import run_tables
 else:  # imported as docs._scripts.<page> (the tests)
-    from . import blocks
+    from . import blocks, run_tables
 
 from agents.benchmark import report as bench_report
 from agents.benchmark.config import MPC, OPTIMAL, REPORT_ORDER
 from agents.benchmark.store import ROUTE_NAMES, read_rows
 from agents.evaluation import seeds as seed_ranges
 from agents.evaluation.envs import task_family
-from agents.rl.hyperparams import KEEP_BEST_RULES, guidance_of
+from agents.rl.hyperparams import guidance_of
 
 PAGE = "benchmark.md"
 PROFILE_PNG = "docs/figures/benchmark_profile.png"
@@ -482,99 +483,6 @@ def _mpc_shortfall_note(mpc_tasks, every_task) -> str:
             "(docs/benchmark.md#mpc-against-the-protocols-episode-counts))")
 
 
-#: keep_best's default rule as run.json names it
-COST_RULE = KEEP_BEST_RULES["cost"]
-
-
-def runs_compute_table(sweep_dir: Path) -> str:
-    """Per (task, algo) of the benchmark's compact runs: runs, env steps per run and the CPU
-    core-hours of learning and held-out evaluation (their ``run.json``), and the step of the
-    policy each run ships (``keep_best``'s selection on validation starts, by seed; "last" for a
-    run that ships its last policy; a selection rule other than the lowest cost is named), and
-    the training steps whose cost the run capped (``step_cost_cap``), by seed."""
-    groups: dict = {}
-    for rj in sorted(Path(sweep_dir).glob("runs/*/run.json")):
-        r = json.loads(rj.read_text())
-        groups.setdefault((r["env_id"].split("/")[-1], r["algo"]), []).append(r)
-    lines = ["| task | algo | runs | env steps per run | agent's policy at (steps, by seed) | "
-             "training steps of a capped cost (by seed) | CPU core-h (learning + evaluation) |",
-             "|---|---|---:|---:|---|---|---:|"]
-    total = 0.0
-    for (task, algo), runs in sorted(groups.items()):
-        steps = sorted({int(r["num_timesteps"]) for r in runs})
-        hours = sum(float(r["cpu_s"]) + float(r.get("eval_cpu_s") or 0.0) for r in runs) / 3600
-        total += hours
-        chosen = " / ".join(_steps_k(r["selected"]["steps"]) if r.get("selected") else "last"
-                            for r in sorted(runs, key=lambda r: int(r["seed"])))
-        rules = sorted({r["selected"]["rule"] for r in runs if r.get("selected")} - {COST_RULE})
-        if rules:  # a selection other than the lowest validation cost is named
-            chosen += " (" + "; ".join(rules) + ")"
-        lines.append(f"| {task} | {algo} | {len(runs)} | "
-                     + " / ".join(f"{n:,}" for n in steps) + f" | {chosen} | "
-                     f"{_capped(runs)} | {hours:.2f} |")
-    return "\n".join(lines) + f"\n\nTotal: {total:.2f} core-h of training."
-
-
-#: a setting's default where a run.json or the yaml leaves it out (the same training)
-SETTING_DEFAULTS = {"keep_best": False, "keep_best_rule": "cost", "step_cost_cap": None}
-
-
-def _training_settings(hp: dict, timesteps=None) -> dict:
-    """A run's training-defining settings: its hyperparameters with the defaults of
-    :data:`SETTING_DEFAULTS` filled in and, for a run, the env steps it was asked for as
-    ``n_timesteps`` (its record keeps the entry's value beside a ``--timesteps`` override)."""
-    out = {**SETTING_DEFAULTS, **{k: v for k, v in hp.items() if v is not None}}
-    if timesteps is not None:
-        out["n_timesteps"] = int(timesteps)
-    return out
-
-
-def settings_drift_table(sweep_dir: Path) -> str:
-    """Per (task, algo) of the benchmark's runs, the settings their ``run.json`` records that
-    differ from what ``agents/rl/hyperparams.yaml`` gives that pair now: what ``python train.py``
-    would train differently from the rows."""
-    from agents.rl.hyperparams import get_hyperparams
-
-    groups: dict = {}
-    for rj in sorted(Path(sweep_dir).glob("runs/*/run.json")):
-        r = json.loads(rj.read_text())
-        groups.setdefault((r["env_id"], r["algo"]), []).append(r)
-    lines = ["| task | algo | setting | the rows' (by seed) | the yaml's now |",
-             "|---|---|---|---|---|"]
-    drifting = 0
-    for (env_id, algo), runs in sorted(groups.items()):
-        now = _training_settings(get_hyperparams(env_id, algo))
-        runs = sorted(runs, key=lambda r: int(r["seed"]))
-        rows = [_training_settings(r["hyperparams"], r.get("timesteps")) for r in runs]
-        keys = sorted({k for h in rows for k in h} | set(now))
-        diff = [k for k in keys if any(h.get(k) != now.get(k) for h in rows)]
-        drifting += bool(diff)
-        for k in diff:
-            values = [json.dumps(h.get(k)) for h in rows]
-            shown = values[0] if len(set(values)) == 1 else " / ".join(values)
-            lines.append(f"| {env_id.split('/')[-1]} | {algo} | `{k}` | {shown} | "
-                         f"{json.dumps(now.get(k))} |")
-    if not drifting:
-        return f"Every one of the {len(groups)} (task, algo) groups trained with the yaml's settings."
-    return ("\n".join(lines) + f"\n\n{drifting} of {len(groups)} (task, algo) groups of rows were "
-            "trained with settings the yaml no longer gives (`null`: not set); the others match it.")
-
-
-def _capped(runs: list[dict]) -> str:
-    """The runs' capped training steps by seed and the cap (``run.json``'s ``step_cost_cap``);
-    "no cap" where none had one."""
-    records = [r.get("step_cost_cap") for r in sorted(runs, key=lambda r: int(r["seed"]))]
-    if not any(records):
-        return "no cap"
-    caps = sorted({f"{rec['cap']:.3g}" for rec in records if rec})
-    return (" / ".join(f"{rec['capped_steps']:,}" if rec else "no cap" for rec in records)
-            + f" (cap {', '.join(caps)} per step)")
-
-
-def _steps_k(n: int) -> str:
-    return f"{n / 1e6:.2f}M" if n >= 1_000_000 else f"{n / 1e3:.0f}k"
-
-
 def v0_block(csv_path: Path, n_boot: int = 2000) -> str:
     """The ``benchmark-v0`` block: the -v0 benchmark (``csv_path`` and the tuning records beside
     it), per task and across tasks, every policy on the optimum's and on MPC's episodes, and the
@@ -704,10 +612,10 @@ def main(argv=None) -> int:
                           untrained=untrained_learners(csv_path.parent / "sweep")),
                           _searches(root)), root=root)
     blocks.update_doc(PAGE, "benchmark-runs", f"{note} from `{BENCH}/sweep/runs/*/run.json`.\n\n"
-                      + runs_compute_table(csv_path.parent / "sweep"), root=root)
+                      + run_tables.runs_compute_table(csv_path.parent / "sweep"), root=root)
     blocks.update_doc(PAGE, "benchmark-settings", f"{note} from `{BENCH}/sweep/runs/*/run.json` "
                       "and `agents/rl/hyperparams.yaml`.\n\n"
-                      + settings_drift_table(csv_path.parent / "sweep"), root=root)
+                      + run_tables.settings_drift_table(csv_path.parent / "sweep"), root=root)
     blocks.update_doc(PAGE, "benchmark-v0", f"{note} from `{V0_CSV}`.\n\n"
                       + v0_block(root / V0_CSV, args.n_boot), root=root)
     print(f"wrote {page} and {root / 'README.md'}")

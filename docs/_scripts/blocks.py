@@ -45,6 +45,7 @@ BLOCKS = {
     "benchmark-mpc-protocol": ("benchmark.md", "python docs/_scripts/benchmark.py"),
     "benchmark-goals": ("benchmark.md", "python docs/_scripts/benchmark.py"),
     "benchmark-runs": ("benchmark.md", "python docs/_scripts/benchmark.py"),
+    "benchmark-settings": ("benchmark.md", "python docs/_scripts/benchmark.py"),
     "benchmark-v0": ("benchmark.md", "python docs/_scripts/benchmark.py"),
     "benchmark-curves": ("benchmark.md", "python docs/_scripts/curves.py"),
     "robustness": ("robustness.md", "python docs/_scripts/robustness.py"),
