@@ -3,14 +3,14 @@
 # edit that file, not this one. The zoo runs the single envs in its own DummyVecEnv
 # (train.py's vec: native is the same env batched: same episodes, faster).
 tss_gym/Libration-C-v0:
-  batch_size: 256
+  batch_size: 512
   buffer_size: 300000
   ent_coef: auto
   env_kwargs:
     episode_steps: 180
-  gamma: 0.995
+  gamma: 0.99411
   gradient_steps: 2
-  learning_rate: 0.001
+  learning_rate: 0.0028115
   learning_starts: 5000
   n_envs: 8
   n_steps: 3
@@ -18,5 +18,5 @@ tss_gym/Libration-C-v0:
   policy: MlpPolicy
   policy_kwargs: dict(net_arch=[64, 64], n_quantiles=10)
   target_entropy: -6.0
-  tau: 0.01
+  tau: 0.011767
   train_freq: 1

@@ -225,6 +225,14 @@ tasks:
         n_quantiles: 10       # a gradient step costs 6.6 ms CPU against 21 ms with TQC's default
                               # 25 quantiles (SAC: 5.0 ms), for the same cost per sample here
       n_timesteps: 60000      # within 2% of SDRE from 30k steps on
+      # The Optuna search's choice (docs/tuning.md, docs/data/tuning/sac_Libration-C-v0.json:
+      # 12 trials of 60k env steps, 9 pruned, trial seed 100): validation cost 203.1 against
+      # SDRE-alpha's 204.9 and PD's 206.4 on the same 20 starts (these settings' first point:
+      # 205.7)
+      learning_rate: 2.8115e-3
+      batch_size: 512
+      gamma: 0.99411
+      tau: 1.1767e-2
   ClimberTransit-A-v0:
     sdre_alpha: 0.0
     ppo:                      # the Optuna search's choice (docs/tuning.md, docs/data/tuning/
