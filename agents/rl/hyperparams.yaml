@@ -551,6 +551,9 @@ tasks:
       gae_lambda: 0.941155    # the sampled 1-gae_lambda 5.88446e-2
       clip_range: 0.17190
       ent_coef: 2.4856e-4
+    ppo_bc:
+      bc_steps: 718           # one whole training episode per copy (the task's ppo trains on
+                              # whole episodes)
     ppo_residual:             # the Optuna search (docs/tuning.md, docs/data/tuning/
       # ppo_residual_FullOrbit-A-v2.json: 12 trials, 10 pruned) chose its first point, the
       # task's ppo settings of then (these values, which the benchmark's rows trained with):
