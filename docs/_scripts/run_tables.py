@@ -10,6 +10,15 @@ from pathlib import Path
 from agents.rl.hyperparams import KEEP_BEST_RULES, get_hyperparams
 
 
+def _runs_by_pair(sweep_dir: Path) -> dict:
+    """{(env_id, algo): its runs' ``run.json`` records by seed}, pairs in sorted order."""
+    groups: dict = {}
+    for rj in sorted(Path(sweep_dir).glob("runs/*/run.json")):
+        r = json.loads(rj.read_text())
+        groups.setdefault((r["env_id"], r["algo"]), []).append(r)
+    return {k: sorted(v, key=lambda r: int(r["seed"])) for k, v in sorted(groups.items())}
+
+
 #: keep_best's default rule as run.json names it
 COST_RULE = KEEP_BEST_RULES["cost"]
 
@@ -20,20 +29,18 @@ def runs_compute_table(sweep_dir: Path) -> str:
     policy each run ships (``keep_best``'s selection on validation starts, by seed; "last" for a
     run that ships its last policy; a selection rule other than the lowest cost is named), and
     the training steps whose cost the run capped (``step_cost_cap``), by seed."""
-    groups: dict = {}
-    for rj in sorted(Path(sweep_dir).glob("runs/*/run.json")):
-        r = json.loads(rj.read_text())
-        groups.setdefault((r["env_id"].split("/")[-1], r["algo"]), []).append(r)
+    groups = _runs_by_pair(sweep_dir)
     lines = ["| task | algo | runs | env steps per run | agent's policy at (steps, by seed) | "
              "training steps of a capped cost (by seed) | CPU core-h (learning + evaluation) |",
              "|---|---|---:|---:|---|---|---:|"]
     total = 0.0
-    for (task, algo), runs in sorted(groups.items()):
+    for (env_id, algo), runs in groups.items():
+        task = env_id.split("/")[-1]
         steps = sorted({int(r["num_timesteps"]) for r in runs})
         hours = sum(float(r["cpu_s"]) + float(r.get("eval_cpu_s") or 0.0) for r in runs) / 3600
         total += hours
         chosen = " / ".join(_steps_k(r["selected"]["steps"]) if r.get("selected") else "last"
-                            for r in sorted(runs, key=lambda r: int(r["seed"])))
+                            for r in runs)
         rules = sorted({r["selected"]["rule"] for r in runs if r.get("selected")} - {COST_RULE})
         if rules:  # a selection other than the lowest validation cost is named
             chosen += " (" + "; ".join(rules) + ")"
@@ -61,16 +68,12 @@ def settings_drift_table(sweep_dir: Path) -> str:
     """Per (task, algo) of the benchmark's runs, the settings their ``run.json`` records that
     differ from what ``agents/rl/hyperparams.yaml`` gives that pair now: what ``python train.py``
     would train differently from the rows."""
-    groups: dict = {}
-    for rj in sorted(Path(sweep_dir).glob("runs/*/run.json")):
-        r = json.loads(rj.read_text())
-        groups.setdefault((r["env_id"], r["algo"]), []).append(r)
+    groups = _runs_by_pair(sweep_dir)
     lines = ["| task | algo | setting | the rows' (by seed) | the yaml's now |",
              "|---|---|---|---|---|"]
     drifting = 0
-    for (env_id, algo), runs in sorted(groups.items()):
+    for (env_id, algo), runs in groups.items():
         now = _training_settings(get_hyperparams(env_id, algo))
-        runs = sorted(runs, key=lambda r: int(r["seed"]))
         rows = [_training_settings(r["hyperparams"], r.get("timesteps")) for r in runs]
         keys = sorted({k for h in rows for k in h} | set(now))
         diff = [k for k in keys if any(h.get(k) != now.get(k) for h in rows)]
@@ -87,9 +90,9 @@ def settings_drift_table(sweep_dir: Path) -> str:
 
 
 def _capped(runs: list[dict]) -> str:
-    """The runs' capped training steps by seed and the cap (``run.json``'s ``step_cost_cap``);
+    """The runs' (by seed) capped training steps and the cap (``run.json``'s ``step_cost_cap``);
     "no cap" where none had one."""
-    records = [r.get("step_cost_cap") for r in sorted(runs, key=lambda r: int(r["seed"]))]
+    records = [r.get("step_cost_cap") for r in runs]
     if not any(records):
         return "no cap"
     caps = sorted({f"{rec['cap']:.3g}" for rec in records if rec})

@@ -136,8 +136,7 @@ def experiment_text(exp: dict) -> str:
                   "from its last checkpoint if it has one): "
                   + "; ".join(f"{i}: `{e[:160]}`" for i, e in errors) + "."]
     refs = exp.get("references")
-    finals = [float(t["validation_cost"]) for t in exp["trials"]
-              if t["status"] == "finished" and t.get("validation_cost") is not None]
+    finals = _finished_costs(exp)
     if grid and finals:  # the grid's settings over its seeds: their mean and each seed's
         above = (f"; {sum(c > refs['sdre_alpha']['mean_cost'] for c in finals)} of {len(finals)} "
                  "above SDRE-alpha's cost" if refs else "")
@@ -204,6 +203,21 @@ def _flat(d: dict, prefix: str = "") -> dict:
     return out
 
 
+def _finished_costs(exp: dict) -> list[float]:
+    """The final validation costs of an experiment's finished trials."""
+    return [float(t["validation_cost"]) for t in exp["trials"]
+            if t["status"] == "finished" and t.get("validation_cost") is not None]
+
+
+def _per_trial(exp: dict) -> str:
+    """A budget label's tail: the env steps per trial and, for a grid, its overrides (what tells
+    a task's grids apart)."""
+    text = f"; {_num(exp['timesteps'])} env steps per trial" if exp.get("timesteps") else ""
+    if exp.get("mode") == "grid" and exp.get("hyperparams"):
+        text += "; " + ", ".join(f"`{k}={v}`" for k, v in sorted(_flat(exp["hyperparams"]).items()))
+    return text
+
+
 def budget_rows(root=ROOT) -> list[tuple]:
     """``(task, tuning, points, validation episodes per point, env steps, CPU core-hours, what
     it chose)`` of every committed tuning record under ``root`` (None: not recorded)."""
@@ -213,25 +227,22 @@ def budget_rows(root=ROOT) -> list[tuple]:
         for exp in json.loads(f.read_text())["experiments"]:
             counts = ", ".join(f"{n} {k}" for k, n in sorted(exp.get("status_counts", {}).items()))
             chosen = next((t for t in exp["trials"] if t.get("run") == exp.get("chosen")), None)
+            grid = exp.get("mode") == "grid"
+            label = (f"{', '.join(exp.get('algos') or [])} {'grid' if grid else 'search'} "
+                     f"({counts}{_per_trial(exp)})")
+            finals = _finished_costs(exp)
+            if chosen is not None:
+                choice = f"validation cost {_num(chosen.get('validation_cost'))}"
+            elif grid and finals:
+                choice = (f"mean validation cost {_num(sum(finals) / len(finals))} over "
+                          f"{len(finals)} seeds")
+            else:
+                choice = None
+            steps = sum(int(t.get("steps") or 0) for t in exp["trials"])
+            cpu_s = sum(float(t.get("cpu_s") or 0.0) for t in exp["trials"])
             for env_id in exp.get("env_ids") or []:
-                per_trial = (f"; {_num(exp['timesteps'])} env steps per trial"
-                             if exp.get("timesteps") else "")
-                grid = exp.get("mode") == "grid"
-                if grid and exp.get("hyperparams"):  # what tells a task's grids apart
-                    per_trial += "; " + ", ".join(f"`{k}={v}`" for k, v in
-                                                  sorted(_flat(exp["hyperparams"]).items()))
-                finals = [float(t["validation_cost"]) for t in exp["trials"]
-                          if t["status"] == "finished" and t.get("validation_cost") is not None]
-                rows.append((env_id.split("/")[-1],
-                             f"{', '.join(exp.get('algos') or [])} "
-                             f"{'grid' if grid else 'search'} ({counts}{per_trial})",
-                             len(exp["trials"]), exp.get("validation_episodes"),
-                             sum(int(t.get("steps") or 0) for t in exp["trials"]),
-                             sum(float(t.get("cpu_s") or 0.0) for t in exp["trials"]),
-                             (f"mean validation cost {_num(sum(finals) / len(finals))} over "
-                              f"{len(finals)} seeds" if grid and finals else None)
-                             if chosen is None else
-                             f"validation cost {_num(chosen.get('validation_cost'))}"))
+                rows.append((env_id.split("/")[-1], label, len(exp["trials"]),
+                             exp.get("validation_episodes"), steps, cpu_s, choice))
     for folder, whose in BENCHMARKS:
         for task, t in sorted(_load(root / folder / "sdre_tuning.json").items()):
             rows.append((task, f"SDRE-alpha: alpha grid{whose}", len(t.get("points", [])),
