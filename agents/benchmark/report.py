@@ -24,7 +24,7 @@ from ..control.mpc.defaults import DEFAULT_MPC_HORIZON, MPC_COUNTS, PROTOCOL_MPC
 from ..evaluation import seeds as seed_ranges
 from ..evaluation import stats
 from ..evaluation.envs import task_family
-from ..rl.hyperparams import base_algo
+from ..rl.hyperparams import base_algo, guidance_of
 from .config import DEFAULT_MPC_EPISODES, LEARNED, MPC, OPTIMAL, REPORT_ORDER
 from .store import ROUTE_NAMES, read_rows
 
@@ -180,28 +180,40 @@ GOAL_RATIO = 1.01
 
 @dataclass(frozen=True)
 class Goal:
-    """What the best learned policy of a task must reach: the upper bound of its IQM cost's 95%
-    interval at most ``ratio`` times tuned SDRE's cost (below it, ``strict``), and with
-    ``success`` a success rate at least tuned SDRE's."""
+    """What a task's learners must reach: the best learned policy's IQM cost's 95% interval with
+    its upper bound at most ``ratio`` times tuned SDRE's cost (below it, ``strict``), with
+    ``success`` a success rate at least tuned SDRE's, and with ``plain_success`` (a fraction) the
+    plain learners (PPO, SAC: no guidance from a controller) reaching that success rate on one of
+    them at least."""
 
     ratio: float = GOAL_RATIO
     strict: bool = False
     success: bool = False
+    plain_success: float | None = None
 
-    def met(self, upper: float, success: float, sdre_success: float) -> bool:
+    def met(self, upper: float, success: float, sdre_success: float,
+            plain_success: float | None = None) -> bool:
+        """``plain_success``: the highest success rate of the task's plain learners (None: none
+        has rows)."""
         within = upper < self.ratio if self.strict else upper <= self.ratio
-        return within and (not self.success or success >= sdre_success)
+        plain = (self.plain_success is None
+                 or (plain_success is not None and plain_success >= self.plain_success))
+        return within and (not self.success or success >= sdre_success) and plain
 
     def describe(self) -> str:
         text = f"upper {'<' if self.strict else '<='} {self.ratio:g}x"
-        return text + (", success >= SDRE's" if self.success else "")
+        text += ", success >= SDRE's" if self.success else ""
+        if self.plain_success is not None:
+            text += f", plain PPO/SAC success >= {self.plain_success:.0%}"
+        return text
 
 
 #: the paper's own task asks more (by task family, the ID without its version): a success rate
-#: at least tuned SDRE's, and on Suppression-A, whose optimum lies below SDRE-alpha's cost, a
-#: cost below SDRE's with the interval excluding it
-TASK_GOALS = {"Suppression-A": Goal(1.0, strict=True, success=True),
-              "Suppression-C": Goal(GOAL_RATIO, success=True)}
+#: at least tuned SDRE's, on Suppression-A, whose optimum lies below SDRE-alpha's cost, a cost
+#: below SDRE's with the interval excluding it, and from plain PPO or SAC (no guidance, after
+#: their search) at least half the episodes a success
+TASK_GOALS = {"Suppression-A": Goal(1.0, strict=True, success=True, plain_success=0.5),
+              "Suppression-C": Goal(GOAL_RATIO, success=True, plain_success=0.5)}
 
 
 def goal_of(task: str, bound: float = GOAL_RATIO) -> Goal:
@@ -221,7 +233,9 @@ def goals(rows, n_boot: int = 2000, bound: float = GOAL_RATIO, untrained=()) -> 
 
     Returns [{"task", "sdre_cost", "sdre_success", "learned" (policies with rows), "untrained"
     (those left out), "best": None or {"algo", "runs", "iqm" (point, low, high), "ratio" (point,
-    low, high), "success"}, "goal" (:class:`Goal`), "met"}].
+    low, high), "success"}, "plain": None or {"algo", "success"} (the plain learner, PPO or SAC
+    with no guidance, of the highest success rate; ties by the order of ``LEARNED``), "goal"
+    (:class:`Goal`), "met"}].
     """
     scores, success = run_scores(rows)
     untrained = {tuple(k) for k in untrained}
@@ -241,13 +255,18 @@ def goals(rows, n_boot: int = 2000, bound: float = GOAL_RATIO, untrained=()) -> 
         best = min(cands, key=lambda c: c["iqm"][0]) if cands else None
         upper = None if best is None else (best["ratio"][0] if math.isnan(best["ratio"][2])
                                            else best["ratio"][2])
+        plains = [c for c in cands if guidance_of(c["algo"]) is None]
+        plain = (None if not plains else
+                 {k: v for k, v in max(plains, key=lambda c: c["success"]).items()
+                  if k in ("algo", "success")})
         goal = goal_of(t, bound)
         out.append({"task": t, "sdre_cost": ref, "sdre_success": success[(t, REFERENCE)],
                     "learned": [c["algo"] for c in cands],
                     "untrained": [a for a in LEARNED if (t, a) in untrained and (t, a) in scores],
-                    "best": best, "goal": goal,
-                    "met": upper is not None and goal.met(upper, best["success"],
-                                                          success[(t, REFERENCE)])})
+                    "best": best, "plain": plain, "goal": goal,
+                    "met": upper is not None and goal.met(
+                        upper, best["success"], success[(t, REFERENCE)],
+                        None if plain is None else plain["success"])})
     return out
 
 

@@ -371,12 +371,14 @@ def goals_table(goals: list[dict], searches: dict) -> str:
     and the searches behind the task's learners (``searches``: {task: [(tuning label, trials,
     core-h, choice)]}, docs/tuning.md's budget rows)."""
     lines = ["| task | best learned (runs) | IQM cost [95% CI] / tuned SDRE | success (tuned SDRE's) "
-             "| goal | met | searches of the task (trials, core-h) |",
-             "|---|---|---|---|---|---|---|"]
+             "| plain PPO/SAC's best success | goal | met | searches of the task (trials, core-h) |",
+             "|---|---|---|---|---|---|---|---|"]
     for g in goals:
-        b = g["best"]
+        b, plain = g["best"], g["plain"]
+        plain = ("-" if plain is None
+                 else f"{plain['success']:.1%} ({_NAMES.get(plain['algo'], plain['algo'])})")
         if b is None:
-            lines.append(f"| {g['task']} | - | - | - ({g['sdre_success']:.1%}) | "
+            lines.append(f"| {g['task']} | - | - | - ({g['sdre_success']:.1%}) | {plain} | "
                          f"{g['goal'].describe()} | no | - |")
             continue
         p, lo, hi = b["ratio"]
@@ -385,7 +387,7 @@ def goals_table(goals: list[dict], searches: dict) -> str:
         left = "".join(f"; not counted: {_NAMES.get(a, a)}, every run ships its policy at "
                        "step 0" + _STEP0.get(guidance_of(a), "") for a in g["untrained"])
         lines.append(f"| {g['task']} | {_NAMES.get(b['algo'], b['algo'])} ({b['runs']}){left} | {ratio} | "
-                     f"{b['success']:.1%} ({g['sdre_success']:.1%}) | {g['goal'].describe()} | "
+                     f"{b['success']:.1%} ({g['sdre_success']:.1%}) | {plain} | {g['goal'].describe()} | "
                      f"{'yes' if g['met'] else '**no**'} | {found or 'none'} |")
     met = sum(g["met"] for g in goals)
     return "\n".join(lines) + (
@@ -393,7 +395,8 @@ def goals_table(goals: list[dict], searches: dict) -> str:
         "IQM over its runs of their mean test costs (all 100 test episodes); its interval: 95% "
         "bootstrap over the runs, divided by tuned SDRE's mean cost on the same episodes; the "
         "goal: that interval's upper bound against a multiple of tuned SDRE's cost (<: strictly "
-        "below), on Suppression a success rate at least tuned SDRE's too "
+        "below), on Suppression a success rate at least tuned SDRE's too and, from a plain "
+        "learner (PPO or SAC, no guidance), at least half the episodes a success "
         "(`agents.benchmark.report.TASK_GOALS`). Success: over every (run, episode). The "
         "searches: every committed hyperparameter search of the task's learners, whatever it "
         "chose ([tuning.md](tuning.md): each one's space, trials, budget and the chosen trial's "

@@ -170,12 +170,40 @@ def test_suppression_asks_for_sdre_s_success_and_on_a_a_cost_below_it():
     assert met("Libration-A-v0", success=0)[0] and met("Suppression-C-v1", success=1)[0]
     assert not met("Suppression-C-v1", success=0)[0]
     ok, goal, _ = met("Suppression-A-v1")
-    assert ok and goal.strict and goal.describe() == "upper < 1x, success >= SDRE's"
+    assert ok and goal.strict and goal.describe() == (
+        "upper < 1x, success >= SDRE's, plain PPO/SAC success >= 50%")
     assert not met("Suppression-A-v1", success=0)[0]
     # an interval above 1x and within 1.01x: met elsewhere, not below SDRE on Suppression-A
     ok, _, (p, lo, hi) = met("Libration-A-v0", near)
     assert ok and 1.0 < p and hi <= 1.01
     assert not met("Suppression-A-v1", near)[0]
+
+
+def test_suppression_asks_a_plain_learner_for_half_the_episodes_a_success():
+    """On Suppression a guided learner meeting cost and success is not enough: a plain learner
+    (PPO or SAC, no guidance) must succeed on half the episodes; the most successful plain one is
+    reported, a guided learner's success never counts for it, and a task without that goal
+    ignores it."""
+    def goal(task, plain_successes):
+        rows = [_row(task, "sdre_tuned", -1, e, 100.0, success=1) for e in range(4)]
+        for s, c in enumerate([95.0, 96.0, 97.0, 98.0, 99.0]):
+            rows += [_row(task, "ppo_imitation", s, e, c, success=1) for e in range(4)]
+        for algo, k in plain_successes.items():  # k of 4 episodes a success, on every run
+            for s in range(3):
+                rows += [_row(task, algo, s, e, 300.0, success=int(e < k)) for e in range(4)]
+        (g,) = breport.goals(rows, n_boot=100)
+        return g
+
+    g = goal("Suppression-C-v1", {"ppo": 1, "sac": 2})
+    assert g["best"]["algo"] == "ppo_imitation" and g["plain"] == {"algo": "sac", "success": 0.5}
+    assert g["met"] and "plain PPO/SAC success >= 50%" in g["goal"].describe()
+    g = goal("Suppression-C-v1", {"ppo": 1, "ppo_shaped": 4})  # shaping is guidance
+    assert g["plain"] == {"algo": "ppo", "success": 0.25} and not g["met"]
+    assert goal("Suppression-A-v1", {})["plain"] is None
+    assert not goal("Suppression-A-v1", {})["met"]
+    assert not goal("Suppression-A-v1", {"ppo": 1})["met"]
+    assert goal("Suppression-A-v1", {"ppo": 3})["met"]
+    assert goal("Libration-A-v0", {"ppo": 0})["met"]
 
 
 def test_a_learner_that_ships_its_untrained_policy_is_never_the_best():
