@@ -387,7 +387,13 @@ tasks:
       # validation cost and success (docs/tuning.md, docs/data/imitation_margin.json:
       # `python -m studies.imitation_margin`): margin 0.75 cost 291.7, success 97.0%; margin 0.5
       # cost 296.3, success 100.0% (SDRE-alpha 299.2, 100%), each run's pick at step 0 (after
-      # it PPO raised every curve); 620-790 core-s of IPOPT per run
+      # it PPO raised every curve); 620-790 core-s of IPOPT per run. With 32 teacher episodes
+      # (`python -m agents.sweep --env tss_gym/Suppression-A-v1 --algo ppo_imitation --seeds 900
+      # --timesteps 8192 --hyperparams bc_episodes=32 bc_success_fraction=0.5`): the
+      # teacher 1.1% below SDRE-alpha on its 32 starts (365.1 against 369.3; 1,376 core-s of
+      # IPOPT, no fallback), the clone's validation cost 295.2, success 20 of 20: no better than
+      # 16 (the runs' 294.5-298.5). The clone lies as far below SDRE-alpha as its teacher: more
+      # demonstrations do not lower it, the margin-0.5 optimum's own cost bounds it
       n_timesteps: 1500000
       n_steps: 64
       batch_size: 2048
