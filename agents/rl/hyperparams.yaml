@@ -476,7 +476,10 @@ tasks:
       # Suppression-A-v1's chosen margin 0.5 (`... --hyperparams bc_episodes=16
       # bc_success_fraction=0.5`): teacher 1.8% below SDRE-alpha on its starts (72.01 against
       # 73.31; 717 core-s of IPOPT, no fallback), the clone's validation cost 58.30, success 20
-      # of 20: below SDRE-alpha, so the benchmark's 5 seeds run with these settings
+      # of 20: below SDRE-alpha, so the benchmark's 5 seeds run with these settings. Their
+      # teachers 1.0-1.8% below SDRE-alpha on their starts (630-796 core-s of IPOPT each, no
+      # fallback); validation costs 58.28-58.97, every pick the clone at step 0 (each curve's
+      # lowest after it: 59.98-61.09); test IQM 1.003 [0.997, 1.010] x tuned SDRE
       n_timesteps: 1500000
       n_steps: 64
       batch_size: 2048
