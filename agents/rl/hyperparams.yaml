@@ -583,7 +583,10 @@ tasks:
     sac:                      # the Optuna search's choice (docs/tuning.md, docs/data/tuning/
       # sac_FullOrbit-A-v2.json: 12 trials of 150k env steps, 8 pruned, trial seed 100, apart
       # from the benchmark's 0-4): validation cost 939.2 against SDRE-alpha's 1,073.1 and PD's
-      # 969.4 on the same 20 starts (the defaults' trial: 985.0)
+      # 969.4 on the same 20 starts (the defaults' trial: 985.0). On the benchmark's seeds 0-4
+      # (150k steps each) these settings cost 1,403 / 2,041 / 1,683 / 1,174 / 1,113 on validation,
+      # every held-out curve above SDRE-alpha's throughout and no outlying step cost: the
+      # one-seed search's winner does not carry over to other seeds
       learning_rate: 7.235e-4
       batch_size: 1024
       gamma: 0.99461
