@@ -256,9 +256,8 @@ def goals(rows, n_boot: int = 2000, bound: float = GOAL_RATIO, untrained=()) -> 
         upper = None if best is None else (best["ratio"][0] if math.isnan(best["ratio"][2])
                                            else best["ratio"][2])
         plains = [c for c in cands if guidance_of(c["algo"]) is None]
-        plain = (None if not plains else
-                 {k: v for k, v in max(plains, key=lambda c: c["success"]).items()
-                  if k in ("algo", "success")})
+        top = max(plains, key=lambda c: c["success"]) if plains else None
+        plain = None if top is None else {"algo": top["algo"], "success": top["success"]}
         goal = goal_of(t, bound)
         out.append({"task": t, "sdre_cost": ref, "sdre_success": success[(t, REFERENCE)],
                     "learned": [c["algo"] for c in cands],

@@ -374,9 +374,9 @@ def goals_table(goals: list[dict], searches: dict) -> str:
              "| plain PPO/SAC's best success | goal | met | searches of the task (trials, core-h) |",
              "|---|---|---|---|---|---|---|---|"]
     for g in goals:
-        b, plain = g["best"], g["plain"]
-        plain = ("-" if plain is None
-                 else f"{plain['success']:.1%} ({_NAMES.get(plain['algo'], plain['algo'])})")
+        b, top = g["best"], g["plain"]
+        plain = ("-" if top is None
+                 else f"{top['success']:.1%} ({_NAMES.get(top['algo'], top['algo'])})")
         if b is None:
             lines.append(f"| {g['task']} | - | - | - ({g['sdre_success']:.1%}) | {plain} | "
                          f"{g['goal'].describe()} | no | - |")
