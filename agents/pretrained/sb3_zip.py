@@ -125,6 +125,8 @@ def load_for_acting(path, algo_cls, env=None, device: str = "cpu"):
                   observation_space=obs_space, action_space=act_space)
     if "lr_schedule" in custom:
         custom["lr_schedule"] = lambda _progress: 0.0  # acting only: no optimiser step
+    if "learning_rate" in custom:
+        custom["learning_rate"] = 0.0  # a schedule (e.g. yaml's lin_...) is pickled; not acted on
     if "clip_range" in custom:
         custom["clip_range"] = 0.2
     if "clip_range_vf" in custom:

@@ -109,6 +109,30 @@ def test_safe_load_acts_as_sb3_load_without_unpickling(monkeypatch):
                                       ref.predict(obs, deterministic=True)[0], err_msg=path.name)
 
 
+def test_a_scheduled_learning_rate_loads_without_unpickling(tmp_path, monkeypatch):
+    """The yaml's ``lin_...`` schedules are pickled callables in the zip; the safe loader
+    replaces them and acts as SB3's own load."""
+    import cloudpickle
+    import gymnasium as gym
+
+    import tss_gym  # noqa: F401
+    from agents.rl.hyperparams import sb3_kwargs
+
+    env = gym.make("tss_gym/Libration-A-v0")
+    kw = sb3_kwargs({"learning_rate": "lin_1e-3", "clip_range": "lin_0.2", "n_steps": 16,
+                     "batch_size": 16, "n_epochs": 1})
+    assert callable(kw["learning_rate"]) and callable(kw["clip_range"])
+    PPO("MlpPolicy", env, seed=0, device="cpu", **kw).learn(32).save(tmp_path / "lin.zip")
+    assert ":serialized:" in read_data(tmp_path / "lin.zip")["learning_rate"]
+    ref = PPO.load(tmp_path / "lin.zip", device="cpu")
+    with monkeypatch.context() as m:
+        m.setattr(cloudpickle, "loads", lambda *a, **k: pytest.fail("unpickled an entry"))
+        safe = load_for_acting(tmp_path / "lin.zip", PPO, env=env)
+    obs = np.random.default_rng(1).uniform(-3, 3, (16,) + env.observation_space.shape)
+    np.testing.assert_array_equal(safe.predict(obs.astype(np.float32), deterministic=True)[0],
+                                  ref.predict(obs.astype(np.float32), deterministic=True)[0])
+
+
 def _rewrite_data(src, dst, edit):
     with zipfile.ZipFile(src) as zin, zipfile.ZipFile(dst, "w") as zout:
         for item in zin.infolist():
