@@ -244,12 +244,12 @@ tss_gym/Suppression-C-v1:
     episode_steps: null
   gae_lambda: 0.998506
   gamma: 0.999854
-  learning_rate: 0.0006904
+  learning_rate: lin_6.904e-4
   max_grad_norm: 0.5
   n_envs: 128
   n_epochs: 15
   n_steps: 256
-  n_timesteps: 6000000.0
+  n_timesteps: 12000000.0
   normalize: dict(norm_obs=False, norm_reward=True)
   policy: MlpPolicy
   policy_kwargs: dict(net_arch=[64, 64], log_std_init=-0.5, activation_fn=nn.ReLU)

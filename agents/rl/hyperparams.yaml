@@ -412,16 +412,20 @@ tasks:
         episode_steps: null   # would rescale
       # the long-horizon Optuna search's choice (docs/tuning.md, docs/data/tuning/
       # ppo_long_Suppression-C-v1.json: 12 trials of 6M env steps with n_steps 256 and batch
-      # 8,192, 9 pruned): validation cost 180.8 against SDRE-alpha's 58.7 on the same 20 starts,
-      # success on all 20 (SDRE-alpha 20): the search did not reach SDRE's cost
-      n_timesteps: 6000000
+      # 8,192, 9 pruned): validation cost 180.8 against SDRE-alpha's 58.7 on the same 20 starts:
+      # the search did not reach SDRE's cost. Its constant learning rate left the benchmark's
+      # 5 seeds' success on the 20 validation starts oscillating between 30% and 60% from 3M
+      # steps on; decayed linearly to 0 over twice the steps (the probe `python -m agents.sweep
+      # --env tss_gym/Suppression-C-v1 --algo ppo --seeds 100 --timesteps 12000000
+      # --hyperparams learning_rate=lin_6.904e-4`, docs/data/tuning/
+      # ppo_grid_lin12m_Suppression-C-v1.json; 958 core-s): success rising to 80% at 11.1M
+      # steps, validation cost 161.3
+      n_timesteps: 12000000
       keep_best_rule: success # the goal counts success: the run ships its evaluation of the
-                              # highest validation success rate, ties by the cost (the benchmark's
-                              # 5 seeds: 50 / 60 / 50 / 50 / 50% of the 20 validation starts;
-                              # seed 1 at 3.41M steps, 222.1, where the lowest cost was 194.9)
+                              # highest validation success rate, ties by the cost
       n_steps: 256
       batch_size: 8192
-      learning_rate: 6.904e-4
+      learning_rate: lin_6.904e-4
       n_epochs: 15
       gamma: 0.999854         # the sampled 1-gamma 1.457e-4
       gae_lambda: 0.998506    # the sampled 1-gae_lambda 1.494e-3
