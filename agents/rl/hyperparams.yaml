@@ -483,7 +483,10 @@ tasks:
       # of 20: below SDRE-alpha, so the benchmark's 5 seeds run with these settings. Their
       # teachers 1.0-1.8% below SDRE-alpha on their starts (630-796 core-s of IPOPT each, no
       # fallback); validation costs 58.28-58.97, every pick the clone at step 0 (each curve's
-      # lowest after it: 59.98-61.09); test IQM 1.003 [0.997, 1.010] x tuned SDRE
+      # lowest after it: 59.98-61.09); test IQM 1.003 [0.997, 1.010] x tuned SDRE. At the margin
+      # 0.6 (the second probe with bc_success_fraction=0.6; 636 core-s of IPOPT): the teacher's
+      # cost as at 0.5 (72.01 against 73.31: the margin bounds none of its 16 starts), the
+      # clone's validation cost 58.26, success 20 of 20: not rerun
       n_timesteps: 1500000
       n_steps: 64
       batch_size: 2048
