@@ -419,7 +419,8 @@ tasks:
       # --env tss_gym/Suppression-C-v1 --algo ppo --seeds 100 --timesteps 12000000
       # --hyperparams learning_rate=lin_6.904e-4`, docs/data/tuning/
       # ppo_grid_lin12m_Suppression-C-v1.json; 958 core-s): success rising to 80% at 11.1M
-      # steps, validation cost 161.3
+      # steps, validation cost 161.3. The benchmark's 5 seeds with it: validation success
+      # 75 / 70 / 80 / 85 / 90%, cost 159.9 / 154.7 / 150.6 / 118.7 / 136.3
       n_timesteps: 12000000
       keep_best_rule: success # the goal counts success: the run ships its evaluation of the
                               # highest validation success rate, ties by the cost
