@@ -487,7 +487,10 @@ tasks:
       # lowest after it: 59.98-61.09); test IQM 1.003 [0.997, 1.010] x tuned SDRE. At the margin
       # 0.6 (the second probe with bc_success_fraction=0.6; 636 core-s of IPOPT): the teacher's
       # cost as at 0.5 (72.01 against 73.31: the margin bounds none of its 16 starts), the
-      # clone's validation cost 58.26, success 20 of 20: not rerun
+      # clone's validation cost 58.26, success 20 of 20: not rerun. With 32 teacher episodes
+      # (bc_episodes=32 at 0.5; 1,219 core-s of IPOPT, no fallback, 458 of 114,880 targets
+      # clipped): teacher 1.7% below SDRE-alpha on its starts (62.89 against 63.98), the clone's
+      # validation cost 58.42, success 20 of 20: more demonstrations do not lower it
       n_timesteps: 1500000
       n_steps: 64
       batch_size: 2048
