@@ -42,6 +42,11 @@ EMPTY = ("No searches committed yet: `docs/data/tuning/` holds no summary. Run a
          "file and rerun `python docs/_scripts/tuning.py`.")
 
 
+def _count(n: int, noun: str) -> str:
+    """'1 trial', '12 trials'."""
+    return f"{n} {noun}" if n == 1 else f"{n} {noun}s"
+
+
 def _num(x, digits: int = 4) -> str:
     if x is None:
         return "-"
@@ -81,8 +86,9 @@ def experiment_text(exp: dict) -> str:
                      f"{_num(prune['reduction_factor'])}, milestones "
                      f"{', '.join(_num(m) for m in milestones)} steps")
     if exp.get("mode") == "grid":
-        facts.append(f"grid: one setting on each of seeds "
-                     f"{', '.join(str(x) for x in exp.get('seeds') or [])}"
+        seeds = exp.get("seeds") or []
+        facts.append(f"grid: one setting on {'seed' if len(seeds) == 1 else 'each of seeds'} "
+                     f"{', '.join(str(x) for x in seeds)}"
                      + (f", {_num(exp['timesteps'])} env steps each" if exp.get("timesteps")
                         else " (the entry's own env steps)"))
     if len(exp.get("trial_seeds") or ()) > 1:
@@ -127,7 +133,8 @@ def experiment_text(exp: dict) -> str:
                   "there (in parentheses: its curve's best so far); the final cost is the "
                   "selected policy's."]
     counts = ", ".join(f"{n} {s}" for s, n in sorted(exp.get("status_counts", {}).items()))
-    lines += ["", f"{len(exp['trials'])} trials ({counts}); {_num(exp.get('total_steps'))} env "
+    lines += ["", f"{_count(len(exp['trials']), 'trial')} ({counts}); "
+              f"{_num(exp.get('total_steps'))} env "
               f"steps and {_num(exp.get('total_cpu_s'), 4)} CPU core-seconds in all."]
     errors = [(i, str(t.get("error") or "no error recorded").split("\n")[0].split(", b'")[0])
               for i, t in enumerate(exp["trials"], 1) if t["status"] == "error"]
@@ -140,7 +147,8 @@ def experiment_text(exp: dict) -> str:
     if grid and finals:  # the grid's settings over its seeds: their mean and each seed's
         above = (f"; {sum(c > refs['sdre_alpha']['mean_cost'] for c in finals)} of {len(finals)} "
                  "above SDRE-alpha's cost" if refs else "")
-        lines += ["", f"The grid's settings over its {len(finals)} finished seeds: mean final cost "
+        lines += ["", f"The grid's settings over its {_count(len(finals), 'finished seed')}: "
+                  "mean final cost "
                   f"{_num(sum(finals) / len(finals))}, worst {_num(max(finals))}{above}."]
     if refs:
         sd, pd = refs["sdre_alpha"], refs["pd"]
