@@ -309,7 +309,10 @@ tasks:
       # 8,192, 9 pruned): validation cost 1,600 against SDRE-alpha's 299 on the same 20 starts,
       # success on 14 of them (SDRE-alpha 20): the search did not reach SDRE; the earlier
       # search at 1.5M steps
-      # (ppo_Suppression-A-v1.json, the yaml's defaults otherwise): 2,817
+      # (ppo_Suppression-A-v1.json, the yaml's defaults otherwise): 2,817. Suppression-C-v1's
+      # decaying rate tried here (`--seeds 100 --timesteps 12000000 --hyperparams
+      # learning_rate=lin_2.854e-4 keep_best_rule=success`, docs/data/tuning/
+      # ppo_grid_lin12m_Suppression-A-v1.json): validation cost 1,368, success 1 of 20: not taken
       n_timesteps: 6000000
       n_steps: 256
       batch_size: 8192
