@@ -32,6 +32,10 @@ ALLOWED_CLASSES = {
     "torch.optim.sgd.SGD": ("torch.optim", "SGD"),
 }
 _CLASS_TEXT = re.compile(r"^<class '([\w.]+)'>$")
+#: Pickled entries that acting never reads: loaded as None.
+_NONE_WHEN_ACTING = frozenset({
+    "_last_obs", "_last_original_obs", "_last_episode_starts", "ep_info_buffer",
+    "ep_success_buffer", "clip_range_vf", "rollout_buffer_class", "action_noise"})
 
 
 class UnsafeAgentFile(ValueError):
@@ -129,8 +133,6 @@ def load_for_acting(path, algo_cls, env=None, device: str = "cpu"):
         custom["learning_rate"] = 0.0  # a schedule (e.g. yaml's lin_...) is pickled; not acted on
     if "clip_range" in custom:
         custom["clip_range"] = 0.2
-    if "clip_range_vf" in custom:
-        custom["clip_range_vf"] = None
     if "train_freq" in custom:
         custom["train_freq"] = TrainFreq(1, TrainFrequencyUnit.STEP)
     if "replay_buffer_class" in custom or "buffer_size" in data:
@@ -140,14 +142,8 @@ def load_for_acting(path, algo_cls, env=None, device: str = "cpu"):
     if "rollout_buffer_class" in custom:
         custom.update(rollout_buffer_class=None, rollout_buffer_kwargs={})
     for key in ("_last_obs", "_last_original_obs", "_last_episode_starts"):
-        custom.pop(key, None)
         custom[key] = None
-    for key in ("ep_info_buffer", "ep_success_buffer"):
-        if key in custom:
-            custom[key] = None
-    leftover = [k for k, v in custom.items() if v is None and k not in (
-        "_last_obs", "_last_original_obs", "_last_episode_starts", "ep_info_buffer",
-        "ep_success_buffer", "clip_range_vf", "rollout_buffer_class", "action_noise")]
+    leftover = [k for k, v in custom.items() if v is None and k not in _NONE_WHEN_ACTING]
     if leftover:
         raise UnsafeAgentFile(f"{path}: pickled entries {leftover} have no safe replacement")
     return algo_cls.load(str(Path(path)), device=device, custom_objects=custom)

@@ -129,8 +129,9 @@ def test_a_scheduled_learning_rate_loads_without_unpickling(tmp_path, monkeypatc
         m.setattr(cloudpickle, "loads", lambda *a, **k: pytest.fail("unpickled an entry"))
         safe = load_for_acting(tmp_path / "lin.zip", PPO, env=env)
     obs = np.random.default_rng(1).uniform(-3, 3, (16,) + env.observation_space.shape)
-    np.testing.assert_array_equal(safe.predict(obs.astype(np.float32), deterministic=True)[0],
-                                  ref.predict(obs.astype(np.float32), deterministic=True)[0])
+    obs = obs.astype(np.float32)
+    np.testing.assert_array_equal(safe.predict(obs, deterministic=True)[0],
+                                  ref.predict(obs, deterministic=True)[0])
 
 
 def _rewrite_data(src, dst, edit):
